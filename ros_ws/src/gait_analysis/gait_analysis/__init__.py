@@ -1,0 +1,1 @@
+"""Gait events, spatiotemporal parameters and preference statistics."""

@@ -1,0 +1,1 @@
+"""Toe-joint stiffness from hybrid trajectory optimisation of planar walkers."""

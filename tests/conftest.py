@@ -1,0 +1,30 @@
+"""Test-session wide settings: isolate ROS 2 traffic of this run."""
+import os
+import random
+
+import pytest
+
+# One DDS domain per test run (not per test: executables launched by tests inherit it),
+# and discovery restricted to this host, so parallel runs and other machines never mix.
+os.environ.setdefault('ROS_DOMAIN_ID', str(random.Random(os.getpid()).randint(1, 100)))
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SHARED = os.path.join(os.path.dirname(REPO_ROOT), 'shared')
+
+
+def pytest_configure(config):
+    config.addinivalue_line('markers', 'slow: long end-to-end test (still run in CI)')
+
+
+@pytest.fixture
+def repo_root():
+    return REPO_ROOT
+
+
+@pytest.fixture
+def shared_dir():
+    if not os.path.isdir(SHARED):
+        pytest.skip('../shared is not beside this checkout')
+    return SHARED
