@@ -24,6 +24,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'analysis = gait_analysis.analysis_node:main',
+            'experiment_report = gait_analysis.experiment_report:main',
         ],
     },
 )

@@ -20,6 +20,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/GetStiffness.srv"
   "srv/SetSubject.srv"
   "srv/RecordPreference.srv"
+  "srv/GetStatistics.srv"
   "action/OptimizeStiffness.action"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )

@@ -1,0 +1,175 @@
+"""Analysis node ``gait_analysis``: stance timing from live gait events, preference records.
+
+Subscribes to ``events_topic`` (toe_msgs/GaitEvent). Events are filed under the current
+context, the parameters ``subject`` and ``condition`` (changeable at run time). Each
+completed stride is published on ``~/stride_timing`` (toe_msgs/StrideTiming).
+Services: ``~/record_preference`` (toe_msgs/RecordPreference; stored durably in SQLite at
+``db_path`` before the answer is sent) and ``~/get_statistics`` (toe_msgs/GetStatistics, JSON).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import threading
+from collections import defaultdict
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from toe_msgs.msg import GaitEvent as GaitEventMsg
+from toe_msgs.msg import StrideTiming
+from toe_msgs.srv import GetStatistics, RecordPreference
+
+from . import statistics as st
+from .conditions import CONDITIONS, canonical
+from .msg_convert import event_from_msg, stride_to_msg
+from .preferences import PreferenceError, PreferenceStore
+from .spatiotemporal import strides, summarize
+
+
+def _default_db() -> str:
+    home = os.environ.get('ROS_HOME', os.path.join(os.path.expanduser('~'), '.ros'))
+    return os.path.join(home, 'toetune', 'preferences.sqlite')
+
+
+def _finite(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+class AnalysisNode(Node):
+
+    def __init__(self):
+        super().__init__('gait_analysis')
+        # `condition:=0.98` arrives as a double, `condition:=inf` too: accept any scalar.
+        anytype = ParameterDescriptor(dynamic_typing=True)
+        self.declare_parameter('subject', 'subject', anytype)
+        self.declare_parameter('condition', '0.98', anytype)
+        self.declare_parameter('events_topic', '/gait_events/events')
+        self.declare_parameter('db_path', _default_db())
+        self.declare_parameter('import_survey', '')
+        self._lock = threading.Lock()
+        self._events: dict[tuple[str, str], list] = defaultdict(list)
+        self._published: dict[tuple[str, str], set] = defaultdict(set)
+        self._subject = str(self.get_parameter('subject').value)
+        try:
+            self._condition = canonical(str(self.get_parameter('condition').value))
+        except ValueError as exc:
+            self.get_logger().error(f'{exc}; using 0.98')
+            self._condition = '0.98'
+        self.add_on_set_parameters_callback(self._on_params)
+
+        db = self.get_parameter('db_path').value
+        self._store = PreferenceStore(db)
+        survey = self.get_parameter('import_survey').value
+        if survey:
+            self._import_survey(survey)
+
+        self._pub = self.create_publisher(StrideTiming, '~/stride_timing', 10)
+        self.create_subscription(GaitEventMsg, self.get_parameter('events_topic').value,
+                                 self._on_event, 100)
+        self.create_service(RecordPreference, '~/record_preference', self._on_record)
+        self.create_service(GetStatistics, '~/get_statistics', self._on_stats)
+        self.get_logger().info(f'preferences in {db}; context {self._subject}/{self._condition}')
+
+    # ------------------------------------------------------------------ parameters
+    def _on_params(self, params) -> SetParametersResult:
+        for p in params:
+            if p.name == 'condition':
+                try:
+                    canonical(str(p.value))
+                except ValueError as exc:
+                    return SetParametersResult(successful=False, reason=str(exc))
+            if p.name == 'subject' and not str(p.value).strip():
+                return SetParametersResult(successful=False, reason='subject must not be empty')
+        for p in params:
+            if p.name == 'condition':
+                self._condition = canonical(str(p.value))
+            elif p.name == 'subject':
+                self._subject = str(p.value).strip()
+        return SetParametersResult(successful=True)
+
+    def _import_survey(self, path: str) -> None:
+        from .study_data import StudyDataError, load_preferences
+        try:
+            _, prefs = load_preferences(path)
+            n = self._store.import_table(prefs.assign(subject=prefs.subject.map(lambda s: f'S{s}')))
+            self.get_logger().info(f'imported {n} survey scores from {path}')
+        except (StudyDataError, PreferenceError) as exc:
+            self.get_logger().error(f'survey import from {path} failed: {exc}')
+
+    # ------------------------------------------------------------------ events
+    def _on_event(self, msg: GaitEventMsg) -> None:
+        try:
+            ev = event_from_msg(msg)
+        except ValueError as exc:
+            self.get_logger().warning(f'ignoring gait event: {exc}')
+            return
+        key = (self._subject, self._condition)
+        with self._lock:
+            self._events[key].append(ev)
+            new = [s for s in strides(self._events[key])
+                   if (s.side, s.t_start_s) not in self._published[key]]
+            for s in new:
+                self._published[key].add((s.side, s.t_start_s))
+        for s in new:
+            self._pub.publish(stride_to_msg(s, *key))
+
+    # ------------------------------------------------------------------ services
+    def _on_record(self, req, resp):
+        try:
+            out = self._store.record(req.subject, req.condition, req.score, update=req.update)
+        except PreferenceError as exc:
+            resp.success, resp.message = False, str(exc)
+            return resp
+        resp.success, resp.replaced = True, out.replaced
+        resp.message = (f'replaced score {out.previous}' if out.replaced else 'recorded')
+        return resp
+
+    def _on_stats(self, req, resp):
+        try:
+            resp.json = json.dumps(_finite(self._statistics(req.subject, req.condition)))
+            resp.success = True
+        except Exception as exc:  # a statistics failure must not take the node down
+            resp.success, resp.message = False, f'{type(exc).__name__}: {exc}'
+        return resp
+
+    def _statistics(self, subject: str, condition: str) -> dict:
+        cond = canonical(condition) if condition else ''
+        with self._lock:
+            keys = [k for k in self._events
+                    if (not subject or k[0] == subject) and (not cond or k[1] == cond)]
+            timing = {f'{k[0]}/{k[1]}': summarize(strides(self._events[k])) for k in keys}
+        prefs = self._store.complete_subjects()
+        pref_out: dict = {'n_records': int(len(self._store.table())),
+                          'n_complete_subjects': int(prefs.subject.nunique())}
+        if prefs.subject.nunique() >= 3:
+            pref_out['describe'] = st.describe(prefs, 'score')
+            pref_out[st.PAPER_NONPARAMETRIC] = st.friedman_wilcoxon(prefs, 'score').to_dict()
+        else:
+            pref_out['note'] = 'tests need at least 3 subjects who rated all ' \
+                               f'{len(CONDITIONS)} conditions'
+        return {'stride_timing': timing, 'preference': pref_out}
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = AnalysisNode()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node._store.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

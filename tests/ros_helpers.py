@@ -1,0 +1,90 @@
+"""Helpers for tests that launch installed executables and talk to them over ROS."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import threading
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+class Launched:
+    """An executable started through ``scripts/run PKG EXE`` (exec'd: same PID)."""
+
+    def __init__(self, pkg: str, exe: str, *args: str, log_path: str | None = None):
+        self.log_path = log_path or os.path.join('/tmp', f'toetune-{pkg}-{exe}-{os.getpid()}.log')
+        self._log = open(self.log_path, 'wb')
+        self.proc = subprocess.Popen([os.path.join(REPO_ROOT, 'scripts', 'run'), pkg, exe, *args],
+                                     stdout=self._log, stderr=subprocess.STDOUT,
+                                     start_new_session=True)
+
+    def output(self) -> str:
+        self._log.flush()
+        with open(self.log_path, 'rb') as f:
+            return f.read().decode(errors='replace')
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def kill(self, sig=signal.SIGKILL) -> None:
+        if self.alive():
+            os.killpg(self.proc.pid, sig)
+        self.proc.wait(timeout=20)
+
+    def stop(self) -> None:
+        if self.alive():
+            os.killpg(self.proc.pid, signal.SIGINT)
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.kill()
+        self._log.close()
+
+
+class RosClient:
+    """A test-side node spun in a background thread."""
+
+    def __init__(self, name: str):
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self._thread.start()
+
+    def call(self, srv_type, name: str, request, timeout: float = 30.0,
+             attempt_timeout: float = 3.0):
+        """Call a service, retrying while no answer comes (e.g. a server that was just
+        restarted is still announced by its dead predecessor). Raises on overall timeout."""
+        end = time.monotonic() + timeout
+        cli = self.node.create_client(srv_type, name)
+        try:
+            while time.monotonic() < end:
+                if not cli.wait_for_service(timeout_sec=min(1.0, max(0.01, end - time.monotonic()))):
+                    continue
+                resp = cli.call(request, timeout_sec=attempt_timeout)
+                if resp is not None:
+                    return resp
+            raise TimeoutError(f'service {name}: no answer within {timeout} s')
+        finally:
+            self.node.destroy_client(cli)
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+
+
+def wait_for(pred, timeout: float = 20.0, period: float = 0.05) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if pred():
+            return True
+        time.sleep(period)
+    return False
