@@ -64,7 +64,8 @@ def test_strides_from_events_and_heel_positions():
         evs += [_ev(t0, 'right', 'heel_strike'), _ev(t0 + 0.33, 'right', 'heel_off', 'markers'),
                 _ev(t0 + 0.66, 'right', 'toe_off')]
     evs.append(_ev(0.2 + 4.4, 'right', 'heel_strike'))
-    heel = lambda side, t: 1.3 * (t - 0.2) / 1.1       # 1.3 m per stride
+    # right heel advances 1.3 m per stride; left heel is 0.62 m behind it at right heel strike
+    heel = lambda side, t: 1.3 * (t - 0.2) / 1.1 - (0.62 if side == 'left' else 0.0)
     out = strides(evs, heel_x=heel)
     assert len(out) == 4
     s = out[0]
@@ -72,6 +73,7 @@ def test_strides_from_events_and_heel_positions():
     assert s.stance_time_s == pytest.approx(0.66) and s.swing_time_s == pytest.approx(0.44)
     assert s.stance_percent == pytest.approx(60.0) and s.heel_off_percent == pytest.approx(30.0)
     assert s.stride_length_m == pytest.approx(1.3) and s.speed_m_s == pytest.approx(1.3 / 1.1)
+    assert s.step_length_m == pytest.approx(0.62)
     summ = summarize(out)
     assert summ['stance_time_s']['n'] == 4 and summ['stance_time_s']['sd'] == pytest.approx(0, abs=1e-12)
 
@@ -93,3 +95,15 @@ def test_event_json_round_trip_and_errors():
         events_from_json('[{"time_s": 1, "side": "middle", "type": "toe_off"}]')
     with pytest.raises(ValueError, match='finite'):
         events_from_json('[{"time_s": NaN, "side": "left", "type": "toe_off"}]')
+
+
+def test_stride_report_cli(tmp_path, capsys):
+    from gait_analysis.stride_report import main
+    evs = [_ev(0.0, 'left', 'heel_strike'), _ev(0.3, 'left', 'heel_off', 'markers'),
+           _ev(0.65, 'left', 'toe_off'), _ev(1.1, 'left', 'heel_strike')]
+    p = tmp_path / 'ev.json'
+    p.write_text(events_to_json(evs))
+    assert main([str(p), '--json', str(tmp_path / 'out.json')]) == 0
+    assert 'left: stance 0.650' in capsys.readouterr().out
+    p.write_text('[{"side": "left"}]')
+    assert main([str(p)]) == 2

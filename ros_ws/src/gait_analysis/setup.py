@@ -26,6 +26,7 @@ setup(
         'console_scripts': [
             'analysis = gait_analysis.analysis_node:main',
             'experiment_report = gait_analysis.experiment_report:main',
+            'stride_report = gait_analysis.stride_report:main',
         ],
     },
 )

@@ -48,6 +48,7 @@ def stride_to_msg(s: Stride, subject: str, condition: str) -> StrideTiming:
                        stride_time_s=s.stride_time_s, stance_time_s=s.stance_time_s,
                        swing_time_s=s.swing_time_s, stance_percent=s.stance_percent,
                        heel_off_percent=s.heel_off_percent, stride_length_m=s.stride_length_m,
+                       step_length_m=s.step_length_m,
                        speed_m_s=s.speed_m_s)
     sec = int(s.t_end_s // 1)
     msg.header.stamp.sec = sec

@@ -3,7 +3,9 @@
 A stride of one side runs from its heel strike to its next heel strike. Within it:
 stance = toe-off - heel strike, swing = next heel strike - toe-off, heel-off timing =
 (heel-off - heel strike) / stride time. Stride length is the forward travel of that side's
-heel between its two heel strikes [m]; speed = stride length / stride time [m/s]. Times [s].
+heel between its two heel strikes [m]; step length is the forward distance from the other
+heel to this heel at this side's opening heel strike [m]; speed = stride length / stride time
+[m/s]. Times [s].
 """
 from __future__ import annotations
 
@@ -30,6 +32,7 @@ class Stride:
     stance_percent: float
     heel_off_percent: float   # NaN if no heel-off was seen in the stance
     stride_length_m: float    # NaN without heel positions
+    step_length_m: float      # NaN without heel positions
     speed_m_s: float          # NaN without heel positions
 
     def to_dict(self) -> dict:
@@ -62,17 +65,20 @@ def strides(events: Iterable[GaitEvent], heel_x: HeelPosition | None = None,
             if math.isnan(t_to):
                 continue
             t_ho = _first(ho, t0, t_to)
-            length = math.nan
+            length = step = math.nan
             if heel_x is not None:
-                x0, x1 = heel_x(side, t0), heel_x(side, t1)
+                other = 'right' if side == 'left' else 'left'
+                x0, x1, xo = heel_x(side, t0), heel_x(side, t1), heel_x(other, t0)
                 if x0 is not None and x1 is not None:
                     length = abs(float(x1) - float(x0))
+                if x0 is not None and xo is not None:
+                    step = abs(float(x0) - float(xo))
             out.append(Stride(
                 side=side, t_start_s=float(t0), t_end_s=float(t1), stride_time_s=float(dur),
                 stance_time_s=t_to - t0, swing_time_s=t1 - t_to,
                 stance_percent=100.0 * (t_to - t0) / dur,
                 heel_off_percent=100.0 * (t_ho - t0) / dur if not math.isnan(t_ho) else math.nan,
-                stride_length_m=length,
+                stride_length_m=length, step_length_m=step,
                 speed_m_s=length / dur if not math.isnan(length) else math.nan))
     return sorted(out, key=lambda s: s.t_end_s)
 
@@ -80,7 +86,7 @@ def strides(events: Iterable[GaitEvent], heel_x: HeelPosition | None = None,
 def summarize(items: list[Stride]) -> dict[str, dict[str, float]]:
     """Mean and sample SD (NaN-aware) of each parameter over strides, plus the count."""
     keys = ['stride_time_s', 'stance_time_s', 'swing_time_s', 'stance_percent',
-            'heel_off_percent', 'stride_length_m', 'speed_m_s']
+            'heel_off_percent', 'stride_length_m', 'step_length_m', 'speed_m_s']
     out: dict[str, dict[str, float]] = {}
     for k in keys:
         x = np.array([getattr(s, k) for s in items], dtype=float)
