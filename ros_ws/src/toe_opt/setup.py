@@ -24,6 +24,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'solve = toe_opt.solve_cli:main',
         ],
     },
 )

@@ -1,0 +1,65 @@
+"""The contact sequence of one step (left toe-off to right toe-off), per model (paper Fig. 2).
+
+Each domain lists its active contact constraints as (side, point, axes): ``'xz'`` holds the
+point fixed on the ground, ``'z'`` only keeps it on the ground. The sets are chosen so that
+the constraints are independent: a flat rigid foot is held by its heel (x, z) and a second
+point (z) only, never by two full point constraints (that would repeat the horizontal one).
+``event`` is the event that ends the domain; ``impact`` marks events that create contact.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Constraint:
+    side: str       # 'r' / 'l'
+    point: str      # 'heel' / 'mtp' / 'toe'
+    axes: str       # 'xz' or 'z'
+
+
+@dataclass(frozen=True)
+class Domain:
+    name: str                        # e.g. 'LTO_RHO'
+    contacts: tuple[Constraint, ...]
+    event: str                       # event closing the domain, e.g. 'RHO'
+    impact: bool                     # True if the closing event creates contact
+    new_contacts: tuple[tuple[str, str], ...] = ()   # (side, point) touching down at event
+
+    @property
+    def n_constraints(self) -> int:
+        return sum(len(c.axes) for c in self.contacts)
+
+
+def _c(spec: str) -> tuple[Constraint, ...]:
+    out = []
+    for tok in spec.split():
+        side_point, axes = tok.split(':')
+        side, point = side_point.split('.')
+        out.append(Constraint(side, point, axes))
+    return tuple(out)
+
+
+SEVEN_LINK: tuple[Domain, ...] = (
+    Domain('LTO_RHO', _c('r.heel:xz r.toe:z'), 'RHO', False),
+    Domain('RHO_LHS', _c('r.toe:xz'), 'LHS', True, (('l', 'heel'),)),
+    Domain('LHS_LTS', _c('r.toe:xz l.heel:xz'), 'LTS', True, (('l', 'toe'),)),
+    Domain('LTS_RTO', _c('r.toe:xz l.heel:xz l.toe:z'), 'RTO', False),
+)
+
+NINE_LINK: tuple[Domain, ...] = (
+    Domain('LTO_RHO', _c('r.heel:xz r.mtp:z r.toe:z'), 'RHO', False),
+    Domain('RHO_LHS', _c('r.mtp:xz r.toe:z'), 'LHS', True, (('l', 'heel'),)),
+    Domain('LHS_LTS', _c('r.mtp:xz r.toe:z l.heel:xz'), 'LTS', True,
+           (('l', 'mtp'), ('l', 'toe'))),
+    Domain('LTS_RTJO', _c('r.mtp:xz r.toe:z l.heel:xz l.mtp:z l.toe:z'), 'RTJO', False),
+    Domain('RTJO_RTO', _c('r.toe:xz l.heel:xz l.mtp:z l.toe:z'), 'RTO', False),
+)
+
+
+def domains_for(model: str) -> tuple[Domain, ...]:
+    if model == '7link':
+        return SEVEN_LINK
+    if model == '9link':
+        return NINE_LINK
+    raise ValueError(f'unknown model {model!r}')

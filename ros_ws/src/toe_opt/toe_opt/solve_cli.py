@@ -1,0 +1,68 @@
+"""``ros2 run toe_opt solve``: optimise one walking step and report the toe stiffness.
+
+Prints IPOPT progress, a summary like the paper's Table 3 and the per-domain stiffness;
+``--json PATH`` saves the solution (JSON + .npz arrays).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .anthropometry import Anthropometry
+from .solution import StepSolution
+from .transcription import SolveOptions, StepProblem
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='solve', description=__doc__.splitlines()[0])
+    ap.add_argument('--model', choices=('7link', '9link'), default='9link')
+    ap.add_argument('--height', type=float, default=1.83, help='body height [m]')
+    ap.add_argument('--mass', type=float, default=80.0, help='body mass [kg]')
+    ap.add_argument('--nodes-per-domain', type=int, default=11, help='odd, >= 3')
+    ap.add_argument('--min-travel', type=float, default=0.6, help='minimum COM travel [m]')
+    ap.add_argument('--max-step-time', type=float, default=0.7, help='[s]')
+    ap.add_argument('--max-iter', type=int, default=3000)
+    ap.add_argument('--json', help='save the solution here (and PATH.npz)')
+    ap.add_argument('--quiet', action='store_true', help='no per-iteration progress')
+    args = ap.parse_args(argv)
+    try:
+        params = Anthropometry.from_subject(args.height, args.mass, args.model)
+        pb = StepProblem(params, SolveOptions(nodes_per_domain=args.nodes_per_domain,
+                                              min_travel_m=args.min_travel,
+                                              max_step_time_s=args.max_step_time,
+                                              max_iter=args.max_iter))
+    except ValueError as exc:
+        print(f'solve: error: {exc}', file=sys.stderr)
+        return 2
+    pb.interpolation_guess()
+
+    def progress(it, cost):
+        if not args.quiet:
+            print(f'  iter {it:4d}  cost {cost:.6g}', flush=True)
+
+    traj, stats = pb.solve(progress)
+    sol = StepSolution.from_problem(pb, traj, stats)
+    s = sol.summary(pb.walker)
+    print(f'\n{args.model} {args.height:.2f} m / {args.mass:.1f} kg: {s["ipopt_status"]} after '
+          f'{s["iterations"]} iterations, {s["solve_time_s"]:.1f} s')
+    print(f'{"model":<8}{"objective":>12}{"step length [m]":>17}{"speed [m/s]":>13}'
+          f'{"step time [s]":>15}')
+    print(f'{args.model:<8}{s["cost"]:>12.4g}{s["step_length_m"]:>17.3f}{s["speed_m_s"]:>13.3f}'
+          f'{s["step_time_s"]:>15.3f}')
+    print(f'{"domain":<10}{"t [s]":>16}{"toe stiffness [Nm/deg]":>26}')
+    for d in s['domains']:
+        k = d['stiffness_nm_per_deg']
+        ks = 'n/a (no toe joint)' if args.model == '7link' else (
+            'undefined (angle ~ 0)' if k is None else f'{k:.3f}')
+        print(f'{d["name"]:<10}{d["t_start_s"]:>7.3f} - {d["t_end_s"]:<6.3f}{ks:>26}')
+    if s['push_off_stiffness_nm_per_deg'] is not None:
+        print(f'push-off stiffness: {s["push_off_stiffness_nm_per_deg"]:.3f} Nm/deg '
+              f'({s["push_off_stiffness_nm_per_rad"]:.2f} N m/rad)')
+    if args.json:
+        sol.save(args.json, pb.walker)
+        print(f'wrote {args.json}')
+    return 0 if s['converged'] else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
