@@ -111,9 +111,17 @@ class StepProblem:
             lay = self._force_layout(dom)
             for j in range(M):
                 q, dq, ddq, u, f = V['q'][:, j], V['dq'][:, j], V['ddq'][:, j], V['u'][:, j], V['f'][:, j]
-                _, J, jd = self._contact_terms(dom, q, dq)
+                phi, J, _ = self._contact_terms(dom, q, dq)
                 ti.subject_to(Mf(q) @ ddq + hf(q, dq) - w.B @ u - J.T @ f == 0)
-                ti.subject_to(J @ ddq + jd == 0)
+                # Contacts held at position and velocity level at every point: acceleration-
+                # level constraints alone let the mesh drift (a coarse mesh exploits it).
+                # Point 0 inherits position and velocity from the previous domain (continuity,
+                # impact map or periodicity): constraining it again would repeat constraints.
+                if j == 0:
+                    phi0 = phi
+                else:
+                    ti.subject_to(phi - phi0 == 0)
+                    ti.subject_to(J @ dq == 0)
                 for s in SIDES:
                     if lay[s]['z']:
                         fz = sum(f[k] for k in lay[s]['z'])
