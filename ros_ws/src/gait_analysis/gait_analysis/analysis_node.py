@@ -9,7 +9,6 @@ Services: ``~/record_preference`` (toe_msgs/RecordPreference; stored durably in 
 from __future__ import annotations
 
 import json
-import math
 import os
 import threading
 from collections import defaultdict
@@ -23,24 +22,15 @@ from toe_msgs.srv import GetStatistics, RecordPreference
 
 from . import statistics as st
 from .conditions import CONDITIONS, canonical
+from .json_safe import json_safe
 from .msg_convert import event_from_msg, stride_to_msg
-from .preferences import PreferenceError, PreferenceStore
+from .preferences import PreferenceError, PreferenceStore, complete_subjects
 from .spatiotemporal import strides, summarize
 
 
 def _default_db() -> str:
     home = os.environ.get('ROS_HOME', os.path.join(os.path.expanduser('~'), '.ros'))
     return os.path.join(home, 'toetune', 'preferences.sqlite')
-
-
-def _finite(obj):
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_finite(v) for v in obj]
-    return obj
 
 
 class AnalysisNode(Node):
@@ -134,7 +124,7 @@ class AnalysisNode(Node):
 
     def _on_stats(self, req, resp):
         try:
-            resp.json = json.dumps(_finite(self._statistics(req.subject, req.condition)))
+            resp.json = json.dumps(json_safe(self._statistics(req.subject, req.condition)))
             resp.success = True
         except Exception as exc:  # a statistics failure must not take the node down
             resp.success, resp.message = False, f'{type(exc).__name__}: {exc}'
@@ -146,8 +136,9 @@ class AnalysisNode(Node):
             keys = [k for k in self._events
                     if (not subject or k[0] == subject) and (not cond or k[1] == cond)]
             timing = {f'{k[0]}/{k[1]}': summarize(strides(self._events[k])) for k in keys}
-        prefs = self._store.complete_subjects()
-        pref_out: dict = {'n_records': int(len(self._store.table())),
+        table = self._store.table()
+        prefs = complete_subjects(table)
+        pref_out: dict = {'n_records': int(len(table)),
                           'n_complete_subjects': int(prefs.subject.nunique())}
         if prefs.subject.nunique() >= 3:
             pref_out['describe'] = st.describe(prefs, 'score')

@@ -10,8 +10,6 @@ Friedman + Wilcoxon/Bonferroni per group. Each result names its procedure.
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import os
 import sys
 
@@ -19,6 +17,7 @@ import pandas as pd
 
 from . import statistics as st
 from .conditions import CONDITIONS, display
+from .json_safe import write_json
 from .study_data import GROUP_SHORT, GROUP_TALL, StudyData, StudyDataError, load_study
 
 GROUPS = ('total', GROUP_TALL, GROUP_SHORT)
@@ -65,16 +64,6 @@ def analyse(study: StudyData) -> dict:
     return out
 
 
-def _json_safe(obj):
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {str(k): _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    return obj
-
-
 def _stars(p: float) -> str:
     return '***' if p < 0.001 else '**' if p < 0.01 else '*' if p < 0.05 else ''
 
@@ -110,42 +99,42 @@ def plot(study: StudyData, result: dict, plots_dir: str) -> list[str]:
 
     os.makedirs(plots_dir, exist_ok=True)
     paths = []
+
+    def panels(axes, groups, table, col, pairs_of, title, unit, scale=1.0):
+        """One box-plot panel per group; ``pairs_of(g)`` gives that group's contrasts."""
+        for ax, g in zip(axes, groups):
+            _boxes(ax, _subset(table, g), col, scale, pairs_of(g), f'{GROUP_TITLES[g]}: {title}',
+                   unit)
+
+    def save(fig, name, title):
+        fig.suptitle(title)
+        fig.tight_layout()
+        paths.append(os.path.join(plots_dir, name))
+        fig.savefig(paths[-1], dpi=110)
+        plt.close(fig)
+
+    def tukey(col):
+        return lambda g: result['spatiotemporal'][col][g][st.PAPER_BETWEEN]['pairwise']
+
     spat_cols = [c for c in PARAMETERS if c != 'heel_off_fraction']
     fig, axes = plt.subplots(len(GROUPS), len(spat_cols), figsize=(3 * len(spat_cols), 8.5))
-    for r, g in enumerate(GROUPS):
-        for c, col in enumerate(spat_cols):
-            title, unit, scale = PARAMETERS[col]
-            pairs = result['spatiotemporal'][col][g][st.PAPER_BETWEEN]['pairwise']
-            _boxes(axes[r, c], _subset(study.spatiotemporal, g), col, scale, pairs,
-                   f'{GROUP_TITLES[g]}: {title}', unit)
-    fig.suptitle('Spatiotemporal parameters (* Tukey HSD p<0.05, paper method)')
-    fig.tight_layout()
-    paths.append(os.path.join(plots_dir, 'fig6_spatiotemporal.png'))
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    for c, col in enumerate(spat_cols):
+        title, unit, scale = PARAMETERS[col]
+        panels(axes[:, c], GROUPS, study.spatiotemporal, col, tukey(col), title, unit, scale)
+    save(fig, 'fig6_spatiotemporal.png',
+         'Spatiotemporal parameters (* Tukey HSD p<0.05, paper method)')
 
     fig, axes = plt.subplots(1, len(GROUPS), figsize=(12, 4))
-    for ax, g in zip(axes, GROUPS):
-        title, unit, scale = PARAMETERS['heel_off_fraction']
-        pairs = result['spatiotemporal']['heel_off_fraction'][g][st.PAPER_BETWEEN]['pairwise']
-        _boxes(ax, _subset(study.spatiotemporal, g), 'heel_off_fraction', scale, pairs,
-               f'{GROUP_TITLES[g]}: {title}', unit)
-    fig.suptitle('Heel-off timing (* Tukey HSD p<0.05, paper method / Table 5)')
-    fig.tight_layout()
-    paths.append(os.path.join(plots_dir, 'fig7_heel_off.png'))
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    title, unit, scale = PARAMETERS['heel_off_fraction']
+    panels(axes, GROUPS, study.spatiotemporal, 'heel_off_fraction', tukey('heel_off_fraction'),
+           title, unit, scale)
+    save(fig, 'fig7_heel_off.png', 'Heel-off timing (* Tukey HSD p<0.05, paper method / Table 5)')
 
     fig, axes = plt.subplots(1, 2, figsize=(9, 4))
-    for ax, g in zip(axes, (GROUP_TALL, GROUP_SHORT)):
-        pairs = result['preference'][g][st.PAPER_NONPARAMETRIC]['pairwise']
-        _boxes(ax, _subset(study.preference, g), 'score', 1.0, pairs,
-               f'{GROUP_TITLES[g]}: preference', 'score (1-5)')
-    fig.suptitle('Preference (* Wilcoxon signed-rank, Bonferroni p<0.05)')
-    fig.tight_layout()
-    paths.append(os.path.join(plots_dir, 'fig8_preference.png'))
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    panels(axes, (GROUP_TALL, GROUP_SHORT), study.preference, 'score',
+           lambda g: result['preference'][g][st.PAPER_NONPARAMETRIC]['pairwise'],
+           'preference', 'score (1-5)')
+    save(fig, 'fig8_preference.png', 'Preference (* Wilcoxon signed-rank, Bonferroni p<0.05)')
     return paths
 
 
@@ -180,10 +169,7 @@ def main(argv=None) -> int:
         return 2
     print_summary(result)
     if args.json:
-        tmp = args.json + '.tmp'
-        with open(tmp, 'w') as f:
-            json.dump(_json_safe(result), f, indent=1)
-        os.replace(tmp, args.json)
+        write_json(args.json, result)
         print(f'wrote {args.json}')
     if args.plots:
         for p in plot(study, result, args.plots):

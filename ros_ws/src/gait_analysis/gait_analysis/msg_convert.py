@@ -22,6 +22,13 @@ def stamp_to_s(stamp) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
 
+def _set_stamp(header, t_s: float) -> None:
+    """Set ``header.stamp`` to the time ``t_s`` [s]."""
+    sec = int(t_s // 1)
+    header.stamp.sec = sec
+    header.stamp.nanosec = min(999_999_999, int(round((t_s - sec) * 1e9)))
+
+
 def event_from_msg(msg: GaitEventMsg) -> GaitEvent:
     """Raises ``ValueError`` for codes outside the message's constants."""
     try:
@@ -36,9 +43,7 @@ def event_from_msg(msg: GaitEventMsg) -> GaitEvent:
 def event_to_msg(ev: GaitEvent, frame_id: str = '') -> GaitEventMsg:
     msg = GaitEventMsg(side=SIDE_CODE[ev.side], type=TYPE_CODE[ev.type],
                        source=SOURCE_CODE[ev.source], confidence=float(ev.confidence))
-    sec = int(ev.time_s // 1)
-    msg.header.stamp.sec = sec
-    msg.header.stamp.nanosec = min(999_999_999, int(round((ev.time_s - sec) * 1e9)))
+    _set_stamp(msg.header, ev.time_s)
     msg.header.frame_id = frame_id
     return msg
 
@@ -50,7 +55,5 @@ def stride_to_msg(s: Stride, subject: str, condition: str) -> StrideTiming:
                        heel_off_percent=s.heel_off_percent, stride_length_m=s.stride_length_m,
                        step_length_m=s.step_length_m,
                        speed_m_s=s.speed_m_s)
-    sec = int(s.t_end_s // 1)
-    msg.header.stamp.sec = sec
-    msg.header.stamp.nanosec = min(999_999_999, int(round((s.t_end_s - sec) * 1e9)))
+    _set_stamp(msg.header, s.t_end_s)
     return msg

@@ -121,7 +121,11 @@ class PreferenceStore:
 
     def complete_subjects(self) -> pd.DataFrame:
         """Scores of the subjects that rated every condition (the balanced part)."""
-        t = self.table()
-        counts = t.groupby('subject').condition.nunique()
-        full = counts[counts == len(CONDITIONS)].index
-        return t[t.subject.isin(full)].reset_index(drop=True)
+        return complete_subjects(self.table())
+
+
+def complete_subjects(table: pd.DataFrame) -> pd.DataFrame:
+    """Rows of a long score table whose subject rated every condition."""
+    counts = table.groupby('subject').condition.nunique()
+    full = counts[counts == len(CONDITIONS)].index
+    return table[table.subject.isin(full)].reset_index(drop=True)

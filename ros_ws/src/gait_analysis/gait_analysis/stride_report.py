@@ -7,11 +7,10 @@ stride plus the mean ± SD per side.
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import sys
 
 from .gait_event import events_from_json
+from .json_safe import write_json
 from .spatiotemporal import strides, summarize
 
 
@@ -42,12 +41,7 @@ def main(argv=None) -> int:
         if st['n']:
             print(f'{side}: stance {st["mean"]:.3f} ± {st["sd"]:.3f} s over {st["n"]} strides')
     if args.json:
-        clean = lambda v: None if isinstance(v, float) and not math.isfinite(v) else v  # noqa
-        doc = {'strides': [{k: clean(v) for k, v in s.to_dict().items()} for s in items],
-               'summary': {side: {k: {kk: clean(vv) for kk, vv in v.items()}
-                                  for k, v in summ.items()} for side, summ in summary.items()}}
-        with open(args.json, 'w') as f:
-            json.dump(doc, f, indent=1)
+        write_json(args.json, {'strides': [s.to_dict() for s in items], 'summary': summary})
     return 0
 
 

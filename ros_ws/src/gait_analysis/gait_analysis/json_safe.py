@@ -1,0 +1,25 @@
+"""JSON output of results: NaN/inf become ``null`` (JSON has no NaN), written atomically."""
+from __future__ import annotations
+
+import json
+import math
+import os
+
+
+def json_safe(obj):
+    """Copy of ``obj`` (dicts, lists, tuples, scalars) with non-finite floats as ``None``."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {str(k): json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    return obj
+
+
+def write_json(path: str, obj) -> None:
+    """Write ``json_safe(obj)`` to ``path`` via a temporary file and an atomic rename."""
+    tmp = path + '.tmp'
+    with open(tmp, 'w') as f:
+        json.dump(json_safe(obj), f, indent=1)
+    os.replace(tmp, path)
