@@ -54,8 +54,10 @@ class StepSolution:
             out.append(domain_stiffness(name, q[i], u[iu], simpson_weights(q.shape[1])))
         return out
 
-    def push_off_stiffness_nm_per_rad(self) -> float:
-        for d in self.toe_stiffness():
+    def push_off_stiffness_nm_per_rad(self, stiffness: list[DomainStiffness] | None = None) -> float:
+        """Stiffness of the push-off domain [N m/rad]; NaN if absent or undefined.
+        ``stiffness``: an already computed :meth:`toe_stiffness` list."""
+        for d in self.toe_stiffness() if stiffness is None else stiffness:
             if d.name == PUSH_OFF_DOMAIN:
                 return d.stiffness_nm_per_rad
         return math.nan
@@ -65,7 +67,8 @@ class StepSolution:
         L = self.step_length_m(walker)
         t_edges = np.concatenate([[0.0], np.cumsum(self.traj.durations)])
         doms = []
-        stiff = {d.name: d for d in self.toe_stiffness()}
+        per_domain = self.toe_stiffness()
+        stiff = {d.name: d for d in per_domain}
         for k, name in enumerate(self.domain_names):
             s = stiff.get(name)
             doms.append({'name': name, 't_start_s': float(t_edges[k]),
@@ -75,7 +78,7 @@ class StepSolution:
                          else s.stiffness_nm_per_rad,
                          'stiffness_nm_per_deg': None if s is None or not s.defined
                          else s.stiffness_nm_per_deg})
-        k_po = self.push_off_stiffness_nm_per_rad()
+        k_po = self.push_off_stiffness_nm_per_rad(per_domain)
         return {
             'model': self.model, 'height_m': self.params.height_m, 'mass_kg': self.params.mass_kg,
             'converged': self.stats['success'], 'ipopt_status': self.stats['status'],

@@ -209,12 +209,9 @@ class StepProblem:
             self.opti.set_initial(V['dq'], np.repeat(((q1 - q0) / step_time)[:, None], M, 1))
             self.opti.set_initial(V['ddq'], 0)
             self.opti.set_initial(V['u'], 0)
-            nz = max(1, len(self._force_layout(self.domains[d])['r']['z'])
-                     + len(self._force_layout(self.domains[d])['l']['z']))
+            normal = [k for idx in self._force_layout(self.domains[d]).values() for k in idx['z']]
             f0 = np.zeros(self.domains[d].n_constraints)
-            for s_, idx in self._force_layout(self.domains[d]).items():
-                for k in idx['z']:
-                    f0[k] = self.p.total_mass * G / nz
+            f0[normal] = self.p.total_mass * G / max(1, len(normal))   # weight shared evenly
             self.opti.set_initial(V['f'], np.repeat(f0[:, None], M, 1))
             self.opti.set_initial(V['T'], T)
 
