@@ -70,13 +70,6 @@ def coarse_7link(tmp_path_factory):
     return pb, path
 
 
-KNOWN_NOT_CONVERGING = pytest.mark.xfail(
-    strict=True, reason='with contacts held at position+velocity level (needed: the '
-    'acceleration-level form drifted 12 cm off the ground on this mesh) IPOPT does not yet '
-    'converge from the generic guess; remove this marker when it does')
-
-
-@KNOWN_NOT_CONVERGING
 def test_coarse_7link_converges_from_the_generic_guess(coarse_7link):
     pb, path = coarse_7link
     sol = StepSolution.load(path)
@@ -89,8 +82,7 @@ def test_coarse_7link_converges_from_the_generic_guess(coarse_7link):
 
 
 def test_saved_solution_satisfies_physics_when_rechecked(coarse_7link):
-    """Re-evaluate the saved arrays with numpy: dynamics, contact, friction, periodicity.
-    (The 500-iteration iterate is feasible even where IPOPT has not yet met optimality.)"""
+    """Re-evaluate the saved arrays with numpy: dynamics, contact, friction, periodicity."""
     pb, path = coarse_7link
     sol = StepSolution.load(path)
     w = Walker(sol.params)
@@ -103,8 +95,7 @@ def test_saved_solution_satisfies_physics_when_rechecked(coarse_7link):
             Jrows, fz_side, fx_side, row = [], {'r': 0.0, 'l': 0.0}, {'r': [], 'l': []}, 0
             for c in dom.contacts:
                 phi, J, _ = (np.array(v) for v in w.contact(c.side, c.point)(q[:, j], dq[:, j]))
-                # on the ground: acceleration-level constraints drift O(h^4) on a coarse mesh
-                assert abs(phi[1, 0]) < 1e-4
+                assert abs(phi[1, 0]) < 1e-6                 # on the ground, every point
                 if c.axes == 'xz':
                     Jrows.append(J[0]); fx_side[c.side].append(f[row, j]); row += 1
                 Jrows.append(J[1]); fz_side[c.side] += f[row, j]
@@ -113,7 +104,7 @@ def test_saved_solution_satisfies_physics_when_rechecked(coarse_7link):
             Jc = np.array(Jrows)
             resid = M @ ddq[:, j] + h - w.B @ u[:, j] - Jc.T @ f[:, j]
             assert np.max(np.abs(resid)) < 1e-4 * (1 + np.max(np.abs(h)))
-            assert np.max(np.abs(Jc @ dq[:, j])) < 1e-3     # contacts stationary
+            assert np.max(np.abs(Jc @ dq[:, j])) < 1e-6     # contacts stationary
             for s in 'rl':
                 for fx in fx_side[s]:
                     assert abs(fx) <= mu * fz_side[s] + 1e-6

@@ -96,27 +96,40 @@ class StepProblem:
         self.opti = ti
         weights = simpson_weights(M)
         mg = p.total_mass * G
+        self.f_scale, self.u_scale = mg, 0.1 * mg
         cost = 0
         self.vars = []
         Mf, hf = w.mass_matrix, w.bias
         names = w.coord_names
         for d, dom in enumerate(self.domains):
             nc = dom.n_constraints
+            # forces and torques are optimised in units of body weight (m g) and of m g x 1 m /
+            # 10, so that every decision variable is O(1) for IPOPT
             V = {'q': ti.variable(nq, M), 'dq': ti.variable(nq, M), 'ddq': ti.variable(nq, M),
-                 'u': ti.variable(nu, M), 'f': ti.variable(nc, M), 'T': ti.variable()}
+                 'u_s': ti.variable(nu, M), 'f_s': ti.variable(nc, M), 'T': ti.variable()}
+            V['u'], V['f'] = self.u_scale * V['u_s'], self.f_scale * V['f_s']
             self.vars.append(V)
             T = V['T']
             ti.subject_to(ti.bounded(opt.min_domain_time_s, T, opt.max_step_time_s))
             dt = T / K
             lay = self._force_layout(dom)
+            # Corrections normal to the contact manifold, one per Hermite-Simpson equation of
+            # each interval (rows: q interpolation, q' interpolation, q Simpson, q' Simpson).
+            V['gamma'] = ti.variable(4 * nc, K)
+            J_at = []
             for j in range(M):
                 q, dq, ddq, u, f = V['q'][:, j], V['dq'][:, j], V['ddq'][:, j], V['u'][:, j], V['f'][:, j]
-                phi, J, _ = self._contact_terms(dom, q, dq)
+                phi, J, jd = self._contact_terms(dom, q, dq)
+                J_at.append(J)
                 ti.subject_to(Mf(q) @ ddq + hf(q, dq) - w.B @ u - J.T @ f == 0)
-                # Contacts held at position and velocity level at every point: acceleration-
-                # level constraints alone let the mesh drift (a coarse mesh exploits it).
-                # Point 0 inherits position and velocity from the previous domain (continuity,
-                # impact map or periodicity): constraining it again would repeat constraints.
+                # Contacts held at every point at all three levels: acceleration (fixes the
+                # forces: index-1 dynamics), velocity and position (no drift). Point 0 inherits
+                # position and velocity through continuity, impact map or periodicity. The
+                # Hermite-Simpson cubic cannot follow a curved constraint manifold exactly, so
+                # every defect of an interval gets a correction J^T gamma normal to the manifold
+                # at the point it defines (projected collocation, cf. Posa, Kuindersma & Tedrake
+                # 2016): the system stays square and gamma is the local integration error.
+                ti.subject_to(J @ ddq + jd == 0)
                 if j == 0:
                     phi0 = phi
                 else:
@@ -148,8 +161,10 @@ class StepProblem:
                 X = ca.vertcat(V['q'], V['dq'])
                 F = ca.vertcat(V['dq'], V['ddq'])
                 e1, e2 = defects(X[:, a], X[:, m], X[:, b], F[:, a], F[:, m], F[:, b], dt)
-                ti.subject_to(e1 == 0)
-                ti.subject_to(e2 == 0)
+                g = [V['gamma'][i * nc:(i + 1) * nc, k] for i in range(4)]
+                Jm, Jb = J_at[m].T, J_at[b].T
+                ti.subject_to(e1 - ca.vertcat(Jm @ g[0], Jm @ g[1]) == 0)
+                ti.subject_to(e2 - ca.vertcat(Jb @ g[2], Jb @ g[3]) == 0)
         # events between domains
         self.impulses = []
         for d, dom in enumerate(self.domains[:-1]):
@@ -161,7 +176,7 @@ class StepProblem:
                     ti.subject_to(w.point_expr(q_minus, s, pt)[1] == 0)
                 nxt = self.domains[d + 1]
                 _, Jn, _ = self._contact_terms(nxt, q_minus, dq_minus)
-                lam = ti.variable(nxt.n_constraints)
+                lam = p.total_mass * ti.variable(nxt.n_constraints)    # in units of m x 1 m/s
                 self.impulses.append(lam)
                 ti.subject_to(Mf(q_minus) @ (Bv['dq'][:, 0] - dq_minus) - Jn.T @ lam == 0)
                 ti.subject_to(Jn @ Bv['dq'][:, 0] == 0)
@@ -208,18 +223,20 @@ class StepProblem:
             self.opti.set_initial(V['q'], Q)
             self.opti.set_initial(V['dq'], np.repeat(((q1 - q0) / step_time)[:, None], M, 1))
             self.opti.set_initial(V['ddq'], 0)
-            self.opti.set_initial(V['u'], 0)
+            self.opti.set_initial(V['u_s'], 0)
             normal = [k for idx in self._force_layout(self.domains[d]).values() for k in idx['z']]
             f0 = np.zeros(self.domains[d].n_constraints)
             f0[normal] = self.p.total_mass * G / max(1, len(normal))   # weight shared evenly
-            self.opti.set_initial(V['f'], np.repeat(f0[:, None], M, 1))
+            self.opti.set_initial(V['f_s'], np.repeat(f0[:, None], M, 1) / self.f_scale)
             self.opti.set_initial(V['T'], T)
 
     def warm_start(self, traj: Trajectory):
         """Initial guess from an earlier solution of the same model and mesh."""
         for d, V in enumerate(self.vars):
-            for k in ('q', 'dq', 'ddq', 'u', 'f'):
+            for k in ('q', 'dq', 'ddq'):
                 self.opti.set_initial(V[k], getattr(traj, k)[d])
+            self.opti.set_initial(V['u_s'], traj.u[d] / self.u_scale)
+            self.opti.set_initial(V['f_s'], traj.f[d] / self.f_scale)
             self.opti.set_initial(V['T'], traj.durations[d])
 
     # ------------------------------------------------------------------ solve
