@@ -87,6 +87,7 @@ def test_saved_solution_satisfies_physics_when_rechecked(coarse_7link):
     sol = StepSolution.load(path)
     w = Walker(sol.params)
     mu = pb.opt.friction
+    tol_f = 1e-6 * sol.params.total_mass * 9.81       # forces: 1e-6 body weight [N]
     for k, dom in enumerate(domains_for(sol.model)):
         q, dq, ddq, u, f = (getattr(sol.traj, n)[k] for n in ('q', 'dq', 'ddq', 'u', 'f'))
         for j in range(q.shape[1]):
@@ -99,7 +100,7 @@ def test_saved_solution_satisfies_physics_when_rechecked(coarse_7link):
                 if c.axes == 'xz':
                     Jrows.append(J[0]); fx_side[c.side].append(f[row, j]); row += 1
                 Jrows.append(J[1]); fz_side[c.side] += f[row, j]
-                assert f[row, j] >= -1e-6                    # unilateral
+                assert f[row, j] >= -tol_f                    # unilateral
                 row += 1
             Jc = np.array(Jrows)
             resid = M @ ddq[:, j] + h - w.B @ u[:, j] - Jc.T @ f[:, j]
@@ -107,7 +108,7 @@ def test_saved_solution_satisfies_physics_when_rechecked(coarse_7link):
             assert np.max(np.abs(Jc @ dq[:, j])) < 1e-6     # contacts stationary
             for s in 'rl':
                 for fx in fx_side[s]:
-                    assert abs(fx) <= mu * fz_side[s] + 1e-6
+                    assert abs(fx) <= mu * fz_side[s] + tol_f
     R = w.relabel()
     q0, qe = sol.traj.q[0][:, 0], sol.traj.q[-1][:, -1]
     dq0, dqe = sol.traj.dq[0][:, 0], sol.traj.dq[-1][:, -1]

@@ -81,10 +81,15 @@ class Anthropometry:
             raise ValueError(f'height {height_m} m outside [1.0, 2.3] m')
         if not 30.0 <= mass_kg <= 200.0:
             raise ValueError(f'mass {mass_kg} kg outside [30, 200] kg')
-        H, W = float(height_m), float(mass_kg)
+        p = cls(**cls._table1(float(height_m), float(mass_kg), model))
+        return replace(p, **overrides) if overrides else p
+
+    @staticmethod
+    def _table1(H, W, model: str) -> dict:
+        """Table 1 fields from height H and mass W (floats or CasADi symbols)."""
         nine = model == '9link'
         total_foot = 0.28
-        p = cls(
+        return dict(
             model=model, height_m=H, mass_kg=W,
             hat_length=(1.0 - 0.530) * H, thigh_length=(0.530 - 0.285) * H,
             shank_length=(0.285 - 0.039) * H, foot_height=0.039 * H + 0.07,
@@ -93,7 +98,24 @@ class Anthropometry:
             hat_mass=0.678 * W, thigh_mass=0.100 * W, shank_mass=0.061 * W,
             foot_mass=0.0145 * W + (0.865 if nine else 1.065), toe_mass=0.2 if nine else 0.0,
         )
-        return replace(p, **overrides) if overrides else p
+
+    def symbolic(self, H, W) -> 'Anthropometry':
+        """The same parameters with height and mass replaced by symbols ``H``, ``W``.
+
+        Fields that follow Table 1 become expressions of H and W; fields that were
+        overridden keep their numeric value. Lets one NLP serve every subject.
+        """
+        table = self._table1(self.height_m, self.mass_kg, self.model)
+        sym = self._table1(H, W, self.model)
+        fields = {k: (sym[k] if k in table and table[k] == getattr(self, k) else getattr(self, k))
+                  for k in self.to_dict()}
+        fields['height_m'], fields['mass_kg'] = H, W
+        return Anthropometry(**fields)
+
+    def is_table1(self) -> bool:
+        """True when no Table 1 field is overridden (only H and W set the walker)."""
+        table = self._table1(self.height_m, self.mass_kg, self.model)
+        return all(getattr(self, k) == v for k, v in table.items())
 
     @property
     def total_mass(self) -> float:

@@ -83,7 +83,8 @@ class StepSolution:
             'model': self.model, 'height_m': self.params.height_m, 'mass_kg': self.params.mass_kg,
             'converged': self.stats['success'], 'ipopt_status': self.stats['status'],
             'iterations': self.stats['iterations'], 'solve_time_s': self.stats['solve_time_s'],
-            'cost': self.stats['cost'], 'step_length_m': L, 'step_time_s': T,
+            'cost': self.stats['cost'],
+            'max_constraint_violation': self.stats.get('max_constraint_violation'), 'step_length_m': L, 'step_time_s': T,
             'speed_m_s': L / T, 'domains': doms,
             'push_off_stiffness_nm_per_rad': None if math.isnan(k_po) else k_po,
             'push_off_stiffness_nm_per_deg': None if math.isnan(k_po)
@@ -104,6 +105,9 @@ class StepSolution:
             for key in ('t', 'q', 'dq', 'ddq', 'u', 'f'):
                 arrays[f'{k}_{key}'] = getattr(self.traj, key)[k]
         arrays['durations'] = self.traj.durations
+        for key in ('x', 'lam_g'):                     # NLP vectors, for exact warm starts
+            if getattr(self.traj, key) is not None:
+                arrays[key] = getattr(self.traj, key)
         tmp = npz + '.tmp.npz'
         np.savez(tmp, **arrays)
         os.replace(tmp, npz)
@@ -120,9 +124,12 @@ class StepSolution:
         n = len(doc['domains'])
         traj = Trajectory(**{key: [data[f'{k}_{key}'] for k in range(n)]
                              for key in ('t', 'q', 'dq', 'ddq', 'u', 'f')},
-                          durations=data['durations'])
+                          durations=data['durations'],
+                          x=data['x'] if 'x' in data else None,
+                          lam_g=data['lam_g'] if 'lam_g' in data else None)
         stats = {'success': doc['converged'], 'status': doc['ipopt_status'],
                  'iterations': doc['iterations'], 'solve_time_s': doc['solve_time_s'],
-                 'cost': doc['cost']}
+                 'cost': doc['cost'],
+                 'max_constraint_violation': doc.get('max_constraint_violation')}
         return cls(doc['model'], Anthropometry(**doc['params']), traj, stats,
                    [d['name'] for d in doc['domains']], doc['coord_names'], doc['urdf'])

@@ -1,7 +1,8 @@
 """``ros2 run toe_opt solve``: optimise one walking step and report the toe stiffness.
 
 Prints IPOPT progress, a summary like the paper's Table 3 and the per-domain stiffness;
-``--json PATH`` saves the solution (JSON + .npz arrays).
+``--json PATH`` saves the solution (JSON + .npz arrays), ``--plot DIR`` writes the figures.
+Exit status 0 when IPOPT converged, 1 when it did not, 2 on bad arguments.
 """
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import argparse
 import sys
 
 from .anthropometry import Anthropometry
+from .reference import builtin_guess
 from .solution import StepSolution
 from .transcription import SolveOptions, StepProblem
 
@@ -22,7 +24,11 @@ def main(argv=None) -> int:
     ap.add_argument('--min-travel', type=float, default=0.6, help='minimum COM travel [m]')
     ap.add_argument('--max-step-time', type=float, default=0.7, help='[s]')
     ap.add_argument('--max-iter', type=int, default=3000)
+    ap.add_argument('--guess', choices=('builtin', 'interpolation'), default='builtin',
+                    help='builtin: the shipped reference solution of the model (made from '
+                    'the interpolation guess), scaled to the subject')
     ap.add_argument('--json', help='save the solution here (and PATH.npz)')
+    ap.add_argument('--plot', metavar='DIR', help='write PNG figures here')
     ap.add_argument('--quiet', action='store_true', help='no per-iteration progress')
     args = ap.parse_args(argv)
     try:
@@ -34,7 +40,10 @@ def main(argv=None) -> int:
     except ValueError as exc:
         print(f'solve: error: {exc}', file=sys.stderr)
         return 2
-    pb.interpolation_guess()
+    guess = builtin_guess(pb) if args.guess == 'builtin' else (pb.interpolation_guess()
+                                                               or 'interpolation')
+    print(f'{args.model}: initial guess {guess}; building the IPOPT solver ...', flush=True)
+    print(f'  solver ready in {pb.prepare():.1f} s', flush=True)
 
     def progress(it, cost):
         if not args.quiet:
@@ -61,6 +70,10 @@ def main(argv=None) -> int:
     if args.json:
         sol.save(args.json, pb.walker)
         print(f'wrote {args.json}')
+    if args.plot:
+        from .plots import plot_solution
+        for path in plot_solution(sol, pb.walker, args.plot):
+            print(f'wrote {path}')
     return 0 if s['converged'] else 1
 
 

@@ -1,17 +1,23 @@
-"""Hybrid multi-domain direct collocation of one walking step (paper Eqs. 3-10), CasADi Opti.
+"""Hybrid multi-domain direct collocation of one walking step (paper Eqs. 3-10), CasADi + IPOPT.
 
 Decision variables per domain: q, q', q'' and u at every collocation point, the forces of
-the domain's contact constraints, and the domain duration; impulses at contact-creating
-events. Constraints: Hermite-Simpson defects (Eq. 4), constrained dynamics (Eq. 7), friction
-cone and unilateral normal forces (Eq. 8), impact maps at LHS and LTS (Eq. 9), periodicity
-under the leg swap R and a minimum COM travel (Eq. 10), non-penetration of every contact point
-that is not held, joint and torque bounds, and an upper bound on the step time.
+the domain's contact constraints, the domain duration and the manifold corrections of the
+Hermite-Simpson defects; impulses at contact-creating events. Constraints: Hermite-Simpson
+defects (Eq. 4), constrained dynamics (Eq. 7), friction cone and unilateral normal forces
+(Eq. 8), impact maps at LHS and LTS (Eq. 9), periodicity under the leg swap R and a minimum COM
+travel (Eq. 10), non-penetration of every contact point that is not held, joint and torque
+bounds, and an upper bound on the step time.
 Cost: Simpson-weighted sum of squared joint torques over the step, divided by m g (Eqs. 5-6).
+
+The subject's height and mass are NLP *parameters*: one IPOPT solver (whose set-up, the
+symbolic Hessian, is the expensive part) is built per model, mesh and options, cached in the
+process and reused for every subject. Forces and torques are optimised in units of body
+weight so that every decision variable is O(1).
 """
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -36,6 +42,7 @@ class SolveOptions:
     tol: float = 1e-6
     print_level: int = 0                # IPOPT print level (progress comes via callback)
     toe_stiffness_lock: bool = False    # 9-link: hold the toe joints at 0 (continuation)
+    expand: bool = True                 # SX-expand the NLP: slower set-up, faster iterations
     joint_bounds: dict = field(default_factory=lambda: {
         'pitch': (-0.6, 0.6), 'hip': (-1.2, 1.6), 'knee': (-2.2, 0.0),
         'ankle': (-0.9, 0.7), 'mtp': (-0.3, 1.2)})
@@ -52,26 +59,97 @@ class Trajectory:
     u: list[np.ndarray]
     f: list[np.ndarray]
     durations: np.ndarray
+    x: np.ndarray | None = None        # the whole NLP decision vector (for exact warm starts)
+    lam_g: np.ndarray | None = None    # constraint multipliers at the solution
+
+
+class _Progress(ca.Callback):
+    """IPOPT iteration callback: forwards (iteration, cost) to a Python function that may
+    return True to stop the solve (cancellation)."""
+
+    def __init__(self, nx: int, ng: int, np_: int):
+        ca.Callback.__init__(self)
+        self.nx, self.ng, self.np_ = nx, ng, np_
+        self.target = None
+        self.iteration = -1
+        self.construct('toe_step_progress', {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return 'ret'
+
+    def get_sparsity_in(self, i):
+        n = ca.nlpsol_out(i)
+        size = {'f': 1, 'x': self.nx, 'lam_x': self.nx, 'g': self.ng, 'lam_g': self.ng,
+                'lam_p': self.np_}.get(n, 0)
+        return ca.Sparsity.dense(size, 1) if size else ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        self.iteration += 1
+        stop = False
+        if self.target is not None:
+            stop = bool(self.target(self.iteration, float(arg[ca.nlpsol_out().index('f')])))
+        return [1 if stop else 0]
+
+
+# (structure key, warm) -> (nlpsol Function, _Progress); see StepProblem._solver
+_SOLVERS: dict = {}
 
 
 class StepProblem:
-    """The NLP of one periodic step for one walker."""
+    """The NLP of one periodic step for one walker model; the subject is a parameter."""
 
     def __init__(self, params: Anthropometry, options: SolveOptions | None = None):
-        self.p = params
         self.opt = options or SolveOptions()
         if self.opt.nodes_per_domain < 3 or self.opt.nodes_per_domain % 2 == 0:
             raise ValueError('nodes_per_domain must be odd and >= 3')
-        self.walker = Walker(params)
         self.domains: tuple[Domain, ...] = domains_for(params.model)
+        self._subject = ca.SX.sym('subject', 2)            # [height m, mass kg]
+        self._template = params
+        self.sym_walker = Walker(params.symbolic(self._subject[0], self._subject[1]),
+                                 self._subject)
+        self.set_subject(params)
+        self._x0 = None
+        self._lam0 = None
+        self._warm = False
         self._build()
+
+    # ------------------------------------------------------------------ subject
+    def _overrides(self, params: Anthropometry) -> tuple:
+        table = Anthropometry.from_subject(params.height_m, params.mass_kg, params.model)
+        return tuple((k, v) for k, v in params.to_dict().items()
+                     if k not in ('height_m', 'mass_kg') and getattr(table, k) != v)
+
+    def set_subject(self, params: Anthropometry) -> None:
+        """Switch to another subject of the same model (same overridden fields)."""
+        if params.model != self._template.model or \
+                self._overrides(params) != self._overrides(self._template):
+            raise ValueError('set_subject: a different model or different overridden '
+                             'parameters need a new StepProblem')
+        self.p = params
+        self.walker = Walker(params)
+        mg = params.total_mass * G
+        self.f_scale, self.u_scale = mg, 0.1 * mg      # numeric, for guesses
+
+    @property
+    def subject_values(self) -> np.ndarray:
+        return np.array([self.p.height_m, self.p.mass_kg])
 
     # ------------------------------------------------------------------ helpers
     def _contact_terms(self, dom: Domain, q, dq):
-        """Stacked constraint rows: (phi, J, Jdot dq) for the domain's active axes."""
+        """Stacked constraint rows: (phi, J, Jdot dq) for the domain's active axes (SX, with
+        the symbolic walker)."""
         phis, Js, jds = [], [], []
         for c in dom.contacts:
-            phi, J, jd = self.walker.contact(c.side, c.point)(q, dq)
+            phi, J, jd = self.sym_walker.contact(c.side, c.point)(q, dq, self._subject)
             rows = [0, 1] if c.axes == 'xz' else [1]
             for r in rows:
                 phis.append(phi[r]); Js.append(J[r, :]); jds.append(jd[r])
@@ -87,121 +165,199 @@ class StepProblem:
             lay[c.side]['z'].append(k); k += 1
         return lay
 
+    def _weight(self):
+        """Symbolic m g [N] of the walker (SX of the subject)."""
+        return self.sym_walker.p.total_mass * G
+
+    def _point_function(self, dom: Domain) -> ca.Function:
+        """One collocation point of a domain, in scaled variables (u_s, f_s).
+
+        Outputs: dynamics residual (Eq. 7, in units of m g), acceleration-level contact
+        residual, contact positions phi, contact velocities, and expressions that must be
+        >= 0 (unilateral normal forces, friction cone, swing-point non-penetration).
+        Contacts are held at every point at all three levels: acceleration fixes the forces
+        (index-1 dynamics), velocity and position keep the mesh from drifting.
+        """
+        w, opt, s = self.sym_walker, self.opt, self._subject
+        q, dq, ddq = (ca.SX.sym(n, w.nq) for n in ('q', 'dq', 'ddq'))
+        us, fs = ca.SX.sym('u', w.nu), ca.SX.sym('f', dom.n_constraints)
+        mg = self._weight()
+        u, f = 0.1 * mg * us, mg * fs
+        phi, J, jd = self._contact_terms(dom, q, dq)
+        dyn = (w.mass_matrix(q, s) @ ddq + w.bias(q, dq, s) - w.B @ u - J.T @ f) / mg
+        ineq = []
+        for idx in self._force_layout(dom).values():
+            if idx['z']:
+                fz = sum(fs[k] for k in idx['z'])
+                ineq += [fs[k] for k in idx['z']]
+                for k in idx['x']:
+                    ineq += [opt.friction * fz - fs[k], opt.friction * fz + fs[k]]
+        held = {(c.side, c.point) for c in dom.contacts}
+        ineq += [w.point_expr(q, side, pt)[1] for side in SIDES for pt in CONTACT_POINTS
+                 if (side, pt) not in held]
+        return ca.Function(f'point_{dom.name}', [q, dq, ddq, us, fs, s],
+                           [dyn, J @ ddq + jd, phi, J @ dq, ca.vertcat(*ineq)])
+
+    def _interval_function(self, dom: Domain) -> ca.Function:
+        """Hermite-Simpson defects of one interval with manifold corrections.
+
+        The cubic cannot follow a curved contact manifold exactly, so each defect gets a
+        correction J^T gamma normal to the manifold at the point it defines (rows of gamma:
+        q interpolation, q' interpolation, q Simpson, q' Simpson; projected collocation, cf.
+        Posa, Kuindersma & Tedrake 2016). With contacts held at every point the system stays
+        square and gamma is the local integration error.
+        """
+        w, nc = self.sym_walker, dom.n_constraints
+        names = ('qa', 'va', 'aa', 'qm', 'vm', 'am', 'qb', 'vb', 'ab')
+        sym = {k: ca.SX.sym(k, w.nq) for k in names}
+        gam, dt = ca.SX.sym('gamma', 4 * nc), ca.SX.sym('dt')
+        X = [ca.vertcat(sym['q' + p], sym['v' + p]) for p in 'amb']
+        F = [ca.vertcat(sym['v' + p], sym['a' + p]) for p in 'amb']
+        e1, e2 = defects(X[0], X[1], X[2], F[0], F[1], F[2], dt)
+        Jm = self._contact_terms(dom, sym['qm'], sym['vm'])[1].T
+        Jb = self._contact_terms(dom, sym['qb'], sym['vb'])[1].T
+        g = [gam[i * nc:(i + 1) * nc] for i in range(4)]
+        res = ca.vertcat(e1 - ca.vertcat(Jm @ g[0], Jm @ g[1]),
+                         e2 - ca.vertcat(Jb @ g[2], Jb @ g[3]))
+        return ca.Function(f'interval_{dom.name}', [sym[k] for k in names] + [gam, dt,
+                                                                              self._subject],
+                           [res])
+
     # ------------------------------------------------------------------ NLP
     def _build(self):
-        w, opt, p = self.walker, self.opt, self.p
-        nq, nu, M = w.nq, w.nu, opt.nodes_per_domain
+        sw, opt = self.sym_walker, self.opt
+        nq, nu, M = sw.nq, sw.nu, opt.nodes_per_domain
         K = (M - 1) // 2
         ti = ca.Opti()
         self.opti = ti
-        weights = simpson_weights(M)
-        mg = p.total_mass * G
-        self.f_scale, self.u_scale = mg, 0.1 * mg
+        S = ti.parameter(2)                                   # [height, mass]
+        self._S = S
+        mg = ca.Function('mg', [self._subject], [self._weight()])(S)
+        weights = ca.DM(simpson_weights(M)).T
         cost = 0
         self.vars = []
-        Mf, hf = w.mass_matrix, w.bias
-        names = w.coord_names
-        for d, dom in enumerate(self.domains):
+        names = sw.coord_names
+        for dom in self.domains:
             nc = dom.n_constraints
-            # forces and torques are optimised in units of body weight (m g) and of m g x 1 m /
-            # 10, so that every decision variable is O(1) for IPOPT
             V = {'q': ti.variable(nq, M), 'dq': ti.variable(nq, M), 'ddq': ti.variable(nq, M),
-                 'u_s': ti.variable(nu, M), 'f_s': ti.variable(nc, M), 'T': ti.variable()}
-            V['u'], V['f'] = self.u_scale * V['u_s'], self.f_scale * V['f_s']
+                 'u_s': ti.variable(nu, M), 'f_s': ti.variable(nc, M), 'T': ti.variable(),
+                 'gamma': ti.variable(4 * nc, K)}
+            V['u'], V['f'] = 0.1 * mg * V['u_s'], mg * V['f_s']
             self.vars.append(V)
             T = V['T']
             ti.subject_to(ti.bounded(opt.min_domain_time_s, T, opt.max_step_time_s))
             dt = T / K
-            lay = self._force_layout(dom)
-            # Corrections normal to the contact manifold, one per Hermite-Simpson equation of
-            # each interval (rows: q interpolation, q' interpolation, q Simpson, q' Simpson).
-            V['gamma'] = ti.variable(4 * nc, K)
-            J_at = []
-            for j in range(M):
-                q, dq, ddq, u, f = V['q'][:, j], V['dq'][:, j], V['ddq'][:, j], V['u'][:, j], V['f'][:, j]
-                phi, J, jd = self._contact_terms(dom, q, dq)
-                J_at.append(J)
-                ti.subject_to(Mf(q) @ ddq + hf(q, dq) - w.B @ u - J.T @ f == 0)
-                # Contacts held at every point at all three levels: acceleration (fixes the
-                # forces: index-1 dynamics), velocity and position (no drift). Point 0 inherits
-                # position and velocity through continuity, impact map or periodicity. The
-                # Hermite-Simpson cubic cannot follow a curved constraint manifold exactly, so
-                # every defect of an interval gets a correction J^T gamma normal to the manifold
-                # at the point it defines (projected collocation, cf. Posa, Kuindersma & Tedrake
-                # 2016): the system stays square and gamma is the local integration error.
-                ti.subject_to(J @ ddq + jd == 0)
-                if j == 0:
-                    phi0 = phi
-                else:
-                    ti.subject_to(phi - phi0 == 0)
-                    ti.subject_to(J @ dq == 0)
-                for s in SIDES:
-                    if lay[s]['z']:
-                        fz = sum(f[k] for k in lay[s]['z'])
-                        for k in lay[s]['z']:
-                            ti.subject_to(f[k] >= 0)
-                        for k in lay[s]['x']:
-                            ti.subject_to(ti.bounded(-opt.friction * fz, f[k], opt.friction * fz))
-                held = {(c.side, c.point) for c in dom.contacts}
-                for s in SIDES:
-                    for pt in CONTACT_POINTS:
-                        if (s, pt) not in held:
-                            ti.subject_to(w.point_expr(q, s, pt)[1] >= 0)
-                ti.subject_to(ti.bounded(-opt.torque_limit_nm, u, opt.torque_limit_nm))
-                for i, n in enumerate(names[2:], start=2):
-                    key = n.split('_', 1)[-1]
-                    if key in opt.joint_bounds:
-                        lo, hi = opt.joint_bounds[key]
-                        ti.subject_to(ti.bounded(lo, q[i], hi))
-                    if opt.toe_stiffness_lock and key == 'mtp':
-                        ti.subject_to(q[i] == 0)
-                cost += dt * weights[j] * ca.sumsqr(u) / mg
-            for k in range(K):
-                a, m, b = 2 * k, 2 * k + 1, 2 * k + 2
-                X = ca.vertcat(V['q'], V['dq'])
-                F = ca.vertcat(V['dq'], V['ddq'])
-                e1, e2 = defects(X[:, a], X[:, m], X[:, b], F[:, a], F[:, m], F[:, b], dt)
-                g = [V['gamma'][i * nc:(i + 1) * nc, k] for i in range(4)]
-                Jm, Jb = J_at[m].T, J_at[b].T
-                ti.subject_to(e1 - ca.vertcat(Jm @ g[0], Jm @ g[1]) == 0)
-                ti.subject_to(e2 - ca.vertcat(Jb @ g[2], Jb @ g[3]) == 0)
+            # every point at once: one SX function per domain mapped over the mesh, so CasADi
+            # differentiates one point and one interval rather than the whole NLP
+            dyn, acc, phi, vel, ineq = self._point_function(dom).map(M)(
+                V['q'], V['dq'], V['ddq'], V['u_s'], V['f_s'], S)
+            ti.subject_to(ca.vec(dyn) == 0)
+            ti.subject_to(ca.vec(acc) == 0)
+            # point 0 inherits position and velocity (continuity, impact map or periodicity)
+            ti.subject_to(ca.vec(phi[:, 1:] - ca.repmat(phi[:, 0], 1, M - 1)) == 0)
+            ti.subject_to(ca.vec(vel[:, 1:]) == 0)
+            if ineq.shape[0]:
+                ti.subject_to(ca.vec(ineq) >= 0)
+            ti.subject_to(ti.bounded(-opt.torque_limit_nm, ca.vec(V['u']), opt.torque_limit_nm))
+            for i, n in enumerate(names[2:], start=2):
+                key = n.split('_', 1)[-1]
+                if key in opt.joint_bounds:
+                    lo, hi = opt.joint_bounds[key]
+                    ti.subject_to(ti.bounded(lo, V['q'][i, :].T, hi))
+                if opt.toe_stiffness_lock and key == 'mtp':
+                    ti.subject_to(V['q'][i, :].T == 0)
+            cost += dt * ca.sum2(ca.sum1(V['u'] ** 2) * weights) / mg
+            e = self._interval_function(dom).map(K)(
+                V['q'][:, 0:-1:2], V['dq'][:, 0:-1:2], V['ddq'][:, 0:-1:2],
+                V['q'][:, 1::2], V['dq'][:, 1::2], V['ddq'][:, 1::2],
+                V['q'][:, 2::2], V['dq'][:, 2::2], V['ddq'][:, 2::2], V['gamma'], dt, S)
+            ti.subject_to(ca.vec(e) == 0)
         # events between domains
         self.impulses = []
+        mtot = mg / G
         for d, dom in enumerate(self.domains[:-1]):
             A, Bv = self.vars[d], self.vars[d + 1]
             q_minus, dq_minus = A['q'][:, -1], A['dq'][:, -1]
             ti.subject_to(Bv['q'][:, 0] == q_minus)
             if dom.impact:
                 for s, pt in dom.new_contacts:
-                    ti.subject_to(w.point_expr(q_minus, s, pt)[1] == 0)
+                    ti.subject_to(sw.contact(s, pt)(q_minus, dq_minus, S)[0][1] == 0)
                 nxt = self.domains[d + 1]
-                _, Jn, _ = self._contact_terms(nxt, q_minus, dq_minus)
-                lam = p.total_mass * ti.variable(nxt.n_constraints)    # in units of m x 1 m/s
-                self.impulses.append(lam)
-                ti.subject_to(Mf(q_minus) @ (Bv['dq'][:, 0] - dq_minus) - Jn.T @ lam == 0)
+                Jn = ca.Function('Jn', [sw._q, sw._dq, self._subject], [
+                    self._contact_terms(nxt, sw._q, sw._dq)[1]])(q_minus, dq_minus, S)
+                lam_s = ti.variable(nxt.n_constraints)          # in units of m x 1 m/s
+                lam = mtot * lam_s
+                self.impulses.append(lam_s)
+                ti.subject_to((sw.mass_matrix(q_minus, S) @ (Bv['dq'][:, 0] - dq_minus)
+                               - Jn.T @ lam) / mtot == 0)
                 ti.subject_to(Jn @ Bv['dq'][:, 0] == 0)
-                for s, idx in self._force_layout(nxt).items():
+                for idx in self._force_layout(nxt).values():
                     for k in idx['z']:
-                        ti.subject_to(lam[k] >= 0)
+                        ti.subject_to(lam_s[k] >= 0)
             else:
                 ti.subject_to(Bv['dq'][:, 0] == dq_minus)
         # periodicity under leg swap, travel, step time
-        R = w.relabel()
+        R = sw.relabel()
         q0, dq0 = self.vars[0]['q'][:, 0], self.vars[0]['dq'][:, 0]
         qe, dqe = self.vars[-1]['q'][:, -1], self.vars[-1]['dq'][:, -1]
         ti.subject_to((R @ qe)[1:] == q0[1:])
         ti.subject_to(R @ dqe == dq0)
         ti.subject_to(q0[0] == 0)
-        ti.subject_to(w.com(qe)[0] - w.com(q0)[0] >= opt.min_travel_m)
+        ti.subject_to(sw.com(qe, S)[0] - sw.com(q0, S)[0] >= opt.min_travel_m)
         self.step_time = sum(V['T'] for V in self.vars)
         ti.subject_to(self.step_time <= opt.max_step_time_s)
         self.cost = cost
         ti.minimize(cost)
+        # numeric accessors, evaluated on (x, p)
+        outs = []
+        for V in self.vars:
+            outs += [V['q'], V['dq'], V['ddq'], V['u'], V['f'], V['T']]
+        self._unpack = ca.Function('unpack', [ti.x, ti.p], outs + [cost])
+        self._bounds = ca.Function('bounds', [ti.p], [ti.lbg, ti.ubg])
+
+    # ------------------------------------------------------------------ solver
+    def _structure_key(self) -> tuple:
+        o = asdict(self.opt)
+        o['joint_bounds'] = tuple(sorted((k, tuple(v)) for k, v in o['joint_bounds'].items()))
+        return (self.p.model, self._overrides(self.p), tuple(sorted(o.items())))
+
+    def _solver(self, warm: bool):
+        """The cached IPOPT solver for this structure (built on first use: a few seconds)."""
+        key = (self._structure_key(), warm)
+        if key not in _SOLVERS:
+            ipopt = {'max_iter': self.opt.max_iter, 'tol': self.opt.tol,
+                     'print_level': self.opt.print_level, 'mu_strategy': 'adaptive',
+                     'linear_solver': 'mumps', 'sb': 'yes'}
+            if warm:
+                # primal-dual start next to a solution: small barrier, no push off the bounds
+                ipopt.update({'warm_start_init_point': 'yes', 'mu_init': 1e-6,
+                              'warm_start_bound_push': 1e-9,
+                              'warm_start_slack_bound_push': 1e-9,
+                              'warm_start_mult_bound_push': 1e-9})
+            ti = self.opti
+            cb = _Progress(ti.nx, ti.ng, ti.np)
+            nlp = {'x': ti.x, 'p': ti.p, 'f': ti.f, 'g': ti.g}
+            solver = ca.nlpsol('toe_step', 'ipopt', nlp, {
+                'expand': self.opt.expand, 'print_time': False, 'ipopt': ipopt,
+                'iteration_callback': cb})
+            _SOLVERS[key] = (solver, cb)
+        return _SOLVERS[key]
+
+    def prepare(self, warm: bool | None = None) -> float:
+        """Build (or fetch) the solver now (default: the kind the current initial guess
+        needs, cold or warm); returns the seconds it took."""
+        t0 = time.perf_counter()
+        self._solver(self._warm if warm is None else warm)
+        return time.perf_counter() - t0
 
     # ------------------------------------------------------------------ guesses
+    def _initial_x(self) -> np.ndarray:
+        return np.array(self.opti.debug.value(self.opti.x, self.opti.initial())).ravel()
+
     def interpolation_guess(self, step_length: float = 0.6, step_time: float = 0.6):
         """Generic guess: straight-line interpolation between a double-support-like start
         pose and its leg-swapped, shifted copy; durations split evenly."""
+        self._warm, self._lam0 = False, None
         w = self.walker
         q0 = w.standing_pose()
         i = w.index
@@ -224,55 +380,98 @@ class StepProblem:
             self.opti.set_initial(V['dq'], np.repeat(((q1 - q0) / step_time)[:, None], M, 1))
             self.opti.set_initial(V['ddq'], 0)
             self.opti.set_initial(V['u_s'], 0)
+            self.opti.set_initial(V['gamma'], 0)
             normal = [k for idx in self._force_layout(self.domains[d]).values() for k in idx['z']]
             f0 = np.zeros(self.domains[d].n_constraints)
-            f0[normal] = self.p.total_mass * G / max(1, len(normal))   # weight shared evenly
-            self.opti.set_initial(V['f_s'], np.repeat(f0[:, None], M, 1) / self.f_scale)
+            f0[normal] = 1.0 / max(1, len(normal))          # weight shared evenly [m g]
+            self.opti.set_initial(V['f_s'], np.repeat(f0[:, None], M, 1))
             self.opti.set_initial(V['T'], T)
+        for lam in self.impulses:
+            self.opti.set_initial(lam, 0)
+        self._x0 = self._initial_x()
 
-    def warm_start(self, traj: Trajectory):
-        """Initial guess from an earlier solution of the same model and mesh."""
+    def warm_start(self, traj: Trajectory, source: Anthropometry | None = None):
+        """Initial guess from an earlier solution of the same model.
+
+        On the same mesh the whole decision vector and the constraint multipliers are reused
+        (a primal-dual warm start). If the subject differs from ``source`` (the subject
+        ``traj`` was solved for) or the mesh differs, the trajectory is resampled onto this
+        mesh in normalised time and scaled to this subject: lengths with height, time and
+        velocities with sqrt(height) (dynamic similarity); forces and torques are already
+        stored per body weight.
+        """
+        src = source or self.p
+        same_mesh = traj.x is not None and traj.x.size == self.opti.nx
+        self._warm = same_mesh
+        self._lam0 = traj.lam_g if same_mesh and traj.lam_g is not None \
+            and traj.lam_g.size == self.opti.ng else None
+        if same_mesh and (src.height_m, src.mass_kg) == (self.p.height_m, self.p.mass_kg):
+            self._x0 = np.array(traj.x, float)
+            return
+        if same_mesh:
+            self.opti.set_initial(self.opti.x, traj.x)       # impulses, gamma as they were
+        lr = self.p.height_m / src.height_m
+        tr = np.sqrt(lr)
+        src_mg = src.total_mass * G
+        M = self.opt.nodes_per_domain
+        pos = np.ones(self.walker.nq)
+        pos[:2] = lr                                     # base x, z are lengths; rest angles
         for d, V in enumerate(self.vars):
-            for k in ('q', 'dq', 'ddq'):
-                self.opti.set_initial(V[k], getattr(traj, k)[d])
-            self.opti.set_initial(V['u_s'], traj.u[d] / self.u_scale)
-            self.opti.set_initial(V['f_s'], traj.f[d] / self.f_scale)
-            self.opti.set_initial(V['T'], traj.durations[d])
+            s_old = np.linspace(0, 1, traj.q[d].shape[1])
+            s_new = np.linspace(0, 1, M)
+            res = lambda a: np.array([np.interp(s_new, s_old, row) for row in a])  # noqa: E731
+            self.opti.set_initial(V['q'], res(traj.q[d]) * pos[:, None])
+            self.opti.set_initial(V['dq'], res(traj.dq[d]) * (pos / tr)[:, None])
+            self.opti.set_initial(V['ddq'], res(traj.ddq[d]) * (pos / lr)[:, None])
+            self.opti.set_initial(V['u_s'], res(traj.u[d]) / (0.1 * src_mg))
+            self.opti.set_initial(V['f_s'], res(traj.f[d]) / src_mg)
+            self.opti.set_initial(V['T'], traj.durations[d] * tr)
+        self._x0 = self._initial_x()
 
     # ------------------------------------------------------------------ solve
     def solve(self, callback=None):
-        """Run IPOPT; returns (Trajectory, stats dict). Does not raise on failure."""
-        opts = {'expand': True, 'print_time': False,
-                'ipopt': {'max_iter': self.opt.max_iter, 'tol': self.opt.tol,
-                          'print_level': self.opt.print_level, 'mu_strategy': 'adaptive',
-                          'linear_solver': 'mumps', 'sb': 'yes'}}
-        self.opti.solver('ipopt', opts)
-        if callback is not None:
-            self.opti.callback(lambda it: callback(it, float(self.opti.debug.value(self.cost))))
+        """Run IPOPT; returns (Trajectory, stats dict). Does not raise on failure.
+
+        ``callback(iteration, cost)`` is called every IPOPT iteration; returning True stops
+        the solve (status ``User_Requested_Stop``).
+        """
+        if self._x0 is None:
+            raise RuntimeError('set an initial guess first (interpolation_guess / warm_start)')
         t0 = time.perf_counter()
+        solver, cb = self._solver(self._warm)
+        setup = time.perf_counter() - t0
+        lbg, ubg = (np.array(b).ravel() for b in self._bounds(self.subject_values))
+        args = {'x0': self._x0, 'p': self.subject_values, 'lbg': lbg, 'ubg': ubg}
+        if self._warm and self._lam0 is not None:
+            args['lam_g0'] = self._lam0
+        cb.target, cb.iteration = callback, -1
+        t1 = time.perf_counter()
         try:
-            sol = self.opti.solve()
-            val = sol.value
-        except RuntimeError:
-            val = self.opti.debug.value
-        wall = time.perf_counter() - t0
-        stats = self.opti.stats()
-        durations = np.array([float(val(V['T'])) for V in self.vars])
-        traj = Trajectory(
-            t=[], q=[np.array(val(V['q'])).reshape(self.walker.nq, -1) for V in self.vars],
-            dq=[np.array(val(V['dq'])).reshape(self.walker.nq, -1) for V in self.vars],
-            ddq=[np.array(val(V['ddq'])).reshape(self.walker.nq, -1) for V in self.vars],
-            u=[np.array(val(V['u'])).reshape(self.walker.nu, -1) for V in self.vars],
-            f=[np.array(val(V['f'])).reshape(dom.n_constraints, -1)
-               for V, dom in zip(self.vars, self.domains)],
-            durations=durations)
-        t_start = np.concatenate([[0], np.cumsum(durations)[:-1]])
+            r = solver(**args)
+        finally:
+            cb.target = None
+        wall = time.perf_counter() - t1
+        stats = solver.stats()
+        x = np.array(r['x']).ravel()
+        out = [np.array(v) for v in self._unpack(x, self.subject_values)]
+        nd = len(self.domains)
+        per = [out[6 * d:6 * d + 6] for d in range(nd)]
+        durations = np.array([float(np.ravel(p[5])[0]) for p in per])
         M = self.opt.nodes_per_domain
-        traj.t = [ts + np.linspace(0, T, M) for ts, T in zip(t_start, durations)]
+        t_start = np.concatenate([[0], np.cumsum(durations)[:-1]])
+        traj = Trajectory(
+            t=[ts + np.linspace(0, T, M) for ts, T in zip(t_start, durations)],
+            q=[p[0] for p in per], dq=[p[1] for p in per], ddq=[p[2] for p in per],
+            u=[p[3] for p in per], f=[p[4] for p in per], durations=durations,
+            x=x, lam_g=np.array(r['lam_g']).ravel())
+        g = np.array(r['g']).ravel()
+        viol = float(np.max(np.concatenate([[0.0], lbg - g, g - ubg])))
         return traj, {
             'status': stats.get('return_status', 'unknown'),
             'success': bool(stats.get('success', False)),
             'iterations': int(stats.get('iter_count', -1)),
             'solve_time_s': wall,
-            'cost': float(val(self.cost)),
+            'setup_time_s': setup,
+            'cost': float(np.ravel(out[-1])[0]),
+            'max_constraint_violation': viol,
         }

@@ -44,10 +44,15 @@ class Segment:
 
 
 class Walker:
-    """Symbolic model of one walker; numeric CasADi Functions are built on first use."""
+    """Symbolic model of one walker; numeric CasADi Functions are built on first use.
 
-    def __init__(self, params: Anthropometry):
+    ``subject``: optional CasADi SX symbol ``[height, mass]`` that ``params`` depends on (see
+    :meth:`Anthropometry.symbolic`); every Function then takes it as its last input.
+    """
+
+    def __init__(self, params: Anthropometry, subject: ca.SX | None = None):
         self.p = params
+        self._extra = [] if subject is None else [subject]
         self.has_toes = params.model == '9link'
         leg = ['hip', 'knee', 'ankle'] + (['mtp'] if self.has_toes else [])
         self.joint_names = [f'{s}_{j}' for s in SIDES for j in leg]
@@ -139,22 +144,22 @@ class Walker:
     @cached_property
     def mass_matrix(self) -> ca.Function:
         """M(q) [kg, kg m, kg m^2]."""
-        return ca.Function('M', [self._q], [self._M])
+        return ca.Function('M', [self._q] + self._extra, [self._M])
 
     @cached_property
     def bias(self) -> ca.Function:
         """h(q, dq) = C(q, dq) dq + G(q) [N, N m]."""
-        return ca.Function('h', [self._q, self._dq], [self._h])
+        return ca.Function('h', [self._q, self._dq] + self._extra, [self._h])
 
     @cached_property
     def energy(self) -> ca.Function:
         """(kinetic, potential) energy [J]."""
-        return ca.Function('E', [self._q, self._dq], [self._T, self._V])
+        return ca.Function('E', [self._q, self._dq] + self._extra, [self._T, self._V])
 
     @cached_property
     def com(self) -> ca.Function:
         """Whole-body centre of mass (x, z) [m]."""
-        return ca.Function('com', [self._q], [self._com])
+        return ca.Function('com', [self._q] + self._extra, [self._com])
 
     def point_expr(self, q, side: str, name: str):
         """Symbolic position (x, z) [m] of a named point of one leg (heel, mtp, toe, ...)."""
@@ -169,7 +174,7 @@ class Walker:
             phi = self.point_expr(q, side, name)
             J = ca.jacobian(phi, q)
             jdot_dq = ca.jacobian(J @ dq, q) @ dq
-            cache[key] = ca.Function(f'contact_{side}_{name}', [q, dq], [phi, J, jdot_dq])
+            cache[key] = ca.Function(f'contact_{side}_{name}', [q, dq] + self._extra, [phi, J, jdot_dq])
         return cache[key]
 
     def relabel(self) -> np.ndarray:
@@ -198,7 +203,7 @@ class Walker:
                     if k != 'hip' or s == 'r':
                         names.append(k if k == 'hip' else f'{s}_{k}')
                         exprs.append(v)
-            cache = (names, ca.Function('draw', [qs], [ca.horzcat(*exprs)]))
+            cache = (names, ca.Function('draw', [qs] + self._extra, [ca.horzcat(*exprs)]))
             self.__dict__['_draw'] = cache
         names, f = cache
         arr = np.array(f(q))
