@@ -16,6 +16,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/MarkerFrame.msg"
   "msg/ForcePlate.msg"
   "msg/ImpedanceState.msg"
+  "msg/ImpedanceSchedule.msg"
   "msg/StrideTiming.msg"
   "srv/GetStiffness.srv"
   "srv/SetSubject.srv"

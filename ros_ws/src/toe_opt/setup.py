@@ -9,7 +9,7 @@ setup(
     name=PACKAGE,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
-    package_data={PACKAGE: ['data/*']},
+    package_data={PACKAGE: ['data/*', 'data/reference/*']},
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
@@ -25,6 +25,7 @@ setup(
     entry_points={
         'console_scripts': [
             'solve = toe_opt.solve_cli:main',
+            'optimizer = toe_opt.optimizer_node:main',
         ],
     },
 )

@@ -45,9 +45,9 @@ def main(argv=None) -> int:
     print(f'{args.model}: initial guess {guess}; building the IPOPT solver ...', flush=True)
     print(f'  solver ready in {pb.prepare():.1f} s', flush=True)
 
-    def progress(it, cost):
+    def progress(it, cost, inf):
         if not args.quiet:
-            print(f'  iter {it:4d}  cost {cost:.6g}', flush=True)
+            print(f'  iter {it:4d}  cost {cost:.6g}  infeasibility {inf:.2e}', flush=True)
 
     traj, stats = pb.solve(progress)
     sol = StepSolution.from_problem(pb, traj, stats)

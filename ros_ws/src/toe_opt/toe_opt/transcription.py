@@ -64,13 +64,14 @@ class Trajectory:
 
 
 class _Progress(ca.Callback):
-    """IPOPT iteration callback: forwards (iteration, cost) to a Python function that may
-    return True to stop the solve (cancellation)."""
+    """IPOPT iteration callback: forwards (iteration, cost, primal infeasibility) to a Python
+    function that may return True to stop the solve (cancellation)."""
 
     def __init__(self, nx: int, ng: int, np_: int):
         ca.Callback.__init__(self)
         self.nx, self.ng, self.np_ = nx, ng, np_
         self.target = None
+        self.bounds = (np.zeros(ng), np.zeros(ng))
         self.iteration = -1
         self.construct('toe_step_progress', {})
 
@@ -96,7 +97,11 @@ class _Progress(ca.Callback):
         self.iteration += 1
         stop = False
         if self.target is not None:
-            stop = bool(self.target(self.iteration, float(arg[ca.nlpsol_out().index('f')])))
+            names = ca.nlpsol_out()
+            g = np.array(arg[names.index('g')]).ravel()
+            lbg, ubg = self.bounds
+            inf = float(np.max(np.concatenate([[0.0], lbg - g, g - ubg])))
+            stop = bool(self.target(self.iteration, float(arg[names.index('f')]), inf))
         return [1 if stop else 0]
 
 
@@ -432,8 +437,9 @@ class StepProblem:
     def solve(self, callback=None):
         """Run IPOPT; returns (Trajectory, stats dict). Does not raise on failure.
 
-        ``callback(iteration, cost)`` is called every IPOPT iteration; returning True stops
-        the solve (status ``User_Requested_Stop``).
+        ``callback(iteration, cost, infeasibility)`` is called every IPOPT iteration
+        (infeasibility: largest constraint violation); returning True stops the solve
+        (status ``User_Requested_Stop``).
         """
         if self._x0 is None:
             raise RuntimeError('set an initial guess first (interpolation_guess / warm_start)')
@@ -444,7 +450,7 @@ class StepProblem:
         args = {'x0': self._x0, 'p': self.subject_values, 'lbg': lbg, 'ubg': ubg}
         if self._warm and self._lam0 is not None:
             args['lam_g0'] = self._lam0
-        cb.target, cb.iteration = callback, -1
+        cb.target, cb.iteration, cb.bounds = callback, -1, (lbg, ubg)
         t1 = time.perf_counter()
         try:
             r = solver(**args)

@@ -1,0 +1,446 @@
+"""Optimizer node ``toe_optimizer``: toe stiffness setpoints for prosthesis controllers.
+
+On start it loads the cached solution for its parameters (subject height/mass, model,
+collocation options) or solves in a worker process, then publishes:
+
+- ``~/stiffness_schedule`` (toe_msgs/StiffnessSchedule; reliable, transient local) and
+  ``~/impedance_states`` (toe_msgs/ImpedanceSchedule: the four-state impedance mapping);
+- ``~/active_setpoint`` (toe_msgs/StiffnessSetpoint) whenever a gait event arrives on
+  ``events_topic`` (toe_msgs/GaitEvent): the setpoint of the domain the walker is in now;
+- ``/diagnostics`` (diagnostic_msgs/DiagnosticArray, 1 Hz): solver state.
+
+Services ``~/get_stiffness`` (by domain, phase or event) and ``~/set_subject`` (answers at
+once, re-optimises warm-started in the worker, publishes when done); action ``~/optimize``
+(feedback per IPOPT iteration, cancellable). All stiffness values are N m/rad.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+import os
+import sys
+import threading
+from dataclasses import dataclass, field, replace
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from toe_msgs.action import OptimizeStiffness
+from toe_msgs.msg import DeviceSpring, GaitEvent, ImpedanceSchedule, ImpedanceState
+from toe_msgs.msg import StiffnessSchedule, StiffnessSetpoint
+from toe_msgs.srv import GetStiffness, SetSubject
+
+from .anthropometry import MODELS, Anthropometry
+from .schedule import Schedule, build_schedule, load_springs
+from .solution import StepSolution
+from .solution_cache import CacheCorrupt, SolutionCache, solution_key
+from .solve_worker import SolveJob, SolveWorker, job_options
+from .transcription import SolveOptions
+from .walker import Walker
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def _default_cache() -> str:
+    home = os.environ.get('ROS_HOME', os.path.join(os.path.expanduser('~'), '.ros'))
+    return os.path.join(home, 'toetune', 'solutions')
+
+
+def _default_springs() -> str:
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        path = os.path.join(get_package_share_directory('toe_opt'), 'config', 'springs.yaml')
+        if os.path.exists(path):
+            return path
+    except Exception:                                       # noqa: BLE001 - fall back
+        pass
+    return os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'config',
+                        'springs.yaml')
+
+
+@dataclass
+class Request:
+    """One requested optimisation (a subject for a model and mesh)."""
+
+    model: str
+    height_m: float
+    mass_kg: float
+    options: SolveOptions
+
+    def params(self) -> Anthropometry:
+        return Anthropometry.from_subject(self.height_m, self.mass_kg, self.model)
+
+    def key(self) -> str:
+        return solution_key(self.params(), self.options)
+
+
+@dataclass
+class JobState:
+    job: SolveJob
+    done: threading.Event = field(default_factory=threading.Event)
+    outcome: tuple | None = None
+    feedback: list = field(default_factory=list)    # (iteration, cost, infeasibility)
+
+
+class OptimizerNode(Node):
+
+    def __init__(self):
+        super().__init__('toe_optimizer')
+        self.declare_parameter('model', '9link')
+        self.declare_parameter('height_m', 1.83)
+        self.declare_parameter('mass_kg', 80.0)
+        self.declare_parameter('nodes_per_domain', 11)
+        self.declare_parameter('max_iter', 3000)
+        self.declare_parameter('cache_dir', '')
+        self.declare_parameter('spring_catalogue', '')
+        self.declare_parameter('events_topic', '/gait_events/events')
+        self.declare_parameter('damping_nm_s_per_rad', 0.0)
+        gp = lambda n: self.get_parameter(n).value                      # noqa: E731
+        self._lock = threading.Lock()
+        self._schedule: Schedule | None = None
+        self._schedule_path: str | None = None
+        self._state = 'starting'
+        self._last_problem = ''
+        self._last_iteration = (0, math.nan, math.nan)
+        self._jobs: dict[int, JobState] = {}
+        self._ids = itertools.count(1)
+        self._damping = float(gp('damping_nm_s_per_rad'))
+
+        opts = SolveOptions(nodes_per_domain=int(gp('nodes_per_domain')),
+                            max_iter=int(gp('max_iter')))
+        self._request = Request(str(gp('model')), float(gp('height_m')), float(gp('mass_kg')),
+                                opts)
+        self._validate(self._request)                      # raises ValueError: exit 2
+        self._cache = SolutionCache(gp('cache_dir') or _default_cache())
+        self._springs = load_springs(gp('spring_catalogue') or _default_springs())
+        self.add_on_set_parameters_callback(self._on_params)
+
+        cb = ReentrantCallbackGroup()
+        self._pub_schedule = self.create_publisher(StiffnessSchedule, '~/stiffness_schedule',
+                                                   LATCHED)
+        self._pub_impedance = self.create_publisher(ImpedanceSchedule, '~/impedance_states',
+                                                    LATCHED)
+        self._pub_active = self.create_publisher(StiffnessSetpoint, '~/active_setpoint', 10)
+        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(GaitEvent, gp('events_topic'), self._on_event, 100,
+                                 callback_group=cb)
+        self.create_service(GetStiffness, '~/get_stiffness', self._on_get, callback_group=cb)
+        self.create_service(SetSubject, '~/set_subject', self._on_set_subject,
+                            callback_group=cb)
+        self._action = ActionServer(self, OptimizeStiffness, '~/optimize', self._execute,
+                                    goal_callback=self._on_goal,
+                                    cancel_callback=lambda _: CancelResponse.ACCEPT,
+                                    callback_group=cb)
+        self.create_timer(1.0, self._publish_diagnostics, callback_group=cb)
+
+        self._worker = SolveWorker(self._cache.directory)
+        self._pump = threading.Thread(target=self._pump_events, name='solver-events',
+                                      daemon=True)
+        self._pump.start()
+        self.get_logger().info(f'solutions cache {self._cache.directory}')
+        if not self._adopt_cached(self._request):
+            self._start_job(self._request, warm_from=None)
+
+    # ------------------------------------------------------------------ validation
+    @staticmethod
+    def _validate(req: Request) -> None:
+        if req.model not in MODELS:
+            raise ValueError(f'unknown model {req.model!r}; expected one of {MODELS}')
+        Anthropometry.from_subject(req.height_m, req.mass_kg, req.model)   # range checks
+        n = req.options.nodes_per_domain
+        if n < 3 or n % 2 == 0 or n > 51:
+            raise ValueError(f'nodes_per_domain must be odd, 3..51 (got {n})')
+
+    def _on_params(self, params) -> SetParametersResult:
+        fixed = {'model', 'height_m', 'mass_kg', 'nodes_per_domain', 'max_iter', 'cache_dir',
+                 'spring_catalogue', 'events_topic'}
+        for p in params:
+            if p.name in fixed:
+                return SetParametersResult(
+                    successful=False,
+                    reason=f'{p.name} is read at start-up; change the subject with ~/set_subject')
+            if p.name == 'damping_nm_s_per_rad':
+                if not (isinstance(p.value, float) and math.isfinite(p.value) and p.value >= 0):
+                    return SetParametersResult(successful=False,
+                                               reason='damping must be a finite float >= 0')
+                self._damping = p.value
+        return SetParametersResult(successful=True)
+
+    # ------------------------------------------------------------------ solutions
+    def _adopt_cached(self, req: Request) -> bool:
+        key = req.key()
+        try:
+            sol = self._cache.load(key)
+        except CacheCorrupt as exc:
+            self.get_logger().error(str(exc))
+            return False
+        if sol is None:
+            return False
+        self._adopt(sol, key, self._cache.path(key))
+        self.get_logger().info(f'loaded cached solution {key}')
+        return True
+
+    def _adopt(self, sol: StepSolution, key: str, path: str) -> None:
+        sched = build_schedule(sol, Walker(sol.params), key, self._springs, self._damping)
+        with self._lock:
+            self._schedule, self._schedule_path = sched, path
+            self._state = 'idle'
+        self._publish_schedule(sched)
+
+    def _start_job(self, req: Request, warm_from: str | None) -> JobState:
+        job = SolveJob(next(self._ids), req.key(), req.model, req.height_m, req.mass_kg,
+                       job_options(req.options), warm_from)
+        state = JobState(job)
+        with self._lock:
+            self._jobs[job.job_id] = state
+            self._state = 'queued'
+        self._worker.submit(job)
+        self.get_logger().info(f'job {job.job_id}: {req.model} {req.height_m:.3f} m '
+                               f'{req.mass_kg:.1f} kg -> solution {job.key}'
+                               + (' (warm start)' if warm_from else ''))
+        return state
+
+    def _pump_events(self) -> None:
+        """Worker events -> node state (runs in its own thread)."""
+        while rclpy.ok():
+            ev = self._worker.poll(0.2)
+            if ev is None:
+                if not self._worker.alive() and self._state not in ('stopped', 'worker died'):
+                    self._state = 'worker died'
+                    self.get_logger().error('solver process died; restart the node')
+                continue
+            kind, job_id = ev[0], ev[1]
+            state = self._jobs.get(job_id)
+            if kind == 'progress':
+                self._last_iteration = ev[2:5]
+                if state is not None:
+                    state.feedback.append(ev[2:5])
+                continue
+            if kind == 'started':
+                self._state = 'solving'
+                continue
+            if state is None:
+                continue
+            if kind == 'done':
+                path, summary = ev[2], ev[3]
+                try:
+                    self._adopt(StepSolution.load(path), state.job.key, path)
+                    self.get_logger().info(
+                        f'job {job_id}: converged in {summary["iterations"]} iterations, '
+                        f'{summary["solve_time_s"]:.1f} s; schedule {state.job.key} published')
+                except (OSError, ValueError, KeyError) as exc:
+                    kind, ev = 'error', ('error', job_id, f'cannot load result: {exc}')
+            if kind in ('failed', 'cancelled', 'error'):
+                detail = {'failed': lambda: f'IPOPT {ev[2]}', 'cancelled': lambda: 'cancelled',
+                          'error': lambda: ev[2].strip().splitlines()[-1]}[kind]()
+                self._last_problem = f'job {job_id}: {detail}'
+                keep = 'keeping the last good schedule' if self._schedule else 'no schedule yet'
+                self.get_logger().warning(f'job {job_id} {kind}: {detail}; {keep}')
+                self._state = 'idle' if self._schedule else 'no solution'
+            state.outcome = ev
+            state.done.set()
+
+    # ------------------------------------------------------------------ publishing
+    def _schedule_msg(self, s: Schedule) -> StiffnessSchedule:
+        m = StiffnessSchedule()
+        m.header.stamp = self.get_clock().now().to_msg()
+        m.header.frame_id = 'toe_joint'
+        m.subject.height_m, m.subject.mass_kg = s.height_m, s.mass_kg
+        m.model = s.model
+        m.setpoints = [self._setpoint_msg(sp) for sp in s.setpoints]
+        m.push_off_stiffness = s.push_off_nm_per_rad
+        if s.spring is not None:
+            m.recommended_spring = DeviceSpring(name=s.spring.name,
+                                                thickness_m=s.spring.thickness_m,
+                                                stiffness=s.spring.stiffness_nm_per_rad)
+        m.profile_phase = [float(v) for v in s.profile_phase]
+        m.profile_stiffness = [float(v) for v in s.profile_stiffness]
+        m.cost, m.solver_status, m.converged = s.cost, s.status, s.converged
+        m.solution_id = s.solution_id
+        return m
+
+    def _setpoint_msg(self, sp) -> StiffnessSetpoint:
+        return StiffnessSetpoint(domain_index=sp.index, domain_name=sp.name,
+                                 phase_start=sp.phase_start, phase_end=sp.phase_end,
+                                 stiffness=sp.stiffness_nm_per_rad,
+                                 equilibrium_angle=sp.equilibrium_angle_rad,
+                                 damping=self._damping, defined=sp.defined)
+
+    def _publish_schedule(self, s: Schedule) -> None:
+        self._pub_schedule.publish(self._schedule_msg(s))
+        imp = ImpedanceSchedule(solution_id=s.solution_id)
+        imp.header.stamp = self.get_clock().now().to_msg()
+        imp.states = [ImpedanceState(name=st.name, stiffness=st.stiffness_nm_per_rad,
+                                     equilibrium_angle=st.equilibrium_angle_rad,
+                                     damping=self._damping, phase_start=st.phase_start,
+                                     phase_end=st.phase_end) for st in s.impedance]
+        self._pub_impedance.publish(imp)
+
+    def _publish_diagnostics(self) -> None:
+        with self._lock:
+            sched, state = self._schedule, self._state
+        st = DiagnosticStatus(name='toe_optimizer: solver', hardware_id='toe_opt')
+        if sched is None:
+            st.level, st.message = DiagnosticStatus.ERROR, f'no schedule ({state})'
+        elif state in ('solving', 'queued') or self._last_problem:
+            st.level = DiagnosticStatus.WARN if self._last_problem else DiagnosticStatus.OK
+            st.message = state + (f'; last problem: {self._last_problem}'
+                                  if self._last_problem else '')
+        else:
+            st.level, st.message = DiagnosticStatus.OK, state
+        it = self._last_iteration
+        st.values = [KeyValue(key='state', value=state),
+                     KeyValue(key='solution_id', value=sched.solution_id if sched else ''),
+                     KeyValue(key='solver_status', value=sched.status if sched else ''),
+                     KeyValue(key='last_iteration', value=str(it[0])),
+                     KeyValue(key='last_objective', value=f'{it[1]:.6g}'),
+                     KeyValue(key='last_problem', value=self._last_problem)]
+        arr = DiagnosticArray(status=[st])
+        arr.header.stamp = self.get_clock().now().to_msg()
+        self._pub_diag.publish(arr)
+
+    # ------------------------------------------------------------------ callbacks
+    def _on_event(self, msg: GaitEvent) -> None:
+        sched = self._schedule
+        if sched is None:
+            return
+        try:
+            sp = sched.by_gait_event(msg.side, msg.type)
+        except LookupError as exc:
+            self.get_logger().warning(f'ignored gait event: {exc}')
+            return
+        if sp is not None:
+            self._pub_active.publish(self._setpoint_msg(sp))
+
+    def _on_get(self, req: GetStiffness.Request, res: GetStiffness.Response):
+        sched = self._schedule
+        if sched is None:
+            res.success, res.message = False, f'no stiffness schedule yet ({self._state})'
+            return res
+        try:
+            if req.selector == GetStiffness.Request.BY_DOMAIN:
+                sp = sched.by_domain(req.domain_index)
+            elif req.selector == GetStiffness.Request.BY_PHASE:
+                sp = sched.by_phase(req.phase)
+            elif req.selector == GetStiffness.Request.BY_EVENT:
+                sp = sched.by_event(req.event)
+            else:
+                raise LookupError(f'unknown selector {req.selector} (0 domain, 1 phase, 2 event)')
+        except LookupError as exc:
+            res.success, res.message = False, str(exc)
+            return res
+        res.success = True
+        res.message = '' if sp.defined else (
+            f'stiffness undefined in {sp.name} (toe angle ~ 0 or no toe joint)')
+        res.stiffness, res.equilibrium_angle = sp.stiffness_nm_per_rad, sp.equilibrium_angle_rad
+        res.damping = self._damping
+        res.setpoint = self._setpoint_msg(sp)
+        res.solution_id = sched.solution_id
+        return res
+
+    def _request_from(self, height, mass, model, nodes=0) -> Request:
+        cur = self._request
+        model = model or cur.model
+        opts = cur.options if not nodes else replace(cur.options, nodes_per_domain=int(nodes))
+        req = Request(model, float(height), float(mass), opts)
+        self._validate(req)
+        return req
+
+    def _warm_path(self, req: Request) -> str | None:
+        with self._lock:
+            sched, path = self._schedule, self._schedule_path
+        return path if sched is not None and sched.model == req.model else None
+
+    def _on_set_subject(self, req: SetSubject.Request, res: SetSubject.Response):
+        try:
+            r = self._request_from(req.subject.height_m, req.subject.mass_kg, req.model)
+        except ValueError as exc:
+            res.success, res.message = False, str(exc)
+            return res
+        self._request = r
+        res.solution_id = r.key()
+        if self._adopt_cached(r):
+            res.success, res.cached, res.message = True, True, 'cached solution published'
+            return res
+        self._start_job(r, self._warm_path(r))
+        res.success, res.cached = True, False
+        res.message = 'optimisation started; the schedule is published when it converges'
+        return res
+
+    def _on_goal(self, goal) -> GoalResponse:
+        try:
+            self._request_from(goal.subject.height_m, goal.subject.mass_kg, goal.model,
+                               goal.nodes_per_domain)
+        except ValueError as exc:
+            self.get_logger().warning(f'optimize goal rejected: {exc}')
+            return GoalResponse.REJECT
+        return GoalResponse.ACCEPT
+
+    def _execute(self, goal_handle):
+        g = goal_handle.request
+        result = OptimizeStiffness.Result()
+        r = self._request_from(g.subject.height_m, g.subject.mass_kg, g.model, g.nodes_per_domain)
+        self._request = r
+        state = self._start_job(r, self._warm_path(r) if g.warm_start else None)
+        sent = 0
+        cancel_sent = False
+        while not state.done.wait(0.05):
+            if goal_handle.is_cancel_requested and not cancel_sent:
+                self._worker.cancel(state.job.job_id)
+                cancel_sent = True
+            while sent < len(state.feedback):
+                it, cost, inf = state.feedback[sent]
+                sent += 1
+                goal_handle.publish_feedback(OptimizeStiffness.Feedback(
+                    iteration=int(it), objective=float(cost), infeasibility=float(inf)))
+        kind = state.outcome[0]
+        if kind == 'done' and self._schedule is not None \
+                and self._schedule.solution_id == state.job.key:
+            result.success, result.message = True, 'converged'
+            result.schedule = self._schedule_msg(self._schedule)
+            goal_handle.succeed()
+            return result
+        result.success = False
+        result.message = {'failed': lambda: f'IPOPT {state.outcome[2]}; last good schedule kept',
+                          'cancelled': lambda: 'cancelled; last good schedule kept',
+                          }.get(kind, lambda: f'error: {state.outcome[-1]}')()
+        if kind == 'cancelled' or goal_handle.is_cancel_requested:
+            goal_handle.canceled()
+        else:
+            goal_handle.abort()
+        return result
+
+    def destroy_node(self):
+        self._state = 'stopped'
+        self._worker.stop()
+        super().destroy_node()
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = OptimizerNode()
+    except (ValueError, OSError) as exc:
+        print(f'toe_optimizer: error: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = MultiThreadedExecutor(num_threads=4)
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,208 @@
+"""Stiffness schedule of one step: per-domain setpoints, lookups by domain / phase / gait event,
+the four-state impedance mapping, and the device-spring recommendation. ROS-free.
+
+The step runs from left toe-off (LTO) to right toe-off (RTO), phase in [0, 1). The walk is
+periodic under the leg swap, so the next step is the mirror image: an event of either side
+opens the same domain (LTO and RTO open domain 0, RHO and LHO domain 1, ...). Stiffness is in
+N m/rad; the equilibrium angle is 0 rad (the per-domain value is a least-squares slope through
+the origin, torque = -k (angle - 0)).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import yaml
+
+from .solution import StepSolution
+from .stiffness import DEG, domain_stiffness, profile
+
+# GaitEvent.type codes (toe_msgs/GaitEvent) -> event suffix used in the domain names
+EVENT_TYPE_CODES = {0: 'HS', 1: 'TS', 2: 'HO', 3: 'TO', 4: 'TS', 5: 'TJO'}
+EVENT_WORDS = {'heel_strike': 'HS', 'foot_flat': 'TS', 'toe_strike': 'TS', 'heel_off': 'HO',
+               'toe_off': 'TO', 'toe_joint_off': 'TJO'}
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    index: int
+    name: str
+    phase_start: float
+    phase_end: float
+    stiffness_nm_per_rad: float        # NaN when undefined
+    defined: bool
+    equilibrium_angle_rad: float = 0.0
+    damping_nm_s_per_rad: float = 0.0
+
+
+@dataclass(frozen=True)
+class Spring:
+    name: str
+    thickness_m: float
+    stiffness_nm_per_rad: float
+
+
+@dataclass(frozen=True)
+class ImpedanceState:
+    name: str
+    stiffness_nm_per_rad: float
+    equilibrium_angle_rad: float
+    damping_nm_s_per_rad: float
+    phase_start: float
+    phase_end: float
+
+
+@dataclass
+class Schedule:
+    """Everything a controller needs from one solution."""
+
+    solution_id: str
+    model: str
+    height_m: float
+    mass_kg: float
+    setpoints: list[Setpoint]
+    push_off_nm_per_rad: float
+    profile_phase: np.ndarray
+    profile_stiffness: np.ndarray
+    cost: float
+    status: str
+    converged: bool
+    impedance: list[ImpedanceState] = field(default_factory=list)
+    spring: Spring | None = None
+
+    # ------------------------------------------------------------------ lookups
+    def by_domain(self, index: int) -> Setpoint:
+        if not 0 <= index < len(self.setpoints):
+            raise LookupError(f'domain index {index} out of range 0..{len(self.setpoints) - 1}')
+        return self.setpoints[index]
+
+    def by_phase(self, phase: float) -> Setpoint:
+        if not (math.isfinite(phase) and 0.0 <= phase < 1.0):
+            raise LookupError(f'phase {phase} outside [0, 1)')
+        for sp in self.setpoints:
+            if sp.phase_start <= phase < sp.phase_end:
+                return sp
+        return self.setpoints[-1]
+
+    def event_code(self, event: str) -> str:
+        """Normalise 'LTO', 'left_toe_off', 'toe_off', ... to a code such as 'LTO' or 'TO'."""
+        e = event.strip()
+        if e.upper() in self._codes():
+            return e.upper()
+        low = e.lower()
+        for prefix, side in (('left_', 'L'), ('right_', 'R'), ('l_', 'L'), ('r_', 'R')):
+            if low.startswith(prefix) and low[len(prefix):] in EVENT_WORDS:
+                return side + EVENT_WORDS[low[len(prefix):]]
+        if low in EVENT_WORDS:
+            return EVENT_WORDS[low]
+        raise LookupError(f'unknown event {event!r}; expected one of '
+                          f'{sorted(self._codes())} or a name like heel_off, left_toe_off')
+
+    def _codes(self) -> dict[str, int]:
+        """Event code -> index of the domain it opens (both sides, by symmetry)."""
+        out = {}
+        for sp in self.setpoints:
+            opening = sp.name.split('_')[0]                 # e.g. 'LTO'
+            mirror = {'L': 'R', 'R': 'L'}[opening[0]] + opening[1:]
+            out[opening] = out[mirror] = sp.index
+        return out
+
+    def by_event(self, event: str) -> Setpoint:
+        """Setpoint of the domain the walker is in after ``event`` (the last event seen)."""
+        code = self.event_code(event)
+        codes = self._codes()
+        if code in codes:
+            return self.setpoints[codes[code]]
+        matches = {i for c, i in codes.items() if c[1:] == code}
+        if len(matches) == 1:
+            return self.setpoints[matches.pop()]
+        raise LookupError(f'event {event!r} does not open a domain of the {self.model} model')
+
+    def by_gait_event(self, side: int, type_: int) -> Setpoint | None:
+        """toe_msgs/GaitEvent (side 0 left / 1 right, type code) -> setpoint, or None if
+        that event does not change the domain (e.g. toe-joint-off on the 7-link model)."""
+        suffix = EVENT_TYPE_CODES.get(type_)
+        if suffix is None or side not in (0, 1):
+            raise LookupError(f'invalid gait event side={side} type={type_}')
+        return self.setpoints[self._codes()[code]] if (code := 'LR'[side] + suffix) \
+            in self._codes() else None
+
+
+def load_springs(path: str) -> list[Spring]:
+    """Spring catalogue YAML: ``springs: [{name, thickness_m, stiffness_nm_per_deg}]``."""
+    with open(path) as f:
+        doc = yaml.safe_load(f)
+    out = []
+    for item in doc.get('springs', []):
+        k = float(item['stiffness_nm_per_deg']) / DEG
+        if not (math.isfinite(k) and k > 0):
+            raise ValueError(f'spring {item.get("name")!r}: stiffness must be > 0')
+        out.append(Spring(str(item['name']), float(item.get('thickness_m', 0.0)), k))
+    if not out:
+        raise ValueError(f'{path}: no springs')
+    return out
+
+
+def recommend_spring(springs: list[Spring], k_nm_per_rad: float) -> Spring | None:
+    """Nearest buildable spring to a stiffness [N m/rad] (None if it is undefined)."""
+    if not springs or not math.isfinite(k_nm_per_rad):
+        return None
+    return min(springs, key=lambda s: abs(s.stiffness_nm_per_rad - k_nm_per_rad))
+
+
+def _pooled(sol: StepSolution, side: str, names: list[str], label: str) -> float:
+    i = sol.coord_names.index(f'{side}_mtp')
+    theta = np.concatenate([sol.traj.q[sol.domain_names.index(n)][i] for n in names])
+    tau = np.concatenate([sol.traj.u[sol.domain_names.index(n)][i - 3] for n in names])
+    return domain_stiffness(label, theta, tau).stiffness_nm_per_rad
+
+
+def impedance_states(sol: StepSolution, phases: list[tuple[float, float]],
+                     damping: float = 0.0) -> list[ImpedanceState]:
+    """Four-state impedance controller mapping (early/late stance, early/late swing).
+
+    Stance states use the trailing (right) toe: early stance is the flat-foot domain
+    (LTO -> RHO), late stance everything from heel-off to toe-off (pooled least squares).
+    Swing states use the swinging (left) toe over the same step: early swing LTO -> RHO,
+    late swing RHO -> LHS (by symmetry this is the right toe one step later). Phases are
+    step-phase ranges of the source domains. NaN stiffness for the 7-link model.
+    """
+    names = sol.domain_names
+    if 'r_mtp' not in sol.coord_names:
+        return [ImpedanceState(n, math.nan, 0.0, damping, 0.0, 1.0)
+                for n in ('early_stance', 'late_stance', 'early_swing', 'late_swing')]
+    rows = [('early_stance', 'r', names[:1], phases[0]),
+            ('late_stance', 'r', names[1:], (phases[1][0], phases[-1][1])),
+            ('early_swing', 'l', names[:1], phases[0]),
+            ('late_swing', 'l', names[1:2], phases[1])]
+    return [ImpedanceState(label, _pooled(sol, side, dn, label), 0.0, damping, ph[0], ph[1])
+            for label, side, dn, ph in rows]
+
+
+def build_schedule(sol: StepSolution, walker, solution_id: str, springs: list[Spring],
+                   damping: float = 0.0) -> Schedule:
+    """Schedule of a solution (per-domain setpoints, profile, impedance, spring)."""
+    s = sol.summary(walker)
+    setpoints = []
+    for k, d in enumerate(s['domains']):
+        kd = d['stiffness_nm_per_rad']
+        setpoints.append(Setpoint(k, d['name'], d['phase_start'], d['phase_end'],
+                                  math.nan if kd is None else kd, kd is not None,
+                                  0.0, damping))
+    T = sol.step_time_s
+    if 'r_mtp' in sol.coord_names:
+        i = sol.coord_names.index('r_mtp')
+        theta = np.concatenate([q[i] for q in sol.traj.q])
+        tau = np.concatenate([u[i - 3] for u in sol.traj.u])
+        k_t = profile(theta, tau)
+    else:
+        k_t = np.full(sum(q.shape[1] for q in sol.traj.q), np.nan)
+    phase = np.concatenate(sol.traj.t) / T
+    k_po = s['push_off_stiffness_nm_per_rad']
+    k_po = math.nan if k_po is None else k_po
+    return Schedule(solution_id, sol.model, sol.params.height_m, sol.params.mass_kg, setpoints,
+                    k_po, phase, k_t, s['cost'], s['ipopt_status'], bool(s['converged']),
+                    impedance_states(sol, [(sp.phase_start, sp.phase_end) for sp in setpoints],
+                                     damping),
+                    recommend_spring(springs, k_po))

@@ -1,0 +1,60 @@
+"""On-disk cache of solved steps, keyed by a hash of everything that changes the answer.
+
+Each entry is ``<key>.json`` + ``<key>.npz`` written atomically by :meth:`StepSolution.save`
+(temporary file + rename), so a crash never leaves a half-written entry under a valid name.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import asdict
+
+from .anthropometry import Anthropometry
+from .solution import StepSolution
+from .transcription import SolveOptions
+
+# Bump when the transcription changes so that old cached answers are not served.
+FORMULATION_VERSION = 3
+
+# Options that change how IPOPT reports, not which optimum it returns.
+_NOT_IN_KEY = ('print_level', 'max_iter')
+
+
+def solution_key(params: Anthropometry, options: SolveOptions) -> str:
+    """Hex key (16 chars) of a subject's parameters and the solve options."""
+    opts = {k: v for k, v in asdict(options).items() if k not in _NOT_IN_KEY}
+    doc = {'v': FORMULATION_VERSION, 'params': params.to_dict(), 'options': opts}
+    blob = json.dumps(doc, sort_keys=True, default=list).encode()
+    return hashlib.sha256(blob).hexdigest()[:16]
+
+
+class SolutionCache:
+    def __init__(self, directory: str):
+        self.directory = os.path.abspath(os.path.expanduser(directory))
+        os.makedirs(self.directory, exist_ok=True)
+
+    def path(self, key: str) -> str:
+        return os.path.join(self.directory, f'{key}.json')
+
+    def __contains__(self, key: str) -> bool:
+        return os.path.exists(self.path(key)) and os.path.exists(self.path(key)[:-5] + '.npz')
+
+    def load(self, key: str) -> StepSolution | None:
+        """The cached solution, or None if absent or unreadable (a corrupt entry is moved
+        aside as ``<key>.json.corrupt`` so it is not retried)."""
+        if key not in self:
+            return None
+        try:
+            return StepSolution.load(self.path(key))
+        except (OSError, ValueError, KeyError) as exc:
+            os.replace(self.path(key), self.path(key) + '.corrupt')
+            raise CacheCorrupt(f'cache entry {key} unreadable ({exc}); moved aside') from exc
+
+    def store(self, key: str, sol: StepSolution, walker) -> str:
+        sol.save(self.path(key), walker)
+        return self.path(key)
+
+
+class CacheCorrupt(RuntimeError):
+    pass

@@ -1,0 +1,127 @@
+"""A solver process: runs step optimisations one after another, off the caller's process.
+
+The optimizer node starts one :class:`SolveWorker`; IPOPT then never holds the node's GIL, so
+services keep answering during a solve. The process keeps its StepProblems (and CasADi's
+cached IPOPT solvers) between jobs: only the first job of a model/mesh pays the set-up.
+
+Messages from the worker (tuples on ``events``): ``('started', job_id)``, ``('progress',
+job_id, iteration, cost, infeasibility)``, ``('done', job_id, json_path, summary)``,
+``('failed', job_id, status, summary)``, ``('cancelled', job_id)``, ``('error', job_id, text)``.
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+import queue
+import traceback
+from dataclasses import asdict, dataclass, field
+
+
+@dataclass
+class SolveJob:
+    job_id: int
+    key: str                      # cache key the solution is stored under
+    model: str
+    height_m: float
+    mass_kg: float
+    options: dict = field(default_factory=dict)      # SolveOptions fields
+    warm_from: str | None = None  # JSON path of a solution to warm-start from
+    prepare_only: bool = False    # just build the solvers (pre-warm)
+
+
+def _run(jobs, events, cancel_id, cache_dir: str):
+    # imported here: the parent process need not load casadi
+    from .anthropometry import Anthropometry
+    from .reference import builtin_guess
+    from .solution import StepSolution
+    from .solution_cache import SolutionCache
+    from .transcription import SolveOptions, StepProblem
+
+    cache = SolutionCache(cache_dir)
+    problems: dict = {}
+    while True:
+        job = jobs.get()
+        if job is None:
+            return
+        try:
+            params = Anthropometry.from_subject(job.height_m, job.mass_kg, job.model)
+            opts = SolveOptions(**job.options)
+            pkey = (job.model, repr(opts))
+            pb = problems.get(pkey)
+            if pb is None:
+                pb = problems[pkey] = StepProblem(params, opts)
+            pb.set_subject(params)
+            if job.prepare_only:
+                pb.prepare(False)
+                pb.prepare(True)
+                events.put(('prepared', job.job_id))
+                continue
+            events.put(('started', job.job_id))
+            warm = None
+            if job.warm_from:
+                try:
+                    warm = StepSolution.load(job.warm_from)
+                except (OSError, ValueError, KeyError):
+                    warm = None
+            if warm is not None and warm.model == job.model and warm.stats['success']:
+                pb.warm_start(warm.traj, warm.params)
+            else:
+                builtin_guess(pb)
+
+            def progress(it, cost, inf, _id=job.job_id):
+                events.put(('progress', _id, it, cost, inf))
+                return cancel_id.value == _id
+
+            traj, stats = pb.solve(progress)
+            if cancel_id.value == job.job_id:
+                events.put(('cancelled', job.job_id))
+                continue
+            sol = StepSolution.from_problem(pb, traj, stats)
+            summary = sol.summary(pb.walker)
+            if stats['success']:
+                events.put(('done', job.job_id, cache.store(job.key, sol, pb.walker), summary))
+            else:
+                events.put(('failed', job.job_id, stats['status'], summary))
+        except Exception:                                    # noqa: BLE001 - report, go on
+            events.put(('error', job.job_id, traceback.format_exc(limit=3)))
+
+
+class SolveWorker:
+    """Owns the solver process and its queues."""
+
+    def __init__(self, cache_dir: str):
+        ctx = mp.get_context('spawn')        # never fork a process that runs ROS threads
+        self.jobs = ctx.Queue()
+        self.events = ctx.Queue()
+        self.cancel_id = ctx.Value('q', -1)
+        self.process = ctx.Process(target=_run, name='toe_opt-solver', daemon=True,
+                                   args=(self.jobs, self.events, self.cancel_id, cache_dir))
+        self.process.start()
+
+    def submit(self, job: SolveJob) -> None:
+        self.jobs.put(job)
+
+    def cancel(self, job_id: int) -> None:
+        self.cancel_id.value = job_id
+
+    def poll(self, timeout: float = 0.1):
+        """Next event or None."""
+        try:
+            return self.events.get(timeout=timeout)
+        except queue.Empty:
+            return None
+
+    def alive(self) -> bool:
+        return self.process.is_alive()
+
+    def stop(self) -> None:
+        try:
+            self.jobs.put(None)
+            self.process.join(timeout=2.0)
+        finally:
+            if self.process.is_alive():
+                self.process.kill()
+
+
+def job_options(options) -> dict:
+    """SolveOptions -> plain dict for a job."""
+    return asdict(options)

@@ -1,0 +1,226 @@
+"""The installed `toe_opt optimizer` executable (node toe_optimizer), over ROS.
+
+One node per module (9-link, 5 points per domain, a fresh cache directory): the first solve
+runs in the node's worker process at start-up.
+"""
+import math
+import threading
+import time
+
+import pytest
+from action_msgs.msg import GoalStatus
+from rclpy.action import ActionClient
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from toe_msgs.action import OptimizeStiffness
+from toe_msgs.msg import GaitEvent, ImpedanceSchedule, StiffnessSchedule, StiffnessSetpoint
+from toe_msgs.srv import GetStiffness, SetSubject
+
+from ros_helpers import Launched, RosClient, wait_for
+
+pytestmark = pytest.mark.slow
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+NODE = '/toe_optimizer'
+DEG = math.pi / 180
+
+
+class Latest:
+    """Subscriber keeping every message of a topic."""
+
+    def __init__(self, client, msg_type, topic, qos=LATCHED):
+        self.msgs = []
+        client.node.create_subscription(msg_type, topic, self.msgs.append, qos)
+
+    @property
+    def last(self):
+        return self.msgs[-1] if self.msgs else None
+
+
+@pytest.fixture(scope='module')
+def client():
+    c = RosClient('optimizer_test_client')
+    yield c
+    c.close()
+
+
+@pytest.fixture(scope='module')
+def node(tmp_path_factory, client):
+    cache = tmp_path_factory.mktemp('cache')
+    n = Launched('toe_opt', 'optimizer', '--ros-args', '-p', 'model:=9link',
+                 '-p', 'nodes_per_domain:=5', '-p', f'cache_dir:={cache}',
+                 log_path=str(cache / 'optimizer.log'))
+    # a subscriber that exists before the first schedule is published
+    early = Latest(client, StiffnessSchedule, f'{NODE}/stiffness_schedule')
+    assert wait_for(lambda: early.last is not None, timeout=240), n.output()
+    yield n, cache, early
+    n.stop()
+
+
+def _get(client, **kw):
+    return client.call(GetStiffness, f'{NODE}/get_stiffness', GetStiffness.Request(**kw))
+
+
+def test_late_subscriber_gets_the_schedule(node, client):
+    n, _, early = node
+    late = Latest(client, StiffnessSchedule, f'{NODE}/stiffness_schedule')
+    assert wait_for(lambda: late.last is not None, timeout=10)
+    s = late.last
+    assert s.solution_id == early.last.solution_id and s.converged
+    assert s.solver_status == 'Solve_Succeeded' and s.model == '9link'
+    assert [p.domain_name for p in s.setpoints] == [
+        'LTO_RHO', 'RHO_LHS', 'LHS_LTS', 'LTS_RTJO', 'RTJO_RTO']
+    ph = [(p.phase_start, p.phase_end) for p in s.setpoints]
+    assert ph[0][0] == 0.0 and abs(ph[-1][1] - 1.0) < 1e-9
+    assert all(a[1] == pytest.approx(b[0]) for a, b in zip(ph, ph[1:]))
+    # push-off value is the last domain's, and the recommended spring is the nearest one
+    assert s.push_off_stiffness == pytest.approx(s.setpoints[-1].stiffness)
+    catalogue = {'2T': 0.56 / DEG, '3.5T': 0.98 / DEG, '5T': 1.4 / DEG}
+    if math.isfinite(s.push_off_stiffness):
+        best = min(catalogue, key=lambda k: abs(catalogue[k] - s.push_off_stiffness))
+        assert s.recommended_spring.name == best
+        assert s.recommended_spring.stiffness == pytest.approx(catalogue[best])
+    imp = Latest(client, ImpedanceSchedule, f'{NODE}/impedance_states')
+    assert wait_for(lambda: imp.last is not None, timeout=10)
+    assert [st.name for st in imp.last.states] == [
+        'early_stance', 'late_stance', 'early_swing', 'late_swing']
+    assert imp.last.solution_id == s.solution_id
+
+
+def test_get_stiffness_by_domain_phase_and_event(node, client):
+    _, _, early = node
+    s = early.last
+    for k, sp in enumerate(s.setpoints):
+        r = _get(client, selector=GetStiffness.Request.BY_DOMAIN, domain_index=k)
+        assert r.success and r.setpoint.domain_index == k
+        assert r.solution_id == s.solution_id
+        if sp.defined:
+            assert r.stiffness == pytest.approx(sp.stiffness)
+        else:
+            assert math.isnan(r.stiffness) and 'undefined' in r.message
+        mid = 0.5 * (sp.phase_start + sp.phase_end)
+        r = _get(client, selector=GetStiffness.Request.BY_PHASE, phase=mid)
+        assert r.success and r.setpoint.domain_name == sp.domain_name
+    for event, name in (('heel_off', 'RHO_LHS'), ('LHS', 'LHS_LTS'), ('left_toe_off', 'LTO_RHO'),
+                        ('right_toe_off', 'LTO_RHO'), ('toe_joint_off', 'RTJO_RTO'),
+                        ('foot_flat', 'LTS_RTJO')):
+        r = _get(client, selector=GetStiffness.Request.BY_EVENT, event=event)
+        assert r.success, (event, r.message)
+        assert r.setpoint.domain_name == name, event
+
+
+def test_bad_requests_get_clear_errors(node, client):
+    n, _, _ = node
+    cases = [(dict(selector=0, domain_index=9), 'out of range'),
+             (dict(selector=1, phase=1.0), 'outside [0, 1)'),
+             (dict(selector=1, phase=float('nan')), 'outside'),
+             (dict(selector=2, event='jump'), 'unknown event'),
+             (dict(selector=7), 'unknown selector')]
+    for kw, text in cases:
+        r = _get(client, **kw)
+        assert not r.success and text in r.message, (kw, r.message)
+    bad = client.call(SetSubject, f'{NODE}/set_subject', SetSubject.Request(
+        subject=_subject(3.0, 80.0)))
+    assert not bad.success and 'height' in bad.message
+    bad = client.call(SetSubject, f'{NODE}/set_subject', SetSubject.Request(
+        subject=_subject(1.8, 80.0), model='11link'))
+    assert not bad.success and 'model' in bad.message
+    assert n.alive()
+
+
+def _subject(h, m):
+    from toe_msgs.msg import Subject
+    return Subject(height_m=h, mass_kg=m)
+
+
+def test_gait_events_drive_the_active_setpoint(node, client):
+    active = Latest(client, StiffnessSetpoint, f'{NODE}/active_setpoint', 10)
+    pub = client.node.create_publisher(GaitEvent, '/gait_events/events', 10)
+    assert wait_for(lambda: pub.get_subscription_count() > 0, timeout=10)
+    seq = [(GaitEvent.SIDE_RIGHT, GaitEvent.HEEL_OFF, 'RHO_LHS'),
+           (GaitEvent.SIDE_LEFT, GaitEvent.HEEL_STRIKE, 'LHS_LTS'),
+           (GaitEvent.SIDE_LEFT, GaitEvent.FOOT_FLAT, 'LTS_RTJO'),
+           (GaitEvent.SIDE_RIGHT, GaitEvent.TOE_JOINT_OFF, 'RTJO_RTO'),
+           (GaitEvent.SIDE_RIGHT, GaitEvent.TOE_OFF, 'LTO_RHO')]
+    for side, typ, _ in seq:
+        pub.publish(GaitEvent(side=side, type=typ, source=GaitEvent.SOURCE_SIMULATION))
+        time.sleep(0.05)
+    assert wait_for(lambda: len(active.msgs) >= len(seq), timeout=10)
+    assert [m.domain_name for m in active.msgs[-len(seq):]] == [name for *_, name in seq]
+    pub.publish(GaitEvent(side=1, type=42))                 # invalid type: logged, ignored
+    r = _get(client, selector=0, domain_index=0)
+    assert r.success
+
+
+def test_set_subject_resolves_while_services_keep_answering(node, client):
+    n, _, early = node
+    old = early.last.solution_id
+    r = client.call(SetSubject, f'{NODE}/set_subject',
+                    SetSubject.Request(subject=_subject(1.83, 84.0)))
+    assert r.success and not r.cached and r.solution_id != old
+    latencies, answers = [], []
+    while not any(m.solution_id == r.solution_id for m in early.msgs):
+        t0 = time.perf_counter()
+        a = _get(client, selector=GetStiffness.Request.BY_PHASE, phase=0.5)
+        latencies.append(time.perf_counter() - t0)
+        answers.append(a.success)
+        assert len(latencies) < 20000, n.output()
+    assert all(answers) and len(latencies) > 5
+    assert max(latencies) < 0.5, max(latencies)       # never blocked by the solve
+    new = early.last
+    assert new.subject.mass_kg == 84.0 and new.converged
+    back = client.call(SetSubject, f'{NODE}/set_subject',
+                       SetSubject.Request(subject=_subject(1.83, 80.0)))
+    assert back.success and back.cached and back.solution_id == old
+    assert wait_for(lambda: early.last.solution_id == old, timeout=10)
+
+
+def test_optimize_action_feedback_and_cancel(node, client):
+    _, _, early = node
+    kept = early.last.solution_id
+    ac = ActionClient(client.node, OptimizeStiffness, f'{NODE}/optimize')
+    assert ac.wait_for_server(timeout_sec=10)
+    feedback = []
+    goal = OptimizeStiffness.Goal(subject=_subject(1.70, 80.0), model='9link',
+                                  warm_start=False)
+    done = threading.Event()
+    fut = ac.send_goal_async(goal, feedback_callback=lambda fb: feedback.append(fb.feedback))
+    assert wait_for(fut.done, timeout=10)
+    gh = fut.result()
+    assert gh.accepted
+    assert wait_for(lambda: len(feedback) >= 3, timeout=120)
+    assert feedback[-1].iteration >= feedback[0].iteration
+    cfut = gh.cancel_goal_async()
+    assert wait_for(cfut.done, timeout=10)
+    rfut = gh.get_result_async()
+    rfut.add_done_callback(lambda _: done.set())
+    assert done.wait(60)
+    res = rfut.result()
+    assert res.status == GoalStatus.STATUS_CANCELED
+    assert not res.result.success and 'cancelled' in res.result.message
+    r = _get(client, selector=0, domain_index=0)
+    assert r.success and r.solution_id == kept          # last good schedule still served
+    bad = ac.send_goal_async(OptimizeStiffness.Goal(subject=_subject(0.5, 80.0), model='9link'))
+    assert wait_for(bad.done, timeout=10) and not bad.result().accepted
+
+
+def test_restart_loads_the_cached_solution(node, client, tmp_path):
+    n, cache, early = node
+    kept = early.last.solution_id
+    n.stop()
+    again = Launched('toe_opt', 'optimizer', '--ros-args', '-p', 'model:=9link',
+                     '-p', 'nodes_per_domain:=5', '-p', f'cache_dir:={cache}',
+                     log_path=str(tmp_path / 'again.log'))
+    try:
+        sub = Latest(client, StiffnessSchedule, f'{NODE}/stiffness_schedule')
+        assert wait_for(lambda: sub.last is not None and sub.last.solution_id == kept,
+                        timeout=30), again.output()
+        assert 'loaded cached solution' in again.output()
+    finally:
+        again.stop()
+
+
+def test_invalid_start_parameters_exit_with_a_message(tmp_path):
+    n = Launched('toe_opt', 'optimizer', '--ros-args', '-p', 'model:=11link',
+                 '-p', f'cache_dir:={tmp_path}', log_path=str(tmp_path / 'bad.log'))
+    assert wait_for(lambda: not n.alive(), timeout=30)
+    assert n.proc.returncode == 2 and "unknown model '11link'" in n.output()
