@@ -27,8 +27,9 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.task import Future
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.action import OptimizeStiffness
 from toe_msgs.msg import DeviceSpring, GaitEvent, ImpedanceSchedule, ImpedanceState
@@ -122,6 +123,10 @@ class OptimizerNode(Node):
         self.add_on_set_parameters_callback(self._on_params)
 
         cb = ReentrantCallbackGroup()
+        # the action's execute coroutine waits cooperatively on this 20 Hz tick, so one
+        # executor thread serves everything and services never queue behind a solve
+        self._tick_waiters: list[Future] = []
+        self.create_timer(0.05, self._on_tick, callback_group=cb)
         self._pub_schedule = self.create_publisher(StiffnessSchedule, '~/stiffness_schedule',
                                                    LATCHED)
         self._pub_impedance = self.create_publisher(ImpedanceSchedule, '~/impedance_states',
@@ -382,7 +387,17 @@ class OptimizerNode(Node):
             return GoalResponse.REJECT
         return GoalResponse.ACCEPT
 
-    def _execute(self, goal_handle):
+    def _on_tick(self) -> None:
+        waiters, self._tick_waiters = self._tick_waiters, []
+        for f in waiters:
+            f.set_result(None)
+
+    async def _tick(self) -> None:
+        f = Future()
+        self._tick_waiters.append(f)
+        await f
+
+    async def _execute(self, goal_handle):
         g = goal_handle.request
         result = OptimizeStiffness.Result()
         r = self._request_from(g.subject.height_m, g.subject.mass_kg, g.model, g.nodes_per_domain)
@@ -390,7 +405,8 @@ class OptimizerNode(Node):
         state = self._start_job(r, self._warm_path(r) if g.warm_start else None)
         sent = 0
         cancel_sent = False
-        while not state.done.wait(0.05):
+        while not state.done.is_set():
+            await self._tick()
             if goal_handle.is_cancel_requested and not cancel_sent:
                 self._worker.cancel(state.job.job_id)
                 cancel_sent = True
@@ -430,7 +446,7 @@ def main(args=None) -> int:
         print(f'toe_optimizer: error: {exc}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    executor = MultiThreadedExecutor(num_threads=4)
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
         executor.spin()

@@ -1,0 +1,272 @@
+"""rosbag2 files (sqlite3 or mcap) of lab recordings, through ``rosbags`` (Jazzy typestore).
+
+Topics: one mocap topic of toe_msgs/msg/MarkerFrame (all markers of a frame per message) and
+one toe_msgs/msg/ForcePlate topic per plate. Reading returns :mod:`lab_data` arrays and a
+list of warnings (out-of-order stamps, dropped frames, ...); unreadable input raises
+:class:`BagError` with the reason.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+from .lab_data import MarkerData, PlateData
+
+MARKER_TYPE = 'toe_msgs/msg/MarkerFrame'
+PLATE_TYPE = 'toe_msgs/msg/ForcePlate'
+EVENT_TYPE = 'toe_msgs/msg/GaitEvent'
+DEFAULT_MOCAP_TOPIC = '/mocap/markers'
+DEFAULT_PLATE_PREFIX = '/force_plates/'
+
+
+class BagError(ValueError):
+    pass
+
+
+def _msg_dir() -> str:
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        d = os.path.join(get_package_share_directory('toe_msgs'), 'msg')
+        if os.path.isdir(d):
+            return d
+    except Exception:                                     # noqa: BLE001 - source tree
+        pass
+    here = os.path.dirname(os.path.abspath(__file__))
+    return os.path.join(here, '..', '..', 'toe_msgs', 'msg')
+
+
+_STORE = None
+
+
+def typestore():
+    """Jazzy typestore with the toe_msgs lab messages registered."""
+    global _STORE
+    if _STORE is None:
+        store = get_typestore(Stores.ROS2_JAZZY)
+        types = {}
+        for name in ('MarkerFrame', 'ForcePlate', 'GaitEvent'):
+            with open(os.path.join(_msg_dir(), f'{name}.msg')) as f:
+                types.update(get_types_from_msg(f.read(), f'toe_msgs/msg/{name}'))
+        store.register(types)
+        _STORE = store
+    return _STORE
+
+
+def _stamp(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def _ns(t: float) -> tuple[int, int]:
+    sec = int(np.floor(t))
+    return sec, int(round((t - sec) * 1e9)) % 1_000_000_000
+
+
+# ---------------------------------------------------------------------------- writing
+def write_lab_bag(path: str, markers: MarkerData | None, plates: list[PlateData],
+                  mocap_topic: str = DEFAULT_MOCAP_TOPIC,
+                  plate_prefix: str = DEFAULT_PLATE_PREFIX, storage: str = 'sqlite3',
+                  frame_id: str = 'lab', progress=None) -> dict:
+    """Write markers and plates as a rosbag2 directory; returns {topic: message count}."""
+    store = typestore()
+    plugin = {'sqlite3': StoragePlugin.SQLITE3, 'mcap': StoragePlugin.MCAP}[storage]
+    Header = store.types['std_msgs/msg/Header']
+    Time = store.types['builtin_interfaces/msg/Time']
+    Point = store.types['geometry_msgs/msg/Point']
+    Vector3 = store.types['geometry_msgs/msg/Vector3']
+    MF, FP = store.types[MARKER_TYPE], store.types[PLATE_TYPE]
+    streams = []                                      # (t, connection, bytes)
+    counts = {}
+    with Writer(path, version=9, storage_plugin=plugin) as w:
+        if markers is not None:
+            con = w.add_connection(mocap_topic, MARKER_TYPE, typestore=store)
+            for i, t in enumerate(markers.t):
+                sec, ns = _ns(float(t))
+                pts = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+                       for p in markers.positions[i]]
+                msg = MF(header=Header(stamp=Time(sec=sec, nanosec=ns), frame_id=frame_id),
+                         frame_number=int(markers.frame[i]), marker_names=list(markers.names),
+                         positions=pts)
+                streams.append((float(t), con, store.serialize_cdr(msg, MARKER_TYPE)))
+            counts[mocap_topic] = len(markers.t)
+        for p in plates:
+            topic = plate_prefix + p.name
+            con = w.add_connection(topic, PLATE_TYPE, typestore=store)
+            mom = p.moment if p.moment is not None else np.zeros_like(p.force)
+            free = p.free_moment if p.free_moment is not None else np.zeros(len(p.t))
+            for i, t in enumerate(p.t):
+                sec, ns = _ns(float(t))
+                f, c, m = p.force[i], p.cop[i], mom[i]
+                msg = FP(header=Header(stamp=Time(sec=sec, nanosec=ns), frame_id=frame_id),
+                         plate_name=p.name,
+                         force=Vector3(x=float(f[0]), y=float(f[1]), z=float(f[2])),
+                         moment=Vector3(x=float(m[0]), y=float(m[1]), z=float(m[2])),
+                         center_of_pressure=Point(x=float(c[0]), y=float(c[1]), z=float(c[2])),
+                         free_moment=float(free[i]))
+                streams.append((float(t), con, store.serialize_cdr(msg, PLATE_TYPE)))
+            counts[topic] = len(p.t)
+        streams.sort(key=lambda s: s[0])
+        for k, (t, con, data) in enumerate(streams):
+            w.write(con, int(round(t * 1e9)), data)
+            if progress is not None and k % 10000 == 0:
+                progress(k, len(streams))
+    return counts
+
+
+# ---------------------------------------------------------------------------- reading
+@dataclass
+class LabBag:
+    markers: MarkerData | None
+    plates: list[PlateData]
+    warnings: list[str] = field(default_factory=list)
+    topics: dict = field(default_factory=dict)         # topic -> msgtype
+
+
+def _fast_plate_arrays(raw: list[bytes]):
+    """Vectorised CDR decode of ForcePlate messages that all have one length (constant
+    frame_id and plate name): returns (t, force, cop, moment, free) or None."""
+    n0 = len(raw[0])
+    if any(len(r) != n0 for r in raw):
+        return None
+    buf = np.frombuffer(b''.join(raw), dtype=np.uint8).reshape(len(raw), n0)
+    # CDR: 4-byte encapsulation header, then sec (int32), nanosec (uint32), frame_id
+    # (uint32 length + chars), plate_name, then 13 float64 aligned to 8 (relative to body)
+    sec = buf[:, 4:8].copy().view('<i4').ravel()
+    nsec = buf[:, 8:12].copy().view('<u4').ravel()
+    o = 12
+    ln = int(buf[0, o:o + 4].copy().view('<u4')[0])
+    o += 4 + ln
+    o = 4 + ((o - 4 + 3) // 4) * 4
+    ln = int(buf[0, o:o + 4].copy().view('<u4')[0])
+    o += 4 + ln
+    o = 4 + ((o - 4 + 7) // 8) * 8
+    if o + 13 * 8 != n0:
+        return None
+    vals = buf[:, o:o + 104].copy().view('<f8').reshape(len(raw), 13)
+    t = sec + nsec * 1e-9
+    return t, vals[:, 0:3], vals[:, 6:9], vals[:, 3:6], vals[:, 12]
+
+
+def read_lab_bag(path: str, mocap_topic: str = DEFAULT_MOCAP_TOPIC,
+                 plate_topics: list[str] | None = None, progress=None) -> LabBag:
+    """Markers and plates of a bag. ``plate_topics`` None: every ForcePlate topic."""
+    store = typestore()
+    warnings: list[str] = []
+    try:
+        reader = Reader(path)
+        reader.open()
+    except Exception as exc:                              # noqa: BLE001 - any reader error
+        raise BagError(f'cannot open bag {path}: {exc}') from exc
+    try:
+        topics = {c.topic: c.msgtype for c in reader.connections}
+        if mocap_topic in topics and topics[mocap_topic] != MARKER_TYPE:
+            raise BagError(f'{mocap_topic} has type {topics[mocap_topic]}, expected {MARKER_TYPE}')
+        plates_wanted = plate_topics if plate_topics is not None else [
+            t for t, ty in topics.items() if ty == PLATE_TYPE]
+        for t in plates_wanted:
+            if t not in topics:
+                raise BagError(f'plate topic {t} not in the bag (topics: {sorted(topics)})')
+            if topics[t] != PLATE_TYPE:
+                raise BagError(f'{t} has type {topics[t]}, expected {PLATE_TYPE}')
+        if mocap_topic not in topics and not plates_wanted:
+            raise BagError(f'no mocap topic {mocap_topic} and no ForcePlate topic in {path} '
+                           f'(topics: {sorted(topics)})')
+        if mocap_topic not in topics:
+            warnings.append(f'no mocap topic {mocap_topic}: force-plate events only')
+        cons = [c for c in reader.connections if c.topic == mocap_topic or c.topic in plates_wanted]
+        raw = {c.topic: [] for c in cons}
+        total = sum(c.msgcount for c in cons)
+        try:
+            for k, (con, _ts, data) in enumerate(reader.messages(connections=cons)):
+                raw[con.topic].append(data)
+                if progress is not None and k % 20000 == 0:
+                    progress(k, total)
+        except Exception as exc:                          # noqa: BLE001 - truncated storage
+            warnings.append(f'bag ended early ({exc}); using the {sum(map(len, raw.values()))} '
+                            'messages read')
+    finally:
+        reader.close()
+
+    markers = None
+    if raw.get(mocap_topic):
+        markers = _decode_markers(raw[mocap_topic], store, warnings)
+    plates = []
+    for topic in plates_wanted:
+        if raw.get(topic):
+            plates.append(_decode_plate(topic, raw[topic], store, warnings))
+        else:
+            warnings.append(f'{topic}: no messages')
+    return LabBag(markers, plates, warnings, topics)
+
+
+def _order(t: np.ndarray, what: str, warnings: list[str]) -> np.ndarray:
+    """Indices sorting stamps, dropping exact duplicates; warns when reordering was needed."""
+    idx = np.argsort(t, kind='stable')
+    if np.any(np.diff(t) < 0):
+        warnings.append(f'{what}: {int(np.sum(np.diff(t) < 0))} out-of-order stamps sorted')
+    ts = t[idx]
+    keep = np.concatenate([[True], np.diff(ts) > 0])
+    if not keep.all():
+        warnings.append(f'{what}: {int((~keep).sum())} duplicate stamps dropped')
+    return idx[keep]
+
+
+def _decode_markers(raw, store, warnings) -> MarkerData:
+    first = store.deserialize_cdr(raw[0], MARKER_TYPE)
+    names = list(first.marker_names)
+    n = len(raw)
+    pos = np.full((n, len(names), 3), np.nan)
+    t = np.empty(n)
+    frame = np.empty(n, dtype=np.int64)
+    bad = 0
+    for i, data in enumerate(raw):
+        m = store.deserialize_cdr(data, MARKER_TYPE)
+        t[i], frame[i] = _stamp(m), m.frame_number
+        if list(m.marker_names) != names:
+            idx = {nm: k for k, nm in enumerate(m.marker_names)}
+            for j, nm in enumerate(names):
+                if nm in idx:
+                    p = m.positions[idx[nm]]
+                    pos[i, j] = (p.x, p.y, p.z)
+            bad += 1
+            continue
+        pos[i] = [(p.x, p.y, p.z) for p in m.positions]
+    if bad:
+        warnings.append(f'mocap: {bad} frames with a different marker set (matched by name)')
+    idx = _order(t, 'mocap', warnings)
+    t, frame, pos = t[idx], frame[idx], pos[idx]
+    gaps = np.diff(frame)
+    if len(gaps) and np.any(gaps > 1):
+        warnings.append(f'mocap: {int(np.sum(gaps[gaps > 1] - 1))} dropped frames')
+    nan_frames = int(np.sum(np.isnan(pos).any(axis=(1, 2))))
+    if nan_frames:
+        warnings.append(f'mocap: {nan_frames} frames with missing markers (NaN)')
+    return MarkerData(t, frame, names, pos)
+
+
+def _decode_plate(topic, raw, store, warnings) -> PlateData:
+    fast = _fast_plate_arrays(raw)
+    first = store.deserialize_cdr(raw[0], PLATE_TYPE)
+    if fast is None:
+        n = len(raw)
+        t, f, c, mo, fr = np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), \
+            np.empty(n)
+        for i, data in enumerate(raw):
+            m = store.deserialize_cdr(data, PLATE_TYPE)
+            t[i] = _stamp(m)
+            f[i] = (m.force.x, m.force.y, m.force.z)
+            c[i] = (m.center_of_pressure.x, m.center_of_pressure.y, m.center_of_pressure.z)
+            mo[i] = (m.moment.x, m.moment.y, m.moment.z)
+            fr[i] = m.free_moment
+    else:
+        t, f, c, mo, fr = fast
+    idx = _order(t, topic, warnings)
+    bad = ~np.isfinite(f[idx]).all(axis=1)
+    if bad.any():
+        warnings.append(f'{topic}: {int(bad.sum())} samples with NaN force (treated as unloaded)')
+    force = np.where(np.isfinite(f[idx]), f[idx], 0.0)
+    return PlateData(first.plate_name or topic.rsplit('/', 1)[-1], t[idx], force, c[idx],
+                     mo[idx], fr[idx])

@@ -1,0 +1,116 @@
+"""Stiffness schedule (ROS-free): lookups, event mapping, impedance states, spring choice."""
+import math
+import os
+
+import numpy as np
+import pytest
+
+from toe_opt.anthropometry import Anthropometry
+from toe_opt.gait_domains import NINE_LINK
+from toe_opt.schedule import build_schedule, load_springs, recommend_spring
+from toe_opt.solution import StepSolution
+from toe_opt.stiffness import DEG
+from toe_opt.transcription import Trajectory
+from toe_opt.walker import Walker
+
+SPRINGS = os.path.join(os.path.dirname(__file__), '..', 'ros_ws', 'src', 'toe_opt', 'config',
+                       'springs.yaml')
+
+
+def _synthetic(k_right, k_left, durations=(0.2, 0.1, 0.1, 0.1, 0.2), M=5):
+    """A 9-link 'solution' whose toes are ideal springs: tau = -k theta per domain."""
+    p = Anthropometry.from_subject(1.83, 80.0, '9link')
+    w = Walker(p)
+    ir, il = w.index('r_mtp'), w.index('l_mtp')
+    q, u, t = [], [], []
+    t0 = 0.0
+    for d, T in enumerate(durations):
+        qd = np.tile(w.standing_pose()[:, None], (1, M))
+        qd[0] += np.linspace(0, 0.1, M) + 0.1 * d
+        theta_r = np.linspace(0.05, 0.3, M) if d else np.zeros(M)   # D1: toe flat
+        theta_l = np.linspace(0.1, 0.2, M)
+        qd[ir], qd[il] = theta_r, theta_l
+        ud = np.zeros((w.nu, M))
+        ud[ir - 3], ud[il - 3] = -k_right[d] * theta_r, -k_left[d] * theta_l
+        q.append(qd)
+        u.append(ud)
+        t.append(t0 + np.linspace(0, T, M))
+        t0 += T
+    zeros = [np.zeros_like(a) for a in q]
+    traj = Trajectory(t, q, zeros, zeros, u, [np.zeros((1, M))] * 5, np.array(durations))
+    stats = {'success': True, 'status': 'Solve_Succeeded', 'iterations': 1,
+             'solve_time_s': 0.1, 'cost': 0.5}
+    sol = StepSolution('9link', p, traj, stats, [d.name for d in NINE_LINK],
+                       list(w.coord_names), '')
+    return sol, w
+
+
+@pytest.fixture
+def sched():
+    k_r = [10.0, 20.0, 5.0, 30.0, 1.04 / DEG]
+    k_l = [7.0, 9.0, 1.0, 1.0, 1.0]
+    sol, w = _synthetic(k_r, k_l)
+    return build_schedule(sol, w, 'abc', load_springs(SPRINGS), damping=0.1), k_r, k_l
+
+
+def test_setpoints_per_domain_and_push_off(sched):
+    s, k_r, _ = sched
+    assert [sp.name for sp in s.setpoints] == [d.name for d in NINE_LINK]
+    assert not s.setpoints[0].defined and math.isnan(s.setpoints[0].stiffness_nm_per_rad)
+    for sp, k in zip(s.setpoints[1:], k_r[1:]):
+        assert sp.defined and sp.stiffness_nm_per_rad == pytest.approx(k)
+    assert s.push_off_nm_per_rad == pytest.approx(1.04 / DEG)
+    assert s.spring.name == '3.5T'                    # the paper: 0.98 chosen for 1.04
+    assert s.setpoints[0].phase_start == 0 and s.setpoints[-1].phase_end == pytest.approx(1)
+    assert s.setpoints[1].phase_start == pytest.approx(0.2 / 0.7)
+    assert np.isnan(s.profile_stiffness[:5]).all()     # D1: toe angle 0 -> undefined
+    assert s.profile_stiffness[6] == pytest.approx(k_r[1])
+
+
+def test_lookups_by_phase_domain_event(sched):
+    s, _, _ = sched
+    assert s.by_phase(0.0).index == 0 and s.by_phase(0.999).index == 4
+    assert s.by_phase(0.2 / 0.7 + 1e-9).index == 1
+    for bad in (1.0, -0.1, float('nan')):
+        with pytest.raises(LookupError):
+            s.by_phase(bad)
+    with pytest.raises(LookupError):
+        s.by_domain(5)
+    cases = {'LTO': 0, 'RTO': 0, 'toe_off': 0, 'right_heel_off': 1, 'heel_off': 1, 'LHO': 1,
+             'heel_strike': 2, 'left_heel_strike': 2, 'RHS': 2, 'foot_flat': 3, 'LTS': 3,
+             'toe_joint_off': 4, 'RTJO': 4, 'l_toe_joint_off': 4}
+    for ev, idx in cases.items():
+        assert s.by_event(ev).index == idx, ev
+    with pytest.raises(LookupError):
+        s.by_event('jump')
+    # live gait events: side 0 left / 1 right, GaitEvent type codes
+    assert s.by_gait_event(1, 2).index == 1          # right heel off
+    assert s.by_gait_event(0, 0).index == 2          # left heel strike
+    with pytest.raises(LookupError):
+        s.by_gait_event(3, 0)
+
+
+def test_impedance_states_pool_the_right_domains(sched):
+    s, k_r, k_l = sched
+    imp = {st.name: st for st in s.impedance}
+    assert list(imp) == ['early_stance', 'late_stance', 'early_swing', 'late_swing']
+    assert math.isnan(imp['early_stance'].stiffness_nm_per_rad)      # toe flat in D1
+    # late stance pools D2..D5 by least squares: lies within the domain values
+    ks = imp['late_stance'].stiffness_nm_per_rad
+    assert min(k_r[1:]) < ks < max(k_r[1:])
+    assert imp['early_swing'].stiffness_nm_per_rad == pytest.approx(k_l[0])
+    assert imp['late_swing'].stiffness_nm_per_rad == pytest.approx(k_l[1])
+    assert all(st.damping_nm_s_per_rad == 0.1 for st in s.impedance)
+
+
+def test_spring_catalogue_and_recommendation(tmp_path):
+    springs = load_springs(SPRINGS)
+    assert [sp.name for sp in springs] == ['2T', '3.5T', '5T']
+    assert springs[1].stiffness_nm_per_rad == pytest.approx(0.98 / DEG)
+    assert recommend_spring(springs, 0.7 / DEG).name == '2T'
+    assert recommend_spring(springs, 1.3 / DEG).name == '5T'
+    assert recommend_spring(springs, math.nan) is None
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('springs:\n  - {name: x, stiffness_nm_per_deg: -1}\n')
+    with pytest.raises(ValueError):
+        load_springs(str(bad))
