@@ -25,6 +25,7 @@ class GaitEvent:
     type: str
     source: str = 'markers'
     confidence: float = 1.0
+    source_id: str = ''          # e.g. the force plate's name, or the marker used
 
     def __post_init__(self):
         if self.side not in SIDES:
@@ -49,7 +50,8 @@ def events_from_json(text: str) -> list[GaitEvent]:
         try:
             out.append(GaitEvent(time_s=float(e['time_s']), side=e['side'], type=e['type'],
                                  source=e.get('source', 'markers'),
-                                 confidence=float(e.get('confidence', 1.0))))
+                                 confidence=float(e.get('confidence', 1.0)),
+                                 source_id=str(e.get('source_id', ''))))
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f'event #{i}: {exc}') from exc
     return sorted(out)

@@ -17,9 +17,16 @@ def json_safe(obj):
     return obj
 
 
-def write_json(path: str, obj) -> None:
-    """Write ``json_safe(obj)`` to ``path`` via a temporary file and an atomic rename."""
+def write_text(path: str, text: str) -> None:
+    """Write ``text`` to ``path`` via a temporary file and an atomic rename."""
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
     tmp = path + '.tmp'
     with open(tmp, 'w') as f:
-        json.dump(json_safe(obj), f, indent=1)
+        f.write(text)
     os.replace(tmp, path)
+
+
+def write_json(path: str, obj) -> None:
+    """Write ``json_safe(obj)`` to ``path`` atomically."""
+    write_text(path, json.dumps(json_safe(obj), indent=1))

@@ -37,12 +37,13 @@ def event_from_msg(msg: GaitEventMsg) -> GaitEvent:
         raise ValueError(f'gait event with unknown code {exc} '
                          f'(side={msg.side}, type={msg.type}, source={msg.source})') from None
     return GaitEvent(time_s=stamp_to_s(msg.header.stamp), side=side, type=kind, source=source,
-                     confidence=float(msg.confidence))
+                     confidence=float(msg.confidence), source_id=msg.source_id)
 
 
 def event_to_msg(ev: GaitEvent, frame_id: str = '') -> GaitEventMsg:
     msg = GaitEventMsg(side=SIDE_CODE[ev.side], type=TYPE_CODE[ev.type],
-                       source=SOURCE_CODE[ev.source], confidence=float(ev.confidence))
+                       source=SOURCE_CODE[ev.source], confidence=float(ev.confidence),
+                       source_id=ev.source_id)
     _set_stamp(msg.header, ev.time_s)
     msg.header.frame_id = frame_id
     return msg

@@ -37,6 +37,7 @@ from toe_msgs.msg import StiffnessSchedule, StiffnessSetpoint
 from toe_msgs.srv import GetStiffness, SetSubject
 
 from .anthropometry import MODELS, Anthropometry
+from .reference import load_reference
 from .schedule import Schedule, build_schedule, load_springs
 from .solution import StepSolution
 from .solution_cache import CacheCorrupt, SolutionCache, solution_key
@@ -184,9 +185,15 @@ class OptimizerNode(Node):
             sol = self._cache.load(key)
         except CacheCorrupt as exc:
             self.get_logger().error(str(exc))
-            return False
+            sol = None
         if sol is None:
-            return False
+            # the shipped reference is the cached answer of exactly one request
+            ref = load_reference(req.model)
+            if ref is None or solution_key(ref.params, req.options) != key:
+                return False
+            self._cache.store(key, ref, Walker(ref.params))
+            sol = self._cache.load(key)
+            self.get_logger().info('seeded the cache with the shipped reference solution')
         self._adopt(sol, key, self._cache.path(key))
         self.get_logger().info(f'loaded cached solution {key}')
         return True

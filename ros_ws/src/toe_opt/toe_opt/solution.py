@@ -95,6 +95,7 @@ class StepSolution:
     # ---------------------------------------------------------------- storage
     def save(self, json_path: str, walker) -> None:
         """Write the JSON summary and ``<json_path>.npz`` with every array (atomically)."""
+        os.makedirs(os.path.dirname(os.path.abspath(json_path)), exist_ok=True)
         doc = self.summary(walker)
         doc['params'] = self.params.to_dict()
         doc['urdf'] = self.urdf

@@ -18,7 +18,7 @@ from .transcription import SolveOptions
 FORMULATION_VERSION = 3
 
 # Options that change how IPOPT reports, not which optimum it returns.
-_NOT_IN_KEY = ('print_level', 'max_iter')
+_NOT_IN_KEY = ('print_level', 'max_iter', 'expand')
 
 
 def solution_key(params: Anthropometry, options: SolveOptions) -> str:

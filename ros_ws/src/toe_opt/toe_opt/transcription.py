@@ -42,7 +42,10 @@ class SolveOptions:
     tol: float = 1e-6
     print_level: int = 0                # IPOPT print level (progress comes via callback)
     toe_stiffness_lock: bool = False    # 9-link: hold the toe joints at 0 (continuation)
-    expand: bool = True                 # SX-expand the NLP: slower set-up, faster iterations
+    # SX-expand the NLP: set-up of tens of seconds (symbolic Hessian of the whole NLP), but
+    # iterations ~10x faster than the MX graph (measured, 9-link at 11 points: ~1 s per
+    # MX iteration); 'auto' expands only for cold starts
+    expand: bool | str = True
     joint_bounds: dict = field(default_factory=lambda: {
         'pitch': (-0.6, 0.6), 'hip': (-1.2, 1.6), 'knee': (-2.2, 0.0),
         'ankle': (-0.9, 0.7), 'mtp': (-0.3, 1.2)})
@@ -342,11 +345,19 @@ class StepProblem:
             ti = self.opti
             cb = _Progress(ti.nx, ti.ng, ti.np)
             nlp = {'x': ti.x, 'p': ti.p, 'f': ti.f, 'g': ti.g}
-            solver = ca.nlpsol('toe_step', 'ipopt', nlp, {
-                'expand': self.opt.expand, 'print_time': False, 'ipopt': ipopt,
-                'iteration_callback': cb})
-            _SOLVERS[key] = (solver, cb)
-        return _SOLVERS[key]
+            expand = (not warm) if self.opt.expand == 'auto' else bool(self.opt.expand)
+            opts = {'expand': expand, 'print_time': False, 'ipopt': ipopt,
+                    'iteration_callback': cb}
+            twin = _SOLVERS.get((key[0], not warm))
+            if twin is not None and twin[2] == expand:
+                # the same NLP with other IPOPT options: reuse its derivative functions (their
+                # symbolic construction is most of the set-up time)
+                for name, fn in (('hess_lag', 'nlp_hess_l'), ('jac_g', 'nlp_jac_g'),
+                                 ('grad_f', 'nlp_grad_f')):
+                    opts[name] = twin[0].get_function(fn)
+            solver = ca.nlpsol('toe_step', 'ipopt', nlp, opts)
+            _SOLVERS[key] = (solver, cb, expand)
+        return _SOLVERS[key][:2]
 
     def prepare(self, warm: bool | None = None) -> float:
         """Build (or fetch) the solver now (default: the kind the current initial guess
@@ -359,7 +370,7 @@ class StepProblem:
     def _initial_x(self) -> np.ndarray:
         return np.array(self.opti.debug.value(self.opti.x, self.opti.initial())).ravel()
 
-    def interpolation_guess(self, step_length: float = 0.6, step_time: float = 0.6):
+    def interpolation_guess(self, step_length: float = 0.6, step_time: float = 0.5):
         """Generic guess: straight-line interpolation between a double-support-like start
         pose and its leg-swapped, shifted copy; durations split evenly."""
         self._warm, self._lam0 = False, None

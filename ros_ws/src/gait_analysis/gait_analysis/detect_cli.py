@@ -1,0 +1,76 @@
+"""``detect_events BAG --json OUT``: gait events of a lab bag, for scripts.
+
+JSON: a list of events with keys side, type, time_s, source (and confidence, source_id);
+``--csv`` writes the same as a table. Warnings (missing topics, NaN or dropped frames,
+out-of-order stamps, a truncated bag) go to stderr; exit status 2 if the bag is unusable."""
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from dataclasses import asdict
+
+from .bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag
+from .events import DetectionConfig, detect_events
+from .gait_event import events_to_json
+from .json_safe import write_text
+
+
+def add_config_args(ap) -> None:
+    ap.add_argument('--mocap-topic', default=DEFAULT_MOCAP_TOPIC)
+    ap.add_argument('--plate-topics', nargs='*', default=None,
+                    help='ForcePlate topics (default: every ForcePlate topic in the bag)')
+    ap.add_argument('--plate-side', action='append', default=[], metavar='PLATE=SIDE',
+                    help='foot on a plate when no markers tell (e.g. plate_0=right)')
+    ap.add_argument('--threshold', type=float, default=20.0, help='contact on above [N]')
+    ap.add_argument('--heel', default='Heel', help="heel marker name after 'R.'/'L.'")
+    ap.add_argument('--toe', default='Toe.Tip', help="toe marker name after 'R.'/'L.'")
+    ap.add_argument('--pelvis', nargs='+', default=['V.Sacral'], help='pelvis marker(s)')
+
+
+def config_from(args) -> DetectionConfig:
+    sides = dict(s.split('=', 1) for s in args.plate_side)
+    return DetectionConfig(contact_on_n=args.threshold, contact_off_n=0.75 * args.threshold,
+                           heel=args.heel, toe=args.toe, pelvis=tuple(args.pelvis),
+                           plate_sides=sides)
+
+
+def _progress(k, n):
+    print(f'\r  reading {k}/{n} messages', end='', file=sys.stderr, flush=True)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='detect_events', description=__doc__.splitlines()[0])
+    ap.add_argument('bag')
+    ap.add_argument('--json', help='write events here')
+    ap.add_argument('--csv', help='write events here as CSV')
+    add_config_args(ap)
+    args = ap.parse_args(argv)
+    try:
+        lab = read_lab_bag(args.bag, args.mocap_topic, args.plate_topics, progress=_progress)
+    except BagError as exc:
+        print(f'\nerror: {exc}', file=sys.stderr)
+        return 2
+    print('', file=sys.stderr)
+    events, warnings = detect_events(lab.markers, lab.plates, config_from(args))
+    for w in lab.warnings + warnings:
+        print(f'warning: {w}', file=sys.stderr)
+    by = {}
+    for e in events:
+        by[(e.source, e.side, e.type)] = by.get((e.source, e.side, e.type), 0) + 1
+    for (src, side, typ), n in sorted(by.items()):
+        print(f'{src:<12}{side:<7}{typ:<14}{n:>4}')
+    if args.json:
+        write_text(args.json, events_to_json(events))
+        print(f'wrote {args.json}')
+    if args.csv:
+        rows = [asdict(e) for e in events]
+        import io
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=['time_s', 'side', 'type', 'source', 'confidence',
+                                            'source_id'])
+        w.writeheader()
+        w.writerows(rows)
+        write_text(args.csv, buf.getvalue())
+        print(f'wrote {args.csv}')
+    return 0

@@ -1,0 +1,412 @@
+"""Gait-event detection from force plates and markers (offline, zero-phase). ROS-free.
+
+- Force plates: contact while the vertical force exceeds ``contact_on_n`` (20 N), until it
+  falls below ``contact_off_n`` (hysteresis); heel strike at the rise, toe-off at the fall,
+  both interpolated between samples. Each contact is given to the foot whose heel-toe
+  midpoint is nearest the centre of pressure (or to ``plate_sides``).
+- Markers, Zeni et al. (2008): heel strike at the maxima of the heel's forward position
+  relative to the pelvis, toe-off at the minima of the toe's; positions low-passed first
+  (4th-order Butterworth, ``marker_cutoff_hz``, zero phase), extrema refined to sub-frame
+  time by a parabola through the three samples around them.
+- Markers, event times: Zeni's extrema only locate each stance; heel strike, heel-off and
+  toe-off come from the heel and toe heights over their contact level (foot-velocity
+  family): the part of the approach or the lift between ``heel_rise_low_m`` and
+  ``heel_rise_high_m`` is fitted by a quadratic and extrapolated to zero height (sub-frame,
+  not delayed by the thresholds).
+
+Times are in the recording's clock [s]. Events carry the source and a confidence in [0, 1].
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.signal import butter, filtfilt, find_peaks, lfilter
+
+from .gait_event import GaitEvent
+from .lab_data import MarkerData, PlateData
+
+SIDE_PREFIX = {'left': 'L.', 'right': 'R.'}
+
+
+@dataclass
+class DetectionConfig:
+    contact_on_n: float = 20.0
+    contact_off_n: float = 15.0
+    min_contact_s: float = 0.08
+    min_flight_s: float = 0.05               # shorter unloaded gaps are one contact
+    marker_cutoff_hz: float = 6.0            # Zeni positions
+    event_cutoff_hz: float = 30.0            # heights used for the event times
+    force_cutoff_hz: float | None = None     # None: threshold the raw force
+    min_stride_gap_s: float = 0.5            # between two heel strikes of one foot
+    zeni_prominence_m: float = 0.05
+    heel_rise_low_m: float = 0.002
+    heel_rise_high_m: float = 0.015
+    impact_speed_m_s: float = 0.5            # faster into the last heel_rise_low_m: impact
+    heel: str = 'Heel'                       # marker names without the 'R.' / 'L.' prefix
+    toe: str = 'Toe.Tip'
+    pelvis: tuple[str, ...] = ('V.Sacral',)  # averaged
+    plate_sides: dict = field(default_factory=dict)   # plate name -> 'left'/'right'
+
+
+def lowpass(x: np.ndarray, fs: float, fc: float, causal: bool = False) -> np.ndarray:
+    """4th-order Butterworth low-pass along axis 0; NaN gaps bridged linearly first."""
+    x = np.asarray(x, float)
+    if fc is None or fc >= 0.5 * fs:
+        return x.copy()
+    b, a = butter(4, fc / (0.5 * fs))
+    y = x.copy()
+    flat = y.reshape(len(y), -1)
+    t = np.arange(len(y))
+    for j in range(flat.shape[1]):
+        col = flat[:, j]
+        ok = np.isfinite(col)
+        if ok.sum() < 2:
+            continue
+        col[~ok] = np.interp(t[~ok], t[ok], col[ok])
+        if causal:
+            flat[:, j] = lfilter(b, a, col - col[0]) + col[0]
+        elif len(col) > 3 * max(len(a), len(b)):
+            flat[:, j] = filtfilt(b, a, col)
+    return y
+
+
+def _crossings(t, x, level, rising: bool) -> np.ndarray:
+    """Interpolated times where x crosses ``level`` upward (rising) or downward."""
+    above = x > level
+    idx = np.flatnonzero(above[1:] != above[:-1])
+    idx = idx[above[idx + 1]] if rising else idx[~above[idx + 1]]
+    x0, x1 = x[idx], x[idx + 1]
+    frac = (level - x0) / (x1 - x0)
+    return t[idx] + frac * (t[idx + 1] - t[idx])
+
+
+def plate_contacts(plate: PlateData, cfg: DetectionConfig) -> list[tuple[float, float]]:
+    """(t_on, t_off) of each contact on one plate (hysteresis thresholds); NaN for an end
+    outside the recording (loaded at its start or end)."""
+    fz = plate.force[:, 2]
+    if cfg.force_cutoff_hz:
+        fz = lowpass(fz, plate.rate_hz, cfg.force_cutoff_hz)
+    ons = _crossings(plate.t, fz, cfg.contact_on_n, True)
+    offs = _crossings(plate.t, fz, cfg.contact_off_n, False)
+    out: list[list[float]] = []
+    for t_on in ons:
+        later = offs[offs > t_on]
+        t_off = float(later[0]) if len(later) else float('nan')   # nan: loaded at the end
+        if out and (t_on <= out[-1][1] or t_on - out[-1][1] < cfg.min_flight_s):
+            out[-1][1] = t_off                                    # a dip, not a flight
+            continue
+        out.append([float(t_on), t_off])
+    # a plate loaded from the start shows its first toe-off only
+    if len(offs) and (not len(ons) or offs[0] < ons[0]):
+        out.insert(0, [float('nan'), float(offs[0])])
+    return [(a, b) for a, b in out
+            if not (np.isfinite(a) and np.isfinite(b)) or b - a >= cfg.min_contact_s]
+
+
+def _foot_mid(markers: MarkerData, side: str, cfg: DetectionConfig) -> np.ndarray | None:
+    p = SIDE_PREFIX[side]
+    try:
+        return 0.5 * (markers.marker(p + cfg.heel) + markers.marker(p + cfg.toe))
+    except ValueError:
+        return None
+
+
+def _side_of_contact(plate, t_on, t_off, markers, cfg) -> tuple[str | None, float]:
+    """Foot on the plate during a contact: (side, confidence)."""
+    if plate.name in cfg.plate_sides:
+        return cfg.plate_sides[plate.name], 1.0
+    if markers is None:
+        return None, 0.0
+    sel = (plate.t >= t_on) & (plate.t <= t_off)
+    cop = np.nanmedian(plate.cop[sel, :2], axis=0)
+    mt = (markers.t >= t_on) & (markers.t <= t_off)
+    d = {}
+    for side in ('left', 'right'):
+        mid = _foot_mid(markers, side, cfg)
+        if mid is not None and mt.any():
+            d[side] = float(np.nanmedian(np.linalg.norm(mid[mt, :2] - cop, axis=1)))
+    d = {k: v for k, v in d.items() if np.isfinite(v)}
+    if not d:
+        return None, 0.0
+    best = min(d, key=d.get)
+    other = max(d.values()) if len(d) > 1 else 2 * d[best] + 0.1
+    return best, float(np.clip(1.0 - d[best] / max(other, 1e-9), 0.0, 1.0))
+
+
+def plate_events(plate: PlateData, markers: MarkerData | None, cfg: DetectionConfig,
+                 warnings: list[str]) -> list[GaitEvent]:
+    out = []
+    for t_on, t_off in plate_contacts(plate, cfg):
+        a = t_on if np.isfinite(t_on) else plate.t[0]
+        b = t_off if np.isfinite(t_off) else plate.t[-1]
+        side, conf = _side_of_contact(plate, a, b, markers, cfg)
+        if side is None:
+            warnings.append(f'{plate.name}: contact {a:.3f}-{b:.3f} s not assigned to a '
+                            'foot (no markers; set plate_sides)')
+            continue
+        if np.isfinite(t_on):
+            out.append(GaitEvent(t_on, side, 'heel_strike', 'force_plate', conf, plate.name))
+        if np.isfinite(t_off):
+            out.append(GaitEvent(t_off, side, 'toe_off', 'force_plate', conf, plate.name))
+    return out
+
+
+def _refine_peak(t, y, i) -> float:
+    """Sub-sample time of an extremum at sample i (parabola through i-1, i, i+1)."""
+    if i <= 0 or i >= len(y) - 1:
+        return float(t[i])
+    y0, y1, y2 = y[i - 1], y[i], y[i + 1]
+    den = y0 - 2 * y1 + y2
+    if den == 0 or not np.isfinite(den):
+        return float(t[i])
+    off = 0.5 * (y0 - y2) / den
+    return float(t[i] + np.clip(off, -1, 1) * (t[i + 1] - t[i]))
+
+
+def _pelvis(markers: MarkerData, cfg: DetectionConfig) -> np.ndarray:
+    ps = [markers.marker(n) for n in cfg.pelvis]
+    return np.nanmean(np.stack(ps), axis=0)
+
+
+def zeni_events(markers: MarkerData, side: str, cfg: DetectionConfig,
+                warnings: list[str]) -> list[GaitEvent]:
+    """Heel strike and toe-off of one foot from markers (Zeni et al. 2008)."""
+    p = SIDE_PREFIX[side]
+    try:
+        heel, toe = markers.marker(p + cfg.heel), markers.marker(p + cfg.toe)
+        pelvis = _pelvis(markers, cfg)
+    except ValueError as exc:
+        warnings.append(f'{side}: no kinematic events ({exc})')
+        return []
+    fs = markers.rate_hz
+    heel = lowpass(heel, fs, cfg.marker_cutoff_hz)
+    toe = lowpass(toe, fs, cfg.marker_cutoff_hz)
+    pelvis = lowpass(pelvis, fs, cfg.marker_cutoff_hz)
+    forward = np.sign(np.nanmedian(toe[:, 0] - heel[:, 0])) or 1.0
+    h_rel = (heel[:, 0] - pelvis[:, 0]) * forward
+    t_rel = (toe[:, 0] - pelvis[:, 0]) * forward
+    dist = max(1, int(cfg.min_stride_gap_s * fs))
+    out = []
+    for y, kind in ((h_rel, 'heel_strike'), (-t_rel, 'toe_off')):
+        ok = np.isfinite(y)
+        if ok.sum() < 3:
+            continue
+        yy = np.where(ok, y, np.nanmin(y))
+        peaks, props = find_peaks(yy, distance=dist, prominence=cfg.zeni_prominence_m)
+        for i, prom in zip(peaks, props['prominences']):
+            if i == 0 or i == len(yy) - 1:
+                continue
+            conf = float(np.clip(prom / (4 * cfg.zeni_prominence_m), 0.0, 1.0))
+            out.append(GaitEvent(_refine_peak(markers.t, yy, i), side, kind, 'markers', conf,
+                                 p + (cfg.heel if kind == 'heel_strike' else cfg.toe)))
+    return out
+
+
+def _quad_root(tt: np.ndarray, hh: np.ndarray, t_ref: float) -> float | None:
+    """Time where a quadratic fit of height h(t) reaches 0, nearest ``t_ref`` (its vertex
+    if it never does); None with fewer than three samples."""
+    if len(tt) < 3:
+        return None
+    a, b, c = np.polyfit(tt - t_ref, hh, 2)
+    if abs(a) < 1e-12:
+        return t_ref - c / b if b else None
+    disc = b * b - 4 * a * c
+    if disc < 0:
+        return t_ref - b / (2 * a)
+    roots = ((-b + np.sqrt(disc)) / (2 * a), (-b - np.sqrt(disc)) / (2 * a))
+    return t_ref + min(roots, key=abs)
+
+
+def _transition(t, h, start: int, stop: int, low: float, high: float, rising: bool):
+    """Lift-off (rising) or touch-down time of a marker whose height over its contact level
+    is ``h``, searched in samples [start, stop). The segment between ``low`` and ``high``
+    next to the contact is fitted by a quadratic and extrapolated to zero height: exact
+    for a soft (quadratic) and for an impact (linear) approach, and not delayed by the
+    threshold. Returns (time, confidence) or None."""
+    idx = np.arange(max(start, 0), min(stop, len(h)))
+    if len(idx) < 2:
+        return None
+    hs = h[idx]
+    if rising:
+        above = np.flatnonzero(hs > high)
+        if not len(above):
+            return None
+        j = above[0]
+        lo = j
+        while lo > 0 and hs[lo - 1] > low:
+            lo -= 1
+        if lo == 0 and hs[0] > low:
+            return None                      # never near the ground in the window
+        seg = idx[lo:j + 1]
+        t_ref = t[idx[lo - 1]] if lo > 0 else t[seg[0]]
+    else:
+        below = np.flatnonzero(hs <= low)
+        if not len(below):
+            return None
+        j = below[0]
+        if j == 0:
+            return None
+        hi = j
+        while hi > 0 and hs[hi - 1] <= high:
+            hi -= 1
+        seg = idx[hi:j]
+        t_ref = t[idx[j]]
+    tt, hh = t[seg], h[seg]
+    t0 = _quad_root(tt, hh, t_ref)
+    if t0 is None:
+        # too few samples between the levels: interpolate the low crossing
+        k = idx[lo - 1] if rising else idx[j - 1]
+        h0, h1 = h[k], h[k + 1]
+        t0 = t[k] + (low - h0) / (h1 - h0) * (t[k + 1] - t[k]) if h1 != h0 else t[k]
+        return float(t0), 0.5
+    conf = 1.0 if len(tt) >= 4 else 0.8
+    dt = t[1] - t[0]
+    # a root far outside the fitted segment means the fit is not to be trusted
+    if not (tt[0] - 3 * dt <= t0 <= tt[-1] + 3 * dt):
+        return None
+    return float(t0), conf
+
+
+def _touch_down(t, h, start: int, stop: int, low: float, impact_speed: float, vz):
+    """Heel-strike time from the heel height ``h`` over its contact level.
+
+    Impact (the heel enters the last ``low`` metres faster than ``impact_speed``): the
+    constant-velocity approach is extrapolated to zero height. Soft landing: the heel
+    vertical velocity ``vz`` crosses zero (the heel stops descending). Returns (time,
+    confidence) or None."""
+    idx = np.arange(max(start, 1), min(stop, len(h)))
+    below = idx[h[idx] <= low]
+    if not len(below):
+        return None
+    j = below[0]
+    dt = t[j] - t[j - 1]
+    v_in = (h[j - 1] - h[j]) / dt
+    if v_in > impact_speed:
+        t0 = t[j - 1] + h[j - 1] / v_in
+        return float(min(t0, t[j] + dt)), 0.9
+    sel = np.arange(max(j - 3, 0), min(j + int(0.2 / dt), len(h) - 1))
+    c = _crossings(t[sel], vz[sel], 0.0, True)
+    if not len(c):
+        return float(t[j]), 0.4
+    return float(c[0]), 0.9
+
+
+def _lift_off(t, z, i0: int, i1: int, low: float, high: float, rise_speed: float = 0.0):
+    """Time a marker leaves its contact level, searched in samples [i0, i1).
+
+    The lift is the first rise of more than ``high`` above the running minimum; its contact
+    level is the height where that monotonic rise starts (for a toe marker that dips as the
+    foot rolls over the toes, the bottom of the dip)."""
+    if i1 - i0 < 3:
+        return None
+    seg = z[i0:i1]
+    runmin = np.minimum.accumulate(np.where(np.isfinite(seg), seg, np.inf))
+    above = np.flatnonzero(seg - runmin > high)
+    if not len(above):
+        return None
+    j = above[0]
+    k = j
+    dt = float(np.median(np.diff(t[i0:i1])))
+    while k > 0 and seg[k] - seg[k - 1] > rise_speed * dt:
+        k -= 1                      # back to where the rise starts (slower than rise_speed)
+    level = seg[k]
+    return _transition(t, z - level, i0 + k, i0 + j + 1, low, high, rising=True)
+
+
+def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, float]],
+                     cfg: DetectionConfig, warnings: list[str]) -> list[GaitEvent]:
+    """Heel strike, heel-off and toe-off of one foot from heel and toe heights.
+
+    ``stances``: coarse (start, end) of each stance (force plate, or Zeni events). Contact
+    levels are the 10th percentile of each marker's height in the stance.
+    """
+    p = SIDE_PREFIX[side]
+    try:
+        heel, toe = markers.marker(p + cfg.heel), markers.marker(p + cfg.toe)
+    except ValueError as exc:
+        warnings.append(f'{side}: no kinematic events ({exc})')
+        return []
+    t, fs = markers.t, markers.rate_hz
+    fc = min(cfg.event_cutoff_hz, 0.4 * fs)
+    zh, zt = lowpass(heel[:, 2], fs, fc), lowpass(toe[:, 2], fs, fc)
+    lo, hi = cfg.heel_rise_low_m, cfg.heel_rise_high_m
+    out = []
+    win = int(round(0.2 * fs))
+    for a, b in stances:
+        i_a, i_b = np.searchsorted(t, a), np.searchsorted(t, b)
+        if i_b - i_a < 3:
+            continue
+        base_h = float(np.nanpercentile(zh[i_a:i_b], 10))
+        base_t = float(np.nanpercentile(zt[i_a:i_b], 10))
+        hh, ht = zh - base_h, zt - base_t
+        hs = _touch_down(t, hh, i_a - win, i_a + win, lo, cfg.impact_speed_m_s,
+                         np.gradient(zh, t))
+        if hs is not None:
+            out.append(GaitEvent(hs[0], side, 'heel_strike', 'markers', hs[1], p + cfg.heel))
+        i_hs = np.searchsorted(t, hs[0]) if hs is not None else i_a
+        i_end = min(i_b + win, len(zt))
+        ho = _lift_off(t, zh, i_hs + 2, i_end, lo, hi)
+        if ho is None:
+            # no clean lift (a heel marker that keeps rising through stance): the crossing
+            # of its flat-foot height + high, flagged by a low confidence
+            flat = slice(i_a + (i_b - i_a) * 15 // 100, i_a + (i_b - i_a) * 35 // 100 + 1)
+            c = _crossings(t[i_hs:i_end], zh[i_hs:i_end] - np.median(zh[flat]), hi, True)
+            ho = (float(c[0]), 0.3) if len(c) else None
+        if ho is not None:
+            out.append(GaitEvent(ho[0], side, 'heel_off', 'markers', ho[1], p + cfg.heel))
+        else:
+            warnings.append(f'{side}: heel-off not found in stance {a:.3f}-{b:.3f} s')
+        i_ho = np.searchsorted(t, ho[0]) if ho is not None else i_hs
+        to = _lift_off(t, zt, i_ho, i_end, lo, hi)
+        if to is not None:
+            out.append(GaitEvent(to[0], side, 'toe_off', 'markers', to[1], p + cfg.toe))
+        else:
+            warnings.append(f'{side}: toe-off not found in stance {a:.3f}-{b:.3f} s')
+    return out
+
+
+def _stances(events: list[GaitEvent], side: str, source: str) -> list[tuple[float, float]]:
+    ev = sorted(e for e in events if e.side == side and e.source == source
+                and e.type in ('heel_strike', 'toe_off'))
+    out = []
+    for a, b in zip(ev, ev[1:]):
+        if a.type == 'heel_strike' and b.type == 'toe_off':
+            out.append((a.time_s, b.time_s))
+    return out
+
+
+def detect_events(markers: MarkerData | None, plates: list[PlateData],
+                  cfg: DetectionConfig | None = None) -> tuple[list[GaitEvent], list[str]]:
+    """All events of a recording and the warnings met on the way.
+
+    Force-plate events where a plate saw the foot; marker events for every stance found by
+    the Zeni method (which only locates the stances here: the event times come from the
+    heel and toe heights, see :func:`kinematic_events`).
+    """
+    cfg = cfg or DetectionConfig()
+    warnings: list[str] = []
+    events: list[GaitEvent] = []
+    for plate in plates:
+        events += plate_events(plate, markers, cfg, warnings)
+    if markers is not None:
+        for side in ('left', 'right'):
+            coarse = _stances(zeni_events(markers, side, cfg, warnings), side, 'markers')
+            events += kinematic_events(markers, side, coarse, cfg, warnings)
+    return sorted(events), warnings
+
+
+def match_events(reference: list[GaitEvent], test: list[GaitEvent],
+                 tolerance_s: float) -> tuple[int, int, list[float]]:
+    """For each reference event, the nearest test event of the same side and type.
+    Returns (n_reference, n_within_tolerance, signed errors test - reference [s])."""
+    errors, hits = [], 0
+    for r in reference:
+        cands = [e.time_s - r.time_s for e in test if e.side == r.side and e.type == r.type]
+        if not cands:
+            continue
+        err = min(cands, key=abs)
+        if abs(err) <= 0.5:                       # beyond half a second: a different event
+            errors.append(err)
+            hits += abs(err) <= tolerance_s
+    return len(reference), hits, errors
