@@ -27,6 +27,11 @@ setup(
             'analysis = gait_analysis.analysis_node:main',
             'experiment_report = gait_analysis.experiment_report:main',
             'stride_report = gait_analysis.stride_report:main',
+            'gait_events = gait_analysis.gait_events_node:main',
+            'detect_events = gait_analysis.detect_cli:main',
+            'import_trc = gait_analysis.import_cli:main_trc',
+            'import_c3d = gait_analysis.import_cli:main_c3d',
+            'synth_bag = gait_analysis.synth_cli:main',
         ],
     },
 )

@@ -1,0 +1,242 @@
+"""Gait events: lab files, bags, detection on the real trial and on synthetic truth, CLIs."""
+import filecmp
+import json
+import os
+import sqlite3
+import subprocess
+
+import numpy as np
+import pytest
+from rosbags.rosbag2 import Writer
+from rosbags.typesys import Stores, get_typestore
+
+from gait_analysis.bag_io import BagError, read_lab_bag, typestore, write_lab_bag
+from gait_analysis.events import DetectionConfig, detect_events, match_events, plate_contacts
+from gait_analysis.lab_data import LabDataError, read_mot, read_trc
+from gait_analysis.synthetic import synthesize
+from ros_helpers import REPO_ROOT
+
+FIX = os.path.join(REPO_ROOT, 'tests', 'fixtures', 'opensim_walk')
+TRC = os.path.join(FIX, 'subject01_walk1.trc')
+MOT = os.path.join(FIX, 'subject01_walk1_grf.mot')
+FRAME_60HZ = 1 / 60.0
+
+
+@pytest.fixture(scope='module')
+def trial():
+    return read_trc(TRC), read_mot(MOT)
+
+
+def test_fixture_matches_shared(shared_dir):
+    for name in ('subject01_walk1.trc', 'subject01_walk1_grf.mot'):
+        assert filecmp.cmp(os.path.join(FIX, name),
+                           os.path.join(shared_dir, 'data', 'opensim_walk', name), shallow=False)
+
+
+def test_trc_and_mot_units_and_axes(trial):
+    m, plates = trial
+    assert m.positions.shape == (151, 41, 3) and abs(m.rate_hz - 60) < 2
+    heel_r, heel_l = m.marker('R.Heel'), m.marker('L.Heel')
+    # ROS frame: z up (heels 5-35 cm above the floor, in metres), y left
+    assert 0.03 < np.nanmin(heel_r[:, 2]) < 0.08 and np.nanmax(heel_r[:, 2]) < 0.4
+    assert np.nanmean(heel_r[:, 1]) < 0 < np.nanmean(heel_l[:, 1])
+    assert 1.0 < np.nanmean(m.marker('V.Sacral')[:, 2]) < 1.2
+    assert [p.name for p in plates] == ['plate_0', 'plate_1']
+    for p in plates:
+        assert 700 < p.force[:, 2].max() < 1000 and abs(p.rate_hz - 600) < 20
+        assert np.isnan(p.cop[p.force[:, 2] <= 0]).all()
+    with pytest.raises(LabDataError):
+        read_mot(TRC)
+    with pytest.raises(LabDataError):
+        m.marker('Nose')
+
+
+@pytest.mark.parametrize('storage', ['sqlite3', 'mcap'])
+def test_bag_round_trip(trial, tmp_path, storage):
+    m, plates = trial
+    bag = str(tmp_path / 'trial')
+    counts = write_lab_bag(bag, m, plates, storage=storage)
+    assert counts == {'/mocap/markers': 151, '/force_plates/plate_0': 1501,
+                      '/force_plates/plate_1': 1501}
+    lab = read_lab_bag(bag)
+    assert lab.warnings == []
+    assert lab.markers.names == m.names
+    assert np.allclose(lab.markers.positions, m.positions, equal_nan=True)
+    assert np.allclose(lab.markers.t, m.t, atol=1e-9)
+    for a, b in zip(lab.plates, plates):
+        assert a.name == b.name
+        assert np.allclose(a.force, b.force) and np.allclose(a.cop, b.cop, equal_nan=True)
+
+
+def test_bad_bags_give_clear_errors_or_warnings(trial, tmp_path):
+    m, plates = trial
+    # a wrong message type on the mocap topic
+    store = get_typestore(Stores.ROS2_JAZZY)
+    wrong = str(tmp_path / 'wrong')
+    with Writer(wrong, version=9) as w:
+        con = w.add_connection('/mocap/markers', 'std_msgs/msg/String', typestore=store)
+        w.write(con, 1, store.serialize_cdr(store.types['std_msgs/msg/String'](data='x'),
+                                            'std_msgs/msg/String'))
+    with pytest.raises(BagError, match='expected toe_msgs/msg/MarkerFrame'):
+        read_lab_bag(wrong)
+    with pytest.raises(BagError, match='cannot open'):
+        read_lab_bag(str(tmp_path / 'missing'))
+    good = str(tmp_path / 'good')
+    write_lab_bag(good, m, plates)
+    with pytest.raises(BagError, match='not in the bag'):
+        read_lab_bag(good, plate_topics=['/force_plates/plate_9'])
+    # NaN markers and a NaN force sample
+    m2 = type(m)(m.t.copy(), m.frame.copy(), list(m.names), m.positions.copy())
+    m2.positions[20, 5] = np.nan
+    p2 = plates[0]
+    p2 = type(p2)(p2.name, p2.t, p2.force.copy(), p2.cop, p2.moment, p2.free_moment)
+    p2.force[100] = np.nan
+    odd = str(tmp_path / 'odd')
+    write_lab_bag(odd, m2, [p2])
+    lab = read_lab_bag(odd)
+    text = ' '.join(lab.warnings)
+    assert 'missing markers' in text and 'NaN force' in text
+    # header stamps that go back (recorded in arrival order), and a dropped frame
+    ts = typestore()
+    MF = ts.types['toe_msgs/msg/MarkerFrame']
+    H, T = ts.types['std_msgs/msg/Header'], ts.types['builtin_interfaces/msg/Time']
+    P = ts.types['geometry_msgs/msg/Point']
+    shuffled = str(tmp_path / 'shuffled')
+    with Writer(shuffled, version=9) as w:
+        con = w.add_connection('/mocap/markers', 'toe_msgs/msg/MarkerFrame', typestore=ts)
+        for k, (stamp, frame) in enumerate([(0.00, 0), (0.02, 2), (0.01, 1), (0.03, 3),
+                                            (0.05, 5)]):
+            msg = MF(header=H(stamp=T(sec=0, nanosec=int(stamp * 1e9)), frame_id='lab'),
+                     frame_number=frame, marker_names=['R.Heel'],
+                     positions=[P(x=stamp, y=0.0, z=0.05)])
+            w.write(con, k + 1, ts.serialize_cdr(msg, 'toe_msgs/msg/MarkerFrame'))
+    lab = read_lab_bag(shuffled)
+    text = ' '.join(lab.warnings)
+    assert 'out-of-order' in text and '1 dropped frames' in text
+    assert np.allclose(lab.markers.t, [0, 0.01, 0.02, 0.03, 0.05])
+    assert np.allclose(lab.markers.positions[:, 0, 0], lab.markers.t)
+    # a truncated (corrupt) storage file
+    db = [f for f in os.listdir(good) if f.endswith('.db3')][0]
+    path = os.path.join(good, db)
+    with open(path, 'r+b') as f:
+        f.truncate(os.path.getsize(path) // 3)
+    try:
+        lab = read_lab_bag(good)
+        assert lab.warnings, 'a truncated bag must be reported'
+    except BagError as exc:
+        assert 'bag' in str(exc)
+    except sqlite3.DatabaseError:                       # pragma: no cover - must be wrapped
+        pytest.fail('sqlite error leaked out of read_lab_bag')
+
+
+def test_real_trial_plate_and_kinematic_events_agree(trial):
+    m, plates = trial
+    events, warnings = detect_events(m, plates)
+    fp = [e for e in events if e.source == 'force_plate']
+    kin = [e for e in events if e.source == 'markers']
+    # both plates give heel strikes and toe-offs, each assigned to its own foot
+    for side, plate in (('right', 'plate_0'), ('left', 'plate_1')):
+        kinds = {e.type for e in fp if e.side == side}
+        assert kinds == {'heel_strike', 'toe_off'}, side
+        assert all(e.source_id == plate for e in fp if e.side == side)
+    n, hits, errors = match_events(fp, kin, FRAME_60HZ)
+    assert len(errors) >= 4                       # every plate event inside the marker data
+    assert hits / len(errors) >= 0.98, np.round(np.array(errors) * 1e3, 1)
+    assert any(e.type == 'heel_off' for e in kin)
+
+
+def _synthetic(model='9link', **kw):
+    from toe_opt.gait_domains import domains_for
+    from toe_opt.reference import load_reference
+    from toe_opt.walker import Walker
+    sol = load_reference(model)
+    return synthesize(sol, Walker(sol.params), [d.contacts for d in domains_for(model)], **kw)
+
+
+@pytest.fixture(scope='module')
+def synth():
+    rec = _synthetic(steps=8)
+    events, _ = detect_events(rec.markers, rec.plates)
+    return rec, events
+
+
+def _errors(rec, events, source, kind, tol):
+    ref = [e for e in rec.truth if e.type == kind]
+    test = [e for e in events if e.source == source and e.type == kind]
+    n, hits, err = match_events(ref, test, tol)
+    return n, hits, np.abs(np.array(err))
+
+
+def test_synthetic_force_plate_events_within_2ms(synth):
+    rec, events = synth
+    for kind in ('heel_strike', 'toe_off'):
+        n, hits, err = _errors(rec, events, 'force_plate', kind, 0.002)
+        assert len(err) >= n - 1 and np.median(err) <= 0.002, (kind, err)
+
+
+def test_synthetic_kinematic_strike_and_toe_off_within_a_frame(synth):
+    rec, events = synth
+    frame = 1 / 100.0
+    for kind in ('heel_strike', 'toe_off'):
+        n, hits, err = _errors(rec, events, 'markers', kind, frame)
+        assert len(err) >= n - 2, (kind, n, len(err))
+        assert np.median(err) <= frame, (kind, err)
+
+
+@pytest.mark.xfail(strict=True, reason='the optimal walker lifts its heel with ~zero '
+                   'velocity and acceleration, so the heel marker rises ~3 frames later than '
+                   'the contact ends; remove when heel-off detection meets one frame')
+def test_synthetic_heel_off_within_a_frame(synth):
+    rec, events = synth
+    n, hits, err = _errors(rec, events, 'markers', 'heel_off', 0.01)
+    assert np.median(err) <= 0.01, err
+
+
+def test_plate_contact_hysteresis_merges_dips():
+    from gait_analysis.lab_data import PlateData
+    t = np.arange(0, 1, 0.001)
+    fz = np.where((t > 0.1) & (t < 0.7), 600.0, 0.0)
+    fz[(t > 0.4) & (t < 0.42)] = 10.0                # a 20 ms dip below threshold
+    p = PlateData('p', t, np.stack([0 * t, 0 * t, fz], 1), np.full((len(t), 3), np.nan))
+    c = plate_contacts(p, DetectionConfig())
+    assert len(c) == 1 and abs(c[0][0] - 0.1005) < 1e-3 and abs(c[0][1] - 0.6995) < 1e-3
+
+
+def _run(*args, timeout=120):
+    return subprocess.run([os.path.join(REPO_ROOT, 'scripts', 'run'), *args],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_import_and_detect_cli(tmp_path):
+    bag = str(tmp_path / 'walk')
+    r = _run('gait_analysis', 'import_trc', TRC, '--grf', MOT, '--out', bag)
+    assert r.returncode == 0, r.stderr
+    assert '/force_plates/plate_0: 1501 messages' in r.stdout
+    out = str(tmp_path / 'events.json')
+    r = _run('gait_analysis', 'detect_events', bag, '--json', out, '--csv',
+             str(tmp_path / 'events.csv'))
+    assert r.returncode == 0, r.stderr
+    events = json.load(open(out))
+    assert events and all({'side', 'type', 'time_s', 'source'} <= set(e) for e in events)
+    assert {e['source'] for e in events} == {'force_plate', 'markers'}
+    assert open(tmp_path / 'events.csv').readline().startswith('time_s,side,type')
+    markers_only = str(tmp_path / 'markers_only')
+    assert _run('gait_analysis', 'import_trc', TRC, '--out', markers_only).returncode == 0
+    r = _run('gait_analysis', 'detect_events', markers_only, '--json', out)
+    assert r.returncode == 0 and {e['source'] for e in json.load(open(out))} == {'markers'}
+    r = _run('gait_analysis', 'detect_events', str(tmp_path / 'nope'))
+    assert r.returncode == 2 and 'cannot open bag' in r.stderr
+
+
+def test_synth_bag_cli_writes_bag_and_truth(tmp_path):
+    bag, truth = str(tmp_path / 'synth'), str(tmp_path / 'truth.json')
+    r = _run('gait_analysis', 'synth_bag', '--model', '7link', '--steps', '4', '--out', bag,
+             '--truth', truth, '--storage', 'mcap')
+    assert r.returncode == 0, r.stderr
+    lab = read_lab_bag(bag)
+    assert lab.markers.rate_hz == pytest.approx(100, rel=1e-3)
+    assert [p.name for p in lab.plates] == ['plate_0', 'plate_1']
+    assert lab.plates[0].rate_hz == pytest.approx(1000, rel=1e-3)
+    ev = json.load(open(truth))
+    assert {e['source'] for e in ev} == {'simulation'}
+    assert {'heel_strike', 'toe_off', 'heel_off'} <= {e['type'] for e in ev}
