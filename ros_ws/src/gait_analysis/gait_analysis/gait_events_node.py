@@ -7,8 +7,8 @@ causal hysteresis threshold at the sample that crosses it; marker events from th
 ``window_s`` of frames (filtered zero-phase over that window), published once they are
 ``decision_delay_s`` old, i.e. decided with that much look-ahead.
 Offline (``bag:=PATH``): the whole bag as fast as possible (zero-phase filters), events
-written to ``events_json`` / ``events_csv`` and published; the node then exits after
-``linger_s``. Bad input (wrong message type,
+written to ``events_json`` / ``events_csv``, published once a subscriber is matched
+(waiting at most ``linger_s``), then the node exits. Bad input (wrong message type,
 NaN samples, stamps going back, a corrupt bag) is logged; the node keeps running.
 """
 from __future__ import annotations
@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 import sys
 import threading
+import time
 from collections import deque
 
 import numpy as np
@@ -126,8 +127,7 @@ class GaitEventsNode(Node):
         events, warnings = detect_events(lab.markers, lab.plates, self.cfg)
         for w in warnings:
             self.get_logger().warning(w)
-        for e in events:
-            self._publish(e)
+        self._offline_events = events
         out = self.get_parameter('events_json').value
         if out:
             write_text(out, events_to_json(events))
@@ -238,9 +238,18 @@ def main(args=None) -> int:
     try:
         if not node.get_parameter('bag').value:
             rclpy.spin(node)
-        else:                               # let subscribers receive the published events
-            end = node.get_clock().now().nanoseconds + node.get_parameter('linger_s').value * 1e9
-            while rclpy.ok() and node.get_clock().now().nanoseconds < end:
+        else:
+            # publish once a subscriber is matched (or the linger time is up), then give the
+            # middleware the rest of linger_s to deliver
+            linger = node.get_parameter('linger_s').value
+            end = time.monotonic() + linger
+            while rclpy.ok() and time.monotonic() < end and \
+                    node._pub.get_subscription_count() == 0:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            for e in getattr(node, '_offline_events', []):
+                node._publish(e)
+            end = time.monotonic() + min(linger, 1.0)
+            while rclpy.ok() and time.monotonic() < end:
                 rclpy.spin_once(node, timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
