@@ -133,7 +133,8 @@ def _fast_plate_arrays(raw: list[bytes]):
         return None
     buf = np.frombuffer(b''.join(raw), dtype=np.uint8).reshape(len(raw), n0)
     # CDR: 4-byte encapsulation header, then sec (int32), nanosec (uint32), frame_id
-    # (uint32 length + chars), plate_name, then 13 float64 aligned to 8 (relative to body)
+    # (uint32 length + chars), plate_name, then 10 float64 aligned to 8 (relative to body):
+    # force xyz, moment xyz, centre of pressure xyz, free moment
     sec = buf[:, 4:8].copy().view('<i4').ravel()
     nsec = buf[:, 8:12].copy().view('<u4').ravel()
     o = 12
@@ -143,11 +144,11 @@ def _fast_plate_arrays(raw: list[bytes]):
     ln = int(buf[0, o:o + 4].copy().view('<u4')[0])
     o += 4 + ln
     o = 4 + ((o - 4 + 7) // 8) * 8
-    if o + 13 * 8 != n0:
+    if o + 10 * 8 != n0:
         return None
-    vals = buf[:, o:o + 104].copy().view('<f8').reshape(len(raw), 13)
+    vals = buf[:, o:o + 80].copy().view('<f8').reshape(len(raw), 10)
     t = sec + nsec * 1e-9
-    return t, vals[:, 0:3], vals[:, 6:9], vals[:, 3:6], vals[:, 12]
+    return t, vals[:, 0:3], vals[:, 6:9], vals[:, 3:6], vals[:, 9]
 
 
 def read_lab_bag(path: str, mocap_topic: str = DEFAULT_MOCAP_TOPIC,
@@ -250,6 +251,12 @@ def _decode_markers(raw, store, warnings) -> MarkerData:
 def _decode_plate(topic, raw, store, warnings) -> PlateData:
     fast = _fast_plate_arrays(raw)
     first = store.deserialize_cdr(raw[0], PLATE_TYPE)
+    if fast is not None:            # check the vectorised decode against the generic one
+        last = store.deserialize_cdr(raw[-1], PLATE_TYPE)
+        ref = (last.force.x, last.force.y, last.force.z, last.free_moment)
+        got = (*fast[1][-1], fast[4][-1])
+        if not np.allclose(ref, got, equal_nan=True):
+            fast = None
     if fast is None:
         n = len(raw)
         t, f, c, mo, fr = np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), \
