@@ -26,6 +26,7 @@ setup(
         'console_scripts': [
             'solve = toe_opt.solve_cli:main',
             'optimizer = toe_opt.optimizer_node:main',
+            'sweep = toe_opt.sweep_cli:main',
         ],
     },
 )

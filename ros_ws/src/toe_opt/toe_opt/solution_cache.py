@@ -58,3 +58,20 @@ class SolutionCache:
 
 class CacheCorrupt(RuntimeError):
     pass
+
+
+def write_json_atomic(path: str, doc) -> None:
+    """JSON to ``path`` via a temporary file and a rename (NaN written as null)."""
+    def clean(o):
+        if isinstance(o, float) and o != o:
+            return None
+        if isinstance(o, dict):
+            return {k: clean(v) for k, v in o.items()}
+        if isinstance(o, (list, tuple)):
+            return [clean(v) for v in o]
+        return o
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    tmp = path + '.tmp'
+    with open(tmp, 'w') as f:
+        json.dump(clean(doc), f, indent=1)
+    os.replace(tmp, path)

@@ -1,0 +1,162 @@
+"""``ros2 run toe_opt sweep``: height/mass sensitivity sweep and per-subject tuning on Dask.
+
+Examples::
+
+    sweep --heights 1.62:1.83:0.02 --masses 75:85:1 --json out/sweep.json --plots out/
+    sweep --subjects "../shared/data/toe_experiment/01. Preference.xlsx" --json out/subj.json
+    sweep --scheduler tcp://lab-cluster:8786 ...      # an existing Dask cluster
+
+Without ``--scheduler`` a LocalCluster with one single-threaded worker process per core
+(``--workers``) runs the points. Exit status 0 when every point converged, 1 otherwise.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from dataclasses import asdict
+
+from .sweep import NOMINAL, parse_range, run_sweep, to_json
+from .transcription import SolveOptions
+
+
+def _subjects(path: str):
+    """(label, height, mass, preference scores by condition) of the study's subjects."""
+    from gait_analysis.study_data import load_preferences   # same workspace, not a dependency
+    subj, pref = load_preferences(path)
+    out = []
+    for _, r in subj.iterrows():
+        scores = {str(c): int(s) for c, s in
+                  pref[pref['subject'] == r['subject']][['condition', 'score']].values}
+        out.append((f'S{int(r["subject"])}', float(r['height_m']), float(r['mass_kg']), scores))
+    return out
+
+
+def _plots(doc: dict, out_dir: str, springs_path: str | None) -> list[str]:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    os.makedirs(out_dir, exist_ok=True)
+    pts = doc['points']
+    paths = []
+    keys = [('cost', 'cost [-]'), ('step_length_m', 'step length [m]'),
+            ('speed_m_s', 'speed [m/s]'), ('push_off_nm_per_deg', 'push-off k [Nm/deg]')]
+    for axis, xkey, unit in (('height', 'height_m', 'height [m]'), ('mass', 'mass_kg', 'mass [kg]')):
+        rows = sorted([p for p in pts if p['role'] in (axis, 'nominal')], key=lambda p: p[xkey])
+        if len(rows) < 2:
+            continue
+        fig, axes = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.4))
+        for ax, (k, label) in zip(axes, keys):
+            ok = [p for p in rows if p['converged'] and p[k] is not None]
+            bad = [p for p in rows if not p['converged']]
+            ax.plot([p[xkey] for p in ok], [p[k] for p in ok], 'ko-', ms=4)
+            for p in bad:
+                ax.axvline(p[xkey], color='r', lw=0.8, ls=':')
+            ax.set_xlabel(unit)
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+        s = doc['sensitivity'].get(axis, {})
+        fig.suptitle(f'{doc["model"]}: sweep over {axis} (red: not converged); S = ' + ', '.join(
+            f'{k} {v:.2f}' for k, v in s.items() if v is not None), fontsize=9)
+        fig.tight_layout()
+        path = os.path.join(out_dir, f'sweep_{axis}.png')
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    subj = [p for p in pts if p['role'] == 'subject' and p['converged']
+            and p['push_off_nm_per_deg'] is not None]
+    if subj and doc.get('subjects'):
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for p in subj:
+            info = doc['subjects'][p['label']]
+            best = max(info['preference'], key=info['preference'].get) if info['preference'] \
+                else None
+            ax.scatter(p['height_m'], p['push_off_nm_per_deg'], c='k', s=14)
+            if best:
+                ax.annotate(f'{p["label"]} likes {best}', (p['height_m'], p['push_off_nm_per_deg']),
+                            fontsize=6)
+        ax.set_xlabel('height [m]')
+        ax.set_ylabel('optimal push-off stiffness [Nm/deg]')
+        ax.set_title('per-subject push-off stiffness and the preferred condition', fontsize=9)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        path = os.path.join(out_dir, 'subjects.png')
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='sweep', description=__doc__.splitlines()[0])
+    ap.add_argument('--model', choices=('7link', '9link'), default='9link')
+    ap.add_argument('--heights', default='', help="e.g. 1.62:1.83:0.02 (at 80 kg)")
+    ap.add_argument('--masses', default='', help="e.g. 75:85:1 (at 1.83 m)")
+    ap.add_argument('--subjects', help='study preference xlsx: tune every subject in it')
+    ap.add_argument('--nodes-per-domain', type=int, default=11)
+    ap.add_argument('--max-iter', type=int, default=3000)
+    ap.add_argument('--workers', type=int, default=os.cpu_count() or 1)
+    ap.add_argument('--scheduler', help='address of an existing Dask scheduler')
+    ap.add_argument('--json', help='write the results here')
+    ap.add_argument('--plots', metavar='DIR', help='write PNG figures here')
+    args = ap.parse_args(argv)
+    try:
+        heights = parse_range(args.heights) if args.heights else []
+        masses = parse_range(args.masses) if args.masses else []
+        subjects = _subjects(args.subjects) if args.subjects else []
+    except (ValueError, OSError) as exc:
+        print(f'sweep: error: {exc}', file=sys.stderr)
+        return 2
+    options = asdict(SolveOptions(nodes_per_domain=args.nodes_per_domain,
+                                  max_iter=args.max_iter))
+    from dask.distributed import Client, LocalCluster
+    cluster = None
+    if args.scheduler:
+        client = Client(args.scheduler)
+    else:
+        cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+    n_workers = len(client.scheduler_info()['workers'])
+    print(f'sweep: {args.model}, {len(heights)} heights, {len(masses)} masses, '
+          f'{len(subjects)} subjects on {n_workers} Dask workers', flush=True)
+    t0 = time.perf_counter()
+    try:
+        results = run_sweep(args.model, heights, masses, options, client,
+                            [(n, h, m) for n, h, m, _ in subjects],
+                            lambda k, n: print(f'  {k}/{n} points done', flush=True))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    wall = time.perf_counter() - t0
+    doc = to_json(results, args.model, options, wall, n_workers)
+    doc['subjects'] = {n: {'height_m': h, 'mass_kg': m, 'preference': sc}
+                       for n, h, m, sc in subjects}
+    print(f'\n{"height":>7}{"mass":>7}  {"status":<26}{"it":>5}{"time":>7}{"cost":>9}'
+          f'{"L [m]":>7}{"v [m/s]":>8}{"k_po [Nm/deg]":>14}  role')
+    for r in results:
+        k = '-' if r.push_off_nm_per_deg is None else f'{r.push_off_nm_per_deg:.3f}'
+        print(f'{r.height_m:>7.3f}{r.mass_kg:>7.1f}  {r.status:<26}{r.iterations:>5}'
+              f'{r.solve_time_s:>7.1f}{r.cost:>9.4f}{r.step_length_m:>7.3f}{r.speed_m_s:>8.3f}'
+              f'{k:>14}  {r.role} {r.label}')
+    print(f'\n{doc["n_converged"]}/{doc["n_points"]} converged; wall time {wall:.1f} s')
+    for axis in ('height', 'mass'):
+        s = doc['sensitivity'][axis]
+        if s:
+            print(f'sensitivity to {axis}: ' + ', '.join(
+                f'{k} {v:.3f}' if v is not None else f'{k} n/a' for k, v in s.items()))
+    print('paper (height): cost 0.36, step length 0.51, speed 0.73')
+    if args.json:
+        from .solution_cache import write_json_atomic
+        write_json_atomic(args.json, doc)
+        print(f'wrote {args.json}')
+    if args.plots:
+        for p in _plots(doc, args.plots, None):
+            print(f'wrote {p}')
+    return 0 if doc['n_converged'] == doc['n_points'] else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,84 @@
+"""Sensitivity sweep on Dask: continuation chains, failures reported, coefficients, CLI."""
+import json
+import os
+import subprocess
+from dataclasses import asdict
+
+import pytest
+from dask.distributed import Client, LocalCluster
+
+from ros_helpers import REPO_ROOT
+from toe_opt.sweep import PointResult, parse_range, run_sweep, sensitivity, to_json
+from toe_opt.transcription import SolveOptions
+
+
+@pytest.fixture(scope='module')
+def client():
+    # in-process workers: the test process's cached solvers are reused
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                           dashboard_address=None)
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def test_parse_range():
+    assert parse_range('1.62:1.83:0.07') == [1.62, 1.69, 1.76, 1.83]
+    assert parse_range('75:85:4') == [75, 79, 83, 85]
+    assert parse_range('75,80') == [75.0, 80.0]
+    with pytest.raises(ValueError):
+        parse_range('2:1:0.1')
+
+
+def test_sweep_converges_with_warm_start_chains(client):
+    opts = asdict(SolveOptions(nodes_per_domain=5, max_iter=1000))
+    res = run_sweep('9link', [1.62, 1.72, 1.83], [75.0, 85.0], opts, client)
+    assert len(res) == 5 and all(r.converged for r in res), [(r.height_m, r.status) for r in res]
+    by = {(r.height_m, r.mass_kg): r for r in res}
+    assert by[(1.83, 80.0)].role == 'nominal' and by[(1.83, 80.0)].warm_from is None
+    # continuation: each point starts from its neighbour towards the nominal subject
+    assert by[(1.72, 80.0)].warm_from == (1.83, 80.0)
+    assert by[(1.62, 80.0)].warm_from == (1.72, 80.0)
+    assert by[(1.83, 75.0)].warm_from == (1.83, 80.0)
+    assert max(r.iterations for r in res if r.role != 'nominal') < 60
+    doc = to_json(res, '9link', opts, 1.0, 1)
+    s = doc['sensitivity']
+    assert set(s['height']) >= {'cost', 'step_length_m', 'speed_m_s'}
+    # cost grows with body size here (TSS / mg still scales with segment inertia)
+    assert s['height']['cost'] > 0 and s['mass']['cost'] > 0
+    json.dumps(doc)
+
+
+def test_failed_points_are_reported_not_dropped(client):
+    opts = asdict(SolveOptions(nodes_per_domain=3, max_iter=2))
+    res = run_sweep('7link', [1.70], [78.0], opts, client)
+    assert len(res) == 3
+    assert all(not r.converged and r.status == 'Maximum_Iterations_Exceeded' for r in res)
+    # nothing converged along the chain: each point still started from the built-in guess
+    assert all(r.warm_from is None for r in res)
+    assert sensitivity(res, 'height') == {}
+
+
+def test_sensitivity_coefficient_definition():
+    def pr(h, m, cost, role):
+        return PointResult(h, m, True, 'Solve_Succeeded', 1, 0.1, cost, 0.6, 0.9, 0.7, 1.0,
+                           None, role)
+    res = [pr(1.83, 80, 1.0, 'nominal'), pr(1.647, 80, 0.95, 'height')]   # -10 % -> -5 %
+    assert sensitivity(res, 'height')['cost'] == pytest.approx(0.5)
+    assert sensitivity(res, 'height')['push_off_nm_per_deg'] == pytest.approx(0.0)
+
+
+@pytest.mark.slow
+def test_sweep_cli_on_a_local_cluster(tmp_path):
+    out = str(tmp_path / 'sweep.json')
+    r = subprocess.run([os.path.join(REPO_ROOT, 'scripts', 'run'), 'toe_opt', 'sweep',
+                        '--model', '7link', '--nodes-per-domain', '3', '--heights', '1.75,1.83',
+                        '--masses', '82', '--workers', '2', '--json', out,
+                        '--plots', str(tmp_path)], capture_output=True, text=True, timeout=600)
+    assert r.returncode in (0, 1), r.stderr[-2000:]
+    doc = json.load(open(out))
+    assert doc['workers'] == 2 and doc['n_points'] == 3
+    assert {p['role'] for p in doc['points']} == {'nominal', 'height', 'mass'}
+    assert 'paper (height)' in r.stdout
+    assert os.path.exists(tmp_path / 'sweep_height.png')
