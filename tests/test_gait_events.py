@@ -240,3 +240,23 @@ def test_synth_bag_cli_writes_bag_and_truth(tmp_path):
     ev = json.load(open(truth))
     assert {e['source'] for e in ev} == {'simulation'}
     assert {'heel_strike', 'toe_off', 'heel_off'} <= {e['type'] for e in ev}
+
+
+def test_sources_are_merged_before_strides():
+    from gait_analysis.gait_event import GaitEvent
+    from gait_analysis.spatiotemporal import merge_sources, strides
+    ev = []
+    for k in range(3):
+        t0 = 1.2 * k
+        ev += [GaitEvent(t0, 'right', 'heel_strike', 'force_plate'),
+               GaitEvent(t0 + 0.007, 'right', 'heel_strike', 'markers'),
+               GaitEvent(t0 + 0.3, 'right', 'heel_off', 'markers'),
+               GaitEvent(t0 + 0.7, 'right', 'toe_off', 'force_plate'),
+               GaitEvent(t0 + 0.69, 'right', 'toe_off', 'markers')]
+    merged = merge_sources(ev)
+    assert len(merged) == 9
+    assert {e.source for e in merged if e.type != 'heel_off'} == {'force_plate'}
+    st = strides(ev)
+    assert len(st) == 2
+    assert all(abs(s.stance_time_s - 0.7) < 1e-9 and abs(s.stride_time_s - 1.2) < 1e-9
+               for s in st)

@@ -32,6 +32,7 @@ setup(
             'import_trc = gait_analysis.import_cli:main_trc',
             'import_c3d = gait_analysis.import_cli:main_c3d',
             'synth_bag = gait_analysis.synth_cli:main',
+            'replay = gait_analysis.replay:main',
         ],
     },
 )

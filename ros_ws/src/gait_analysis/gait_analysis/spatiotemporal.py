@@ -44,14 +44,29 @@ def _first(times: np.ndarray, lo: float, hi: float) -> float:
     return float(sel[0]) if len(sel) else math.nan
 
 
+SOURCE_PRIORITY = {'force_plate': 0, 'simulation': 1, 'markers': 2}
+
+
+def merge_sources(events: Iterable[GaitEvent], window_s: float = 0.06) -> list[GaitEvent]:
+    """One event per side, type and moment: where sources report the same event within
+    ``window_s``, keep the most direct one (force plate, then simulation, then markers)."""
+    kept: list[GaitEvent] = []
+    for e in sorted(events, key=lambda e: (SOURCE_PRIORITY.get(e.source, 9), e.time_s)):
+        if not any(k.side == e.side and k.type == e.type and abs(k.time_s - e.time_s) < window_s
+                   for k in kept):
+            kept.append(e)
+    return sorted(kept)
+
+
 def strides(events: Iterable[GaitEvent], heel_x: HeelPosition | None = None,
             max_stride_s: float = 3.0) -> list[Stride]:
     """Strides of both sides, in time order. Incomplete strides are skipped.
 
-    A stride longer than ``max_stride_s`` (a gap in the recording) or without a toe-off
-    between its heel strikes is not a stride and is skipped.
+    Events from several sources are merged first (:func:`merge_sources`). A stride longer
+    than ``max_stride_s`` (a gap in the recording) or without a toe-off between its heel
+    strikes is not a stride and is skipped.
     """
-    evs = sorted(events)
+    evs = merge_sources(events)
     out: list[Stride] = []
     for side in ('left', 'right'):
         hs = np.array([e.time_s for e in evs if e.side == side and e.type == 'heel_strike'])

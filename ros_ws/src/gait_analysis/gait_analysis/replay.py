@@ -1,0 +1,88 @@
+"""``ros2 run gait_analysis replay BAG [--rate R]``: publish a bag's topics with their
+recorded timing (or R times faster), for machines without ``ros2 bag play``.
+
+Messages are published as recorded (their serialized CDR bytes), on their own topics and
+types; ``--topics`` selects some. Reliable QoS, depth 1000. Prints progress every second.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import time
+
+import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosbags.rosbag2 import Reader
+
+
+def _msg_class(msgtype: str):
+    pkg, kind, name = msgtype.split('/')
+    return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='replay', description=__doc__.splitlines()[0])
+    ap.add_argument('bag')
+    ap.add_argument('--rate', type=float, default=1.0, help='speed factor (>0); 1 = real time')
+    ap.add_argument('--topics', nargs='*', help='only these topics')
+    ap.add_argument('--wait-subscribers', type=float, default=5.0,
+                    help='wait up to this long [s] for a subscriber on every topic')
+    args = ap.parse_args(argv)
+    if not args.rate > 0:
+        print('replay: --rate must be > 0', file=sys.stderr)
+        return 2
+    try:
+        reader = Reader(args.bag)
+        reader.open()
+    except Exception as exc:                              # noqa: BLE001
+        print(f'replay: cannot open bag {args.bag}: {exc}', file=sys.stderr)
+        return 2
+    rclpy.init()
+    node = rclpy.create_node('replay')
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    try:
+        cons = [c for c in reader.connections if not args.topics or c.topic in args.topics]
+        pubs = {}
+        for c in cons:
+            try:
+                pubs[c.topic] = node.create_publisher(_msg_class(c.msgtype), c.topic, qos)
+            except (ImportError, AttributeError, ValueError):
+                print(f'replay: skipping {c.topic}: type {c.msgtype} not available',
+                      file=sys.stderr)
+        end = time.monotonic() + args.wait_subscribers
+        while time.monotonic() < end and not all(p.get_subscription_count() for p in
+                                                 pubs.values()):
+            rclpy.spin_once(node, timeout_sec=0.05)
+        total = sum(c.msgcount for c in cons if c.topic in pubs)
+        t0_bag = t0_wall = None
+        last_report = time.monotonic()
+        n = 0
+        for con, stamp, data in reader.messages(connections=[c for c in cons
+                                                             if c.topic in pubs]):
+            if t0_bag is None:
+                t0_bag, t0_wall = stamp, time.monotonic()
+            due = t0_wall + (stamp - t0_bag) * 1e-9 / args.rate
+            delay = due - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            pubs[con.topic].publish(bytes(data))
+            n += 1
+            if time.monotonic() - last_report > 1.0:
+                print(f'  {n}/{total} messages', file=sys.stderr, flush=True)
+                last_report = time.monotonic()
+        print(f'replayed {n} messages from {args.bag}')
+        end = time.monotonic() + 0.5                     # let the middleware deliver
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        reader.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

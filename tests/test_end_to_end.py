@@ -1,0 +1,145 @@
+"""End to end: replay a synthetic bag (known events) through gait_events -> toe_optimizer
+(active setpoints) -> gait_analysis (stance timing), while a client standing in for the
+prosthesis controller keeps calling get_stiffness; the optimizer is killed and restarted
+mid-replay and must come back with the same cached schedule."""
+import json
+import os
+import subprocess
+import threading
+import time
+
+import pytest
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from toe_msgs.msg import GaitEvent, StiffnessSchedule, StiffnessSetpoint, StrideTiming
+from toe_msgs.srv import GetStiffness
+
+from ros_helpers import REPO_ROOT, Launched, RosClient, wait_for
+
+pytestmark = pytest.mark.slow
+RUN = os.path.join(REPO_ROOT, 'scripts', 'run')
+RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+TYPE = {0: 'heel_strike', 1: 'foot_flat', 2: 'heel_off', 3: 'toe_off', 4: 'toe_strike',
+        5: 'toe_joint_off'}
+
+
+@pytest.fixture
+def client():
+    c = RosClient('controller_stand_in')
+    yield c
+    c.close()
+
+
+def _optimizer(cache, log):
+    return Launched('toe_opt', 'optimizer', '--ros-args', '-p', f'cache_dir:={cache}',
+                    log_path=log)
+
+
+def test_replay_through_all_three_nodes(tmp_path, client):
+    bag, truth_path = str(tmp_path / 'synth'), str(tmp_path / 'truth.json')
+    r = subprocess.run([RUN, 'gait_analysis', 'synth_bag', '--model', '9link', '--steps', '10',
+                        '--out', bag, '--truth', truth_path], capture_output=True, text=True,
+                       timeout=180)
+    assert r.returncode == 0, r.stderr
+    truth = json.load(open(truth_path))
+    cache = str(tmp_path / 'cache')
+    events, setpoints, strides, schedules = [], [], [], []
+    client.node.create_subscription(GaitEvent, '/gait_events/events', events.append, RELIABLE)
+    client.node.create_subscription(StiffnessSetpoint, '/toe_optimizer/active_setpoint',
+                                    setpoints.append, RELIABLE)
+    client.node.create_subscription(StrideTiming, '/gait_analysis/stride_timing',
+                                    strides.append, RELIABLE)
+    client.node.create_subscription(StiffnessSchedule, '/toe_optimizer/stiffness_schedule',
+                                    schedules.append, LATCHED)
+    ge = Launched('gait_analysis', 'gait_events', log_path=str(tmp_path / 'ge.log'))
+    an = Launched('gait_analysis', 'analysis', '--ros-args', '-p',
+                  f'db_path:={tmp_path}/prefs.sqlite', log_path=str(tmp_path / 'an.log'))
+    opt = _optimizer(cache, str(tmp_path / 'opt1.log'))
+    answers, stop = [], threading.Event()
+
+    def controller():
+        cli = client.node.create_client(GetStiffness, '/toe_optimizer/get_stiffness')
+        req = GetStiffness.Request(selector=GetStiffness.Request.BY_PHASE, phase=0.9)
+        while not stop.is_set():
+            t = time.monotonic()
+            ok = False
+            if cli.service_is_ready():
+                resp = cli.call(req, timeout_sec=1.0)
+                ok = resp is not None and resp.success
+                if ok:
+                    answers.append((t, resp.solution_id))
+            if not ok:
+                answers.append((t, None))
+                time.sleep(0.05)
+            time.sleep(0.01)
+        client.node.destroy_client(cli)
+
+    th = threading.Thread(target=controller, daemon=True)
+    try:
+        # the nominal 9-link request is the shipped reference: cached at once
+        assert wait_for(lambda: schedules, timeout=120), opt.output()
+        sched_id = schedules[-1].solution_id
+        th.start()
+        rep = subprocess.Popen([RUN, 'gait_analysis', 'replay', bag, '--rate', '1.0'],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(2.5)
+        opt.kill()                                  # SIGKILL mid-replay
+        killed_at = time.monotonic()
+        opt = _optimizer(cache, str(tmp_path / 'opt2.log'))
+        out, err = rep.communicate(timeout=120)
+        assert rep.returncode == 0, err
+        assert wait_for(lambda: time.monotonic() - killed_at > 3 and answers and
+                        answers[-1][1] == sched_id, timeout=60)
+        time.sleep(1.0)
+    finally:
+        stop.set()
+        th.join(timeout=5)
+        for n in (ge, an, opt):
+            n.stop()
+
+    # 1. events: every true force-plate-observable heel strike and toe-off, within 2 ms
+    fp = [(e.header.stamp.sec + e.header.stamp.nanosec * 1e-9, e.side, TYPE[e.type])
+          for e in events if e.source == GaitEvent.SOURCE_FORCE_PLATE]
+    for tr in truth:
+        if tr['type'] not in ('heel_strike', 'toe_off'):
+            continue
+        side = 1 if tr['side'] == 'right' else 0
+        near = [abs(t - tr['time_s']) for t, s, k in fp if s == side and k == tr['type']]
+        assert near and min(near) < 0.002, tr
+    # 2. setpoints follow the events through the schedule's rule (either side's event opens
+    #    the same domain): recompute the expected domain of every event
+    sched = schedules[-1]
+    opening = {}
+    for sp in sched.setpoints:
+        code = sp.domain_name.split('_')[0]
+        mirror = {'L': 'R', 'R': 'L'}[code[0]] + code[1:]
+        opening[code] = opening[mirror] = sp.domain_name
+    suffix = {0: 'HS', 1: 'TS', 2: 'HO', 3: 'TO', 4: 'TS', 5: 'TJO'}
+    expected = [opening['LR'[e.side] + suffix[e.type]] for e in events
+                if 'LR'[e.side] + suffix[e.type] in opening]
+    got = [s.domain_name for s in setpoints]
+    # the optimizer was down for a moment: its setpoints are a contiguous-order subsequence
+    it = iter(expected)
+    assert len(got) >= 0.5 * len(expected) and all(g in it for g in got), (got, expected)
+    # 3. stance timing against the truth (right and left stances, heel strike to toe-off)
+    true_stance = []
+    for side in ('left', 'right'):
+        ev = sorted((e['time_s'], e['type']) for e in truth if e['side'] == side
+                    and e['type'] in ('heel_strike', 'toe_off'))
+        true_stance += [b[0] - a[0] for a, b in zip(ev, ev[1:])
+                        if a[1] == 'heel_strike' and b[1] == 'toe_off']
+    assert strides, 'no stride timing published'
+    for s in strides:
+        assert min(abs(s.stance_time_s - t) for t in true_stance) < 0.015, s
+    # 4. the controller always got an answer except during the short restart gap, and then
+    #    the same cached schedule
+    gaps, last_ok = [], None
+    for t, sid in answers:
+        if sid is not None:
+            if last_ok is not None:
+                gaps.append(t - last_ok)
+            last_ok = t
+            assert sid == sched_id
+    assert max(gaps) < 15.0, max(gaps)
+    assert sum(1 for _, sid in answers if sid) > 50
