@@ -5,7 +5,8 @@ Live (parameter ``bag`` empty): subscribes to ``mocap_topic`` (toe_msgs/MarkerFr
 (``/gait_events/events``) as soon as an event is decided: force-plate contacts from a
 causal hysteresis threshold at the sample that crosses it; marker events from the last
 ``window_s`` of frames (filtered zero-phase over that window), published once they are
-``decision_delay_s`` old, i.e. decided with that much look-ahead.
+``decision_delay_s`` old, i.e. decided with that much look-ahead. Toe-offs are decided
+``min_flight_s`` (50 ms) after the force falls, so that a short unloaded dip is not a step.
 Offline (``bag:=PATH``): the whole bag as fast as possible (zero-phase filters), events
 written to ``events_json`` / ``events_csv``, published once a subscriber is matched
 (waiting at most ``linger_s``), then the node exits. Bad input (wrong message type,
@@ -35,12 +36,16 @@ from .msg_convert import event_to_msg, stamp_to_s
 
 
 class PlateStream:
-    """Causal contact detector of one plate (hysteresis); yields events at crossings."""
+    """Causal contact detector of one plate: hysteresis thresholds, and unloaded dips
+    shorter than ``min_flight_s`` kept inside one contact (as offline). A heel strike is
+    decided at the sample that crosses the threshold; a toe-off once the plate has stayed
+    unloaded for ``min_flight_s`` (its time is still the interpolated crossing)."""
 
-    def __init__(self, name: str, on_n: float, off_n: float):
-        self.name, self.on_n, self.off_n = name, on_n, off_n
+    def __init__(self, name: str, on_n: float, off_n: float, min_flight_s: float):
+        self.name, self.on_n, self.off_n, self.min_flight = name, on_n, off_n, min_flight_s
         self.loaded = None
         self.last = None                   # (t, fz)
+        self.pending_off = None            # crossing time of a fall not yet decided
         self.cop = (math.nan, math.nan)
 
     def push(self, t: float, fz: float, cop_xy) -> list[tuple[str, float]]:
@@ -49,16 +54,23 @@ class PlateStream:
             return out
         if self.last is not None and t <= self.last[0]:
             raise ValueError(f'{self.name}: stamp {t:.6f} s not after {self.last[0]:.6f} s')
+        if fz > self.on_n and all(math.isfinite(c) for c in cop_xy):
+            self.cop = cop_xy
         if self.loaded is None:
             self.loaded = fz > self.on_n
         elif not self.loaded and fz > self.on_n:
             self.loaded = True
-            out.append(('heel_strike', self._cross(t, fz, self.on_n)))
+            if self.pending_off is not None:          # a dip, not a flight
+                self.pending_off = None
+            else:
+                out.append(('heel_strike', self._cross(t, fz, self.on_n)))
         elif self.loaded and fz < self.off_n:
             self.loaded = False
-            out.append(('toe_off', self._cross(t, fz, self.off_n)))
-        if fz > self.on_n and all(math.isfinite(c) for c in cop_xy):
-            self.cop = cop_xy
+            self.pending_off = self._cross(t, fz, self.off_n)
+        if self.pending_off is not None and not self.loaded and \
+                t - self.pending_off >= self.min_flight:
+            out.append(('toe_off', self.pending_off))
+            self.pending_off = None
         self.last = (t, fz)
         return out
 
@@ -100,6 +112,7 @@ class GaitEventsNode(Node):
             self._offline(bag)
             return
         self._plates: dict[str, PlateStream] = {}
+        self._pending_plate: list = []
         self._frames: deque = deque()
         self._names: list[str] | None = None
         self._last_frame_t = -math.inf
@@ -149,7 +162,8 @@ class GaitEventsNode(Node):
     def _on_plate(self, topic: str, msg: ForcePlate) -> None:
         name = msg.plate_name or topic.rsplit('/', 1)[-1]
         ps = self._plates.setdefault(name, PlateStream(name, self.cfg.contact_on_n,
-                                                       self.cfg.contact_off_n))
+                                                       self.cfg.contact_off_n,
+                                                       self.cfg.min_flight_s))
         t = stamp_to_s(msg.header.stamp)
         try:
             crossed = ps.push(t, float(msg.force.z),
@@ -158,17 +172,37 @@ class GaitEventsNode(Node):
             self.get_logger().warning(f'{exc}; sample ignored', throttle_duration_sec=1.0)
             return
         for kind, tc in crossed:
-            side = self.cfg.plate_sides.get(name) or self._side_near(ps.cop)
+            side = self.cfg.plate_sides.get(name)
+            if side is not None:
+                self._publish(GaitEvent(tc, side, kind, 'force_plate', 1.0, name))
+            else:                   # the foot on the plate: decided by the markers at tc
+                self._pending_plate.append((kind, tc, name, ps.cop))
+        self._assign_pending()
+
+    def _assign_pending(self) -> None:
+        """Plate events waiting for a marker frame at their time to tell the foot."""
+        keep = []
+        for kind, tc, name, cop in self._pending_plate:
+            if not self._frames or self._frames[-1][0] < tc:
+                if self._plates[name].last[0] - tc > 1.0:       # a second on, still no frame
+                    self.get_logger().warning(f'{name}: no marker frames at {tc:.3f} s; event '
+                                              'not assigned to a foot (set plate_sides)')
+                    continue
+                keep.append((kind, tc, name, cop))
+                continue
+            side = self._side_near(cop, tc)
             if side is None:
-                self.get_logger().warning(f'{name}: contact at {tc:.3f} s not assigned to a '
-                                          'foot (no markers yet; set plate_sides)')
+                self.get_logger().warning(f'{name}: contact event at {tc:.3f} s not assigned '
+                                          'to a foot (no markers; set plate_sides)')
                 continue
             self._publish(GaitEvent(tc, side, kind, 'force_plate', 1.0, name))
+        self._pending_plate = keep
 
-    def _side_near(self, cop_xy) -> str | None:
+    def _side_near(self, cop_xy, t: float) -> str | None:
+        """Foot whose heel-toe midpoint is nearest the CoP in the frame nearest time t."""
         if not self._frames or not all(math.isfinite(c) for c in cop_xy):
             return None
-        _, pos = self._frames[-1]
+        _, pos = min(self._frames, key=lambda f: abs(f[0] - t))
         best, dist = None, math.inf
         for side, p in (('left', 'L.'), ('right', 'R.')):
             try:
@@ -205,6 +239,8 @@ class GaitEventsNode(Node):
         self._frames.append((t, pos))
         while self._frames and self._frames[0][0] < t - self._window:
             self._frames.popleft()
+        if self._pending_plate:
+            self._assign_pending()
 
     def _decide_markers(self) -> None:
         """Marker events from the recent window, published once decision_delay_s old."""
