@@ -33,6 +33,7 @@ setup(
             'import_c3d = gait_analysis.import_cli:main_c3d',
             'synth_bag = gait_analysis.synth_cli:main',
             'replay = gait_analysis.replay:main',
+            'report = gait_analysis.html_report:main',
         ],
     },
 )
