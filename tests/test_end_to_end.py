@@ -147,3 +147,81 @@ def test_replay_through_all_three_nodes(tmp_path, client):
             assert sid == sched_id
     assert max(gaps) < 15.0, max(gaps)
     assert sum(1 for _, sid in answers if sid) > 50
+
+
+def test_run_pipeline_starts_the_launch_file_executables(tmp_path, client):
+    """scripts/run_pipeline = tuning.launch.py without ros2 launch: same nodes, same YAML."""
+    params = tmp_path / 'tuning.yaml'
+    base = open(os.path.join(REPO_ROOT, 'ros_ws', 'src', 'toe_opt', 'config',
+                             'tuning.yaml')).read()
+    params.write_text(base.replace('toe_optimizer:\n  ros__parameters:\n',
+                                   f'toe_optimizer:\n  ros__parameters:\n'
+                                   f'    cache_dir: {tmp_path}/cache\n')
+                      .replace('gait_analysis:\n  ros__parameters:\n',
+                               f'gait_analysis:\n  ros__parameters:\n'
+                               f'    db_path: {tmp_path}/prefs.sqlite\n'))
+    schedules = []
+    client.node.create_subscription(StiffnessSchedule, '/toe_optimizer/stiffness_schedule',
+                                    schedules.append, LATCHED)
+    log = open(tmp_path / 'pipeline.log', 'wb')
+    proc = subprocess.Popen([os.path.join(REPO_ROOT, 'scripts', 'run_pipeline'), str(params)],
+                            stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        assert wait_for(lambda: schedules, timeout=120), open(tmp_path / 'pipeline.log').read()
+        names = set()
+
+        def seen():
+            names.update(n for n, _ns in client.node.get_node_names_and_namespaces())
+            return {'gait_events', 'toe_optimizer', 'gait_analysis'} <= names
+        assert wait_for(seen, timeout=30), names
+        assert schedules[-1].model == '9link'
+    finally:
+        os.killpg(proc.pid, 2)
+        proc.wait(timeout=30)
+        log.close()
+    assert proc.returncode is not None
+
+
+def test_replay_of_the_real_trial(tmp_path, client):
+    """The shared real trial, converted to a bag and replayed: live force-plate events equal
+    the offline ones, and the optimizer answers each with a setpoint."""
+    from gait_analysis.events import detect_events
+    from gait_analysis.lab_data import read_mot, read_trc
+    fix = os.path.join(REPO_ROOT, 'tests', 'fixtures', 'opensim_walk')
+    trc, mot = (os.path.join(fix, f) for f in ('subject01_walk1.trc',
+                                               'subject01_walk1_grf.mot'))
+    bag = str(tmp_path / 'walk')
+    r = subprocess.run([RUN, 'gait_analysis', 'import_trc', trc, '--grf', mot, '--out', bag],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    events, setpoints, schedules = [], [], []
+    client.node.create_subscription(GaitEvent, '/gait_events/events', events.append, RELIABLE)
+    client.node.create_subscription(StiffnessSetpoint, '/toe_optimizer/active_setpoint',
+                                    setpoints.append, RELIABLE)
+    client.node.create_subscription(StiffnessSchedule, '/toe_optimizer/stiffness_schedule',
+                                    schedules.append, LATCHED)
+    ge = Launched('gait_analysis', 'gait_events', log_path=str(tmp_path / 'ge.log'))
+    opt = _optimizer(str(tmp_path / 'cache'), str(tmp_path / 'opt.log'))
+    try:
+        assert wait_for(lambda: schedules, timeout=120), opt.output()
+        rep = subprocess.run([RUN, 'gait_analysis', 'replay', bag, '--rate', '2'],
+                             capture_output=True, text=True, timeout=120)
+        assert rep.returncode == 0, rep.stderr
+        offline, _ = detect_events(read_trc(trc), read_mot(mot))
+        want = sorted((round(e.time_s, 6), e.side, e.type) for e in offline
+                      if e.source == 'force_plate')
+        side = {0: 'left', 1: 'right'}
+
+        def live():
+            return sorted((round(e.header.stamp.sec + e.header.stamp.nanosec * 1e-9, 6),
+                           side[e.side], TYPE[e.type]) for e in events
+                          if e.source == GaitEvent.SOURCE_FORCE_PLATE)
+        # live decides toe-offs causally; a contact still open at the end has no toe-off
+        assert wait_for(lambda: len(live()) >= len(want) - 1, timeout=20), (live(), want)
+        got = live()
+        assert all(g in want for g in got), (got, want)
+        assert wait_for(lambda: len(setpoints) >= len(got), timeout=10)
+        assert ge.alive() and opt.alive()
+    finally:
+        ge.stop()
+        opt.stop()
