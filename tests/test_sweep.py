@@ -50,6 +50,14 @@ def test_sweep_converges_with_warm_start_chains(client):
     json.dumps(doc)
 
 
+def test_subjects_start_from_the_nearest_sweep_point(client):
+    opts = asdict(SolveOptions(nodes_per_domain=5, max_iter=1000))
+    res = run_sweep('9link', [1.62], [], opts, client, [('S1', 1.67, 58.0)])
+    s1 = next(r for r in res if r.role == 'subject')
+    assert s1.converged and s1.label == 'S1' and s1.warm_from == (1.62, 80.0)
+    assert s1.push_off_nm_per_deg is not None
+
+
 def test_failed_points_are_reported_not_dropped(client):
     opts = asdict(SolveOptions(nodes_per_domain=3, max_iter=2))
     res = run_sweep('7link', [1.70], [78.0], opts, client)
@@ -74,11 +82,17 @@ def test_sweep_cli_on_a_local_cluster(tmp_path):
     out = str(tmp_path / 'sweep.json')
     r = subprocess.run([os.path.join(REPO_ROOT, 'scripts', 'run'), 'toe_opt', 'sweep',
                         '--model', '7link', '--nodes-per-domain', '3', '--heights', '1.75,1.83',
-                        '--masses', '82', '--workers', '2', '--json', out,
+                        '--masses', '82', '--workers', '2', '--json', out, '--subjects',
+                        os.path.join(REPO_ROOT, 'tests', 'fixtures', 'toe_experiment',
+                                     '01. Preference.xlsx'),
                         '--plots', str(tmp_path)], capture_output=True, text=True, timeout=600)
     assert r.returncode in (0, 1), r.stderr[-2000:]
     doc = json.load(open(out))
-    assert doc['workers'] == 2 and doc['n_points'] == 3
-    assert {p['role'] for p in doc['points']} == {'nominal', 'height', 'mass'}
+    assert doc['workers'] == 2 and doc['n_points'] == 3 + 20
+    assert {p['role'] for p in doc['points']} == {'nominal', 'height', 'mass', 'subject'}
+    assert len(doc['subjects']) == 20
+    s1 = doc['subjects']['S1']
+    assert s1['height_m'] == pytest.approx(1.67) and len(s1['preference']) == 5
+    assert 'recommended_spring' in s1          # None here: the 7-link model has no toe
     assert 'paper (height)' in r.stdout
     assert os.path.exists(tmp_path / 'sweep_height.png')

@@ -38,7 +38,7 @@ from toe_msgs.srv import GetStiffness, SetSubject
 
 from .anthropometry import MODELS, Anthropometry
 from .reference import load_reference
-from .schedule import Schedule, build_schedule, load_springs
+from .schedule import Schedule, build_schedule, default_springs_path, load_springs
 from .solution import StepSolution
 from .solution_cache import CacheCorrupt, SolutionCache, solution_key
 from .solve_worker import SolveJob, SolveWorker, job_options
@@ -52,18 +52,6 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 def _default_cache() -> str:
     home = os.environ.get('ROS_HOME', os.path.join(os.path.expanduser('~'), '.ros'))
     return os.path.join(home, 'toetune', 'solutions')
-
-
-def _default_springs() -> str:
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        path = os.path.join(get_package_share_directory('toe_opt'), 'config', 'springs.yaml')
-        if os.path.exists(path):
-            return path
-    except Exception:                                       # noqa: BLE001 - fall back
-        pass
-    return os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'config',
-                        'springs.yaml')
 
 
 @dataclass
@@ -120,7 +108,7 @@ class OptimizerNode(Node):
                                 opts)
         self._validate(self._request)                      # raises ValueError: exit 2
         self._cache = SolutionCache(gp('cache_dir') or _default_cache())
-        self._springs = load_springs(gp('spring_catalogue') or _default_springs())
+        self._springs = load_springs(gp('spring_catalogue') or default_springs_path())
         self.add_on_set_parameters_callback(self._on_params)
 
         cb = ReentrantCallbackGroup()

@@ -10,6 +10,7 @@ the origin, torque = -k (angle - 0)).
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -127,6 +128,19 @@ class Schedule:
             raise LookupError(f'invalid gait event side={side} type={type_}')
         return self.setpoints[self._codes()[code]] if (code := 'LR'[side] + suffix) \
             in self._codes() else None
+
+
+def default_springs_path() -> str:
+    """The package's spring catalogue (installed share/, else the source tree)."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        path = os.path.join(get_package_share_directory('toe_opt'), 'config', 'springs.yaml')
+        if os.path.exists(path):
+            return path
+    except Exception:                                       # noqa: BLE001 - fall back
+        pass
+    return os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'config',
+                        'springs.yaml')
 
 
 def load_springs(path: str) -> list[Spring]:

@@ -141,6 +141,22 @@ def main(argv=None) -> int:
         print(f'{r.height_m:>7.3f}{r.mass_kg:>7.1f}  {r.status:<26}{r.iterations:>5}'
               f'{r.solve_time_s:>7.1f}{r.cost:>9.4f}{r.step_length_m:>7.3f}{r.speed_m_s:>8.3f}'
               f'{k:>14}  {r.role} {r.label}')
+    if subjects:
+        from .schedule import default_springs_path, load_springs, recommend_spring
+        from .stiffness import DEG
+        springs = load_springs(default_springs_path())
+        print(f'\n{"subject":<8}{"k_po [Nm/deg]":>14}  {"spring":<7}preference (1-5) by condition')
+        for r in results:
+            if r.role != 'subject':
+                continue
+            info = doc['subjects'][r.label]
+            sp = recommend_spring(springs, (r.push_off_nm_per_deg or float('nan')) / DEG) \
+                if r.converged else None
+            info['push_off_nm_per_deg'] = r.push_off_nm_per_deg if r.converged else None
+            info['recommended_spring'] = sp.name if sp else None
+            pref = ' '.join(f'{c}:{v}' for c, v in info['preference'].items())
+            k = '-' if info['push_off_nm_per_deg'] is None else f'{r.push_off_nm_per_deg:.3f}'
+            print(f'{r.label:<8}{k:>14}  {info["recommended_spring"] or "-":<7}{pref}')
     print(f'\n{doc["n_converged"]}/{doc["n_points"]} converged; wall time {wall:.1f} s')
     for axis in ('height', 'mass'):
         s = doc['sensitivity'][axis]
