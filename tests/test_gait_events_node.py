@@ -7,7 +7,7 @@ import time
 
 import pytest
 from geometry_msgs.msg import Point, Vector3
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import ForcePlate, GaitEvent, MarkerFrame
 
 from gait_analysis.events import detect_events
@@ -17,7 +17,7 @@ from ros_helpers import REPO_ROOT, Launched, RosClient, wait_for
 FIX = os.path.join(REPO_ROOT, 'tests', 'fixtures', 'opensim_walk')
 TRC = os.path.join(FIX, 'subject01_walk1.trc')
 MOT = os.path.join(FIX, 'subject01_walk1_grf.mot')
-RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 TYPES = {0: 'heel_strike', 3: 'toe_off', 2: 'heel_off'}
 
 

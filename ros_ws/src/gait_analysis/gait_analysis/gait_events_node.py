@@ -24,7 +24,7 @@ import numpy as np
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import ForcePlate, GaitEvent as GaitEventMsg, MarkerFrame
 
 from .bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag
@@ -47,6 +47,7 @@ class PlateStream:
         self.last = None                   # (t, fz)
         self.pending_off = None            # crossing time of a fall not yet decided
         self.cop = (math.nan, math.nan)
+        self.period = None                 # smallest sample interval seen [s]
 
     def push(self, t: float, fz: float, cop_xy) -> list[tuple[str, float]]:
         out = []
@@ -54,6 +55,9 @@ class PlateStream:
             return out
         if self.last is not None and t <= self.last[0]:
             raise ValueError(f'{self.name}: stamp {t:.6f} s not after {self.last[0]:.6f} s')
+        if self.last is not None:
+            dt = t - self.last[0]
+            self.period = dt if self.period is None else min(self.period, dt)
         if fz > self.on_n and all(math.isfinite(c) for c in cop_xy):
             self.cop = cop_xy
         if self.loaded is None:
@@ -118,10 +122,13 @@ class GaitEventsNode(Node):
         self._last_frame_t = -math.inf
         self._window = float(gp('window_s'))
         self._delay = float(gp('decision_delay_s'))
-        self.create_subscription(MarkerFrame, gp('mocap_topic'), self._on_frame, 200)
+        # keep-all: samples queue up rather than being dropped while the node is busy
+        inputs = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                            reliability=ReliabilityPolicy.RELIABLE)
+        self.create_subscription(MarkerFrame, gp('mocap_topic'), self._on_frame, inputs)
         for topic in gp('plate_topics'):
             self.create_subscription(ForcePlate, topic,
-                                     lambda m, _t=topic: self._on_plate(_t, m), 2000)
+                                     lambda m, _t=topic: self._on_plate(_t, m), inputs)
         self.create_timer(0.05, self._decide_markers)
         self.get_logger().info(f'live: mocap {gp("mocap_topic")}, plates {gp("plate_topics")}')
 
@@ -165,6 +172,9 @@ class GaitEventsNode(Node):
                                                        self.cfg.contact_off_n,
                                                        self.cfg.min_flight_s))
         t = stamp_to_s(msg.header.stamp)
+        if ps.last is not None and ps.period and t - ps.last[0] > 5 * ps.period:
+            self.get_logger().warning(f'{name}: {1e3 * (t - ps.last[0]):.1f} ms without samples '
+                                      f'before {t:.3f} s (dropped?)', throttle_duration_sec=1.0)
         try:
             crossed = ps.push(t, float(msg.force.z),
                               (msg.center_of_pressure.x, msg.center_of_pressure.y))

@@ -2,7 +2,7 @@
 recorded timing (or R times faster), for machines without ``ros2 bag play``.
 
 Messages are published as recorded (their serialized CDR bytes), on their own topics and
-types; ``--topics`` selects some. Reliable QoS, depth 1000. Prints progress every second.
+types; ``--topics`` selects some. Reliable, keep-all QoS (a slow subscriber slows the replay rather than losing samples). Prints progress every second.
 """
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import sys
 import time
 
 import rclpy
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import Reader
 
 
@@ -40,7 +40,8 @@ def main(argv=None) -> int:
         return 2
     rclpy.init()
     node = rclpy.create_node('replay')
-    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    # keep-all + reliable: a slow subscriber slows the replay down instead of losing samples
+    qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
     try:
         cons = [c for c in reader.connections if not args.topics or c.topic in args.topics]
         pubs = {}
