@@ -86,6 +86,13 @@ def test_late_subscriber_gets_the_schedule(node, client):
     assert imp.last.solution_id == s.solution_id
 
 
+def test_node_solves_a_mesh_the_reference_does_not_answer(node):
+    n, _, _ = node
+    out = n.output()
+    assert 'seeded the cache' not in out          # 5 points per domain: a real solve
+    assert 'job 1:' in out and 'converged in' in out
+
+
 def test_get_stiffness_by_domain_phase_and_event(node, client):
     _, _, early = node
     s = early.last

@@ -177,7 +177,11 @@ class OptimizerNode(Node):
         if sol is None:
             # the shipped reference is the cached answer of exactly one request
             ref = load_reference(req.model)
-            if ref is None or solution_key(ref.params, req.options) != key:
+            if ref is None:
+                return False
+            # the reference answers the request solved with default options on its own mesh
+            ref_opts = SolveOptions(nodes_per_domain=ref.traj.q[0].shape[1])
+            if solution_key(ref.params, ref_opts) != key:
                 return False
             self._cache.store(key, ref, Walker(ref.params))
             sol = self._cache.load(key)
