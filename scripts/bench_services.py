@@ -101,7 +101,8 @@ def main() -> int:
     node = rclpy.create_node('bench_services')
     ex = SingleThreadedExecutor()
     ex.add_node(node)
-    threading.Thread(target=ex.spin, daemon=True).start()
+    spinner = threading.Thread(target=ex.spin, daemon=True)
+    spinner.start()
     schedules = []
     qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -144,6 +145,7 @@ def main() -> int:
         os.killpg(proc.pid, signal.SIGINT)
         proc.wait(timeout=20)
         ex.shutdown()
+        spinner.join(timeout=2)
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
