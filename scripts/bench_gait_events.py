@@ -6,8 +6,8 @@ with ``--markers`` markers; the optimal 9-link gait repeated) is written, then r
 segmented as ``detect_events`` does; prints the seconds for each stage and the ratio of
 recording time to processing time (target: >= 1000x real time, i.e. 1 h in <= 3.6 s).
 Live: starts the gait_events node, publishes plate samples and reports the delay from
-publishing the sample that decides a contact event to receiving that event
-(target <= 5 ms).
+publishing the sample that decides a contact event to receiving that event (target <= 5 ms;
+a toe-off is decided 50 ms after the force falls, so that a short dip is not a step).
 """
 from __future__ import annotations
 
@@ -104,20 +104,26 @@ def live(samples: int) -> None:
         time.sleep(1.0)
         delays = []
         t = 0.0
+        start = time.perf_counter()
         for k in range(samples):
-            for j in range(20):                         # 20 ms unloaded, then loaded
+            # 100 ms unloaded, 100 ms loaded (1 kHz): the first loaded sample decides a heel
+            # strike; a toe-off is decided by the sample min_flight_s (50 ms) after the fall
+            for j in range(200):
                 t += 0.001
-                fz = 600.0 if j >= 10 else 0.0
+                fz = 600.0 if j >= 100 else 0.0
                 msg = ForcePlate(plate_name='plate_0', force=Vector3(x=0.0, y=0.0, z=fz))
                 msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int((t % 1) * 1e9)
+                while time.perf_counter() - start < t:      # at the plate's real rate
+                    time.sleep(0.0002)
                 n0 = len(got)
                 sent = time.perf_counter()
                 pub.publish(msg)
-                if j in (0, 10) and k > 0:                # these samples decide an event
+                if k > 0 and j in (51, 100):
                     while len(got) == n0 and time.perf_counter() - sent < 0.5:
                         time.sleep(0.0001)
                     if len(got) > n0:
                         delays.append(got[-1] - sent)
+                    start += time.perf_counter() - sent              # do not count the wait
         d = np.array(delays) * 1e3
         print(f'live: {len(d)} events, publish-to-event delay ms p50 {np.percentile(d, 50):.2f}'
               f'  p90 {np.percentile(d, 90):.2f}  p99 {np.percentile(d, 99):.2f}  '
@@ -135,7 +141,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--minutes', type=float, default=2.0)
     ap.add_argument('--markers', type=int, default=40)
-    ap.add_argument('--live-samples', type=int, default=200)
+    ap.add_argument('--live-samples', type=int, default=100, help='contact cycles')
     args = ap.parse_args()
     offline(args.minutes, args.markers)
     live(args.live_samples)
