@@ -64,14 +64,8 @@ def solve_point(model: str, options: dict, height: float, mass: float, parent,
     from .anthropometry import Anthropometry
     from .reference import builtin_guess
     from .solution import StepSolution
-    from .transcription import SolveOptions, StepProblem
     params = Anthropometry.from_subject(height, mass, model)
-    opts = SolveOptions(**options)
-    key = (model, repr(opts))
-    pb = _PROBLEMS.get(key)
-    if pb is None:
-        pb = _PROBLEMS[key] = StepProblem(params, opts)
-    pb.set_subject(params)
+    pb = _problem(model, options, params)
     source = parent[1] if parent is not None else None
     if source is not None:
         traj, src_params = source
@@ -89,6 +83,32 @@ def solve_point(model: str, options: dict, height: float, mass: float, parent,
     return res, ((traj, params) if stats['success'] else source)
 
 
+def _problem(model: str, options: dict, params=None):
+    from .anthropometry import Anthropometry
+    from .transcription import SolveOptions, StepProblem
+    params = params or Anthropometry.from_subject(*NOMINAL, model)
+    opts = SolveOptions(**options)
+    key = (model, repr(opts))
+    pb = _PROBLEMS.get(key)
+    if pb is None:
+        pb = _PROBLEMS[key] = StepProblem(params, opts)
+    pb.set_subject(params)
+    return pb
+
+
+def prewarm(model: str, options: dict) -> float:
+    """Build this worker's solvers (run on every worker before the points, so the set-up of
+    all workers overlaps); returns the seconds it took."""
+    from .reference import load_reference
+    t0 = time.perf_counter()
+    pb = _problem(model, options)
+    pb.prepare(True)
+    ref = load_reference(model)
+    if ref is None or ref.traj.q[0].shape[1] != pb.opt.nodes_per_domain:
+        pb.prepare(False)                  # the nominal point then starts cold
+    return time.perf_counter() - t0
+
+
 def _chain(values: list[float], nominal: float) -> list[list[float]]:
     """Values split into chains moving away from the nominal one (excluded)."""
     below = sorted([v for v in values if v < nominal - 1e-9], reverse=True)
@@ -102,6 +122,7 @@ def run_sweep(model: str, heights: list[float], masses: list[float], options: di
     Returns the list of PointResult in submission order."""
     from dask.distributed import as_completed
     h0, m0 = NOMINAL
+    client.run(prewarm, model, options)        # every worker builds its solvers at once
     run = uuid.uuid4().hex[:8]                 # task keys unique to this sweep
     futures = []
     by_point = {}
