@@ -6,13 +6,11 @@ out-of-order stamps, a truncated bag) go to stderr; exit status 2 if the bag is 
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
-from dataclasses import asdict
 
 from .bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag
 from .events import DetectionConfig, detect_events
-from .gait_event import events_to_json
+from .gait_event import events_to_csv, events_to_json
 from .json_safe import write_text
 
 
@@ -30,9 +28,8 @@ def add_config_args(ap) -> None:
 
 def config_from(args) -> DetectionConfig:
     sides = dict(s.split('=', 1) for s in args.plate_side)
-    return DetectionConfig(contact_on_n=args.threshold, contact_off_n=0.75 * args.threshold,
-                           heel=args.heel, toe=args.toe, pelvis=tuple(args.pelvis),
-                           plate_sides=sides)
+    return DetectionConfig.for_threshold(args.threshold, heel=args.heel, toe=args.toe,
+                                         pelvis=tuple(args.pelvis), plate_sides=sides)
 
 
 def _progress(k, n):
@@ -64,13 +61,6 @@ def main(argv=None) -> int:
         write_text(args.json, events_to_json(events))
         print(f'wrote {args.json}')
     if args.csv:
-        rows = [asdict(e) for e in events]
-        import io
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=['time_s', 'side', 'type', 'source', 'confidence',
-                                            'source_id'])
-        w.writeheader()
-        w.writerows(rows)
-        write_text(args.csv, buf.getvalue())
+        write_text(args.csv, events_to_csv(events))
         print(f'wrote {args.csv}')
     return 0

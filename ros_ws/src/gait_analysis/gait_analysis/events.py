@@ -48,6 +48,11 @@ class DetectionConfig:
     pelvis: tuple[str, ...] = ('V.Sacral',)  # averaged
     plate_sides: dict = field(default_factory=dict)   # plate name -> 'left'/'right'
 
+    @classmethod
+    def for_threshold(cls, contact_on_n: float, **kw) -> 'DetectionConfig':
+        """Contact above ``contact_on_n`` [N], off below 3/4 of it (the default 20/15 N)."""
+        return cls(contact_on_n=contact_on_n, contact_off_n=0.75 * contact_on_n, **kw)
+
 
 def lowpass(x: np.ndarray, fs: float, fc: float, causal: bool = False) -> np.ndarray:
     """4th-order Butterworth low-pass along axis 0; NaN gaps bridged linearly first."""
@@ -390,10 +395,18 @@ def detect_events(markers: MarkerData | None, plates: list[PlateData],
     for plate in plates:
         events += plate_events(plate, markers, cfg, warnings)
     if markers is not None:
-        for side in ('left', 'right'):
-            coarse = _stances(zeni_events(markers, side, cfg, warnings), side, 'markers')
-            events += kinematic_events(markers, side, coarse, cfg, warnings)
+        events += marker_events(markers, cfg, warnings)
     return sorted(events), warnings
+
+
+def marker_events(markers: MarkerData, cfg: DetectionConfig,
+                  warnings: list[str]) -> list[GaitEvent]:
+    """Marker events of both feet: stances located by Zeni, times from the heights."""
+    out: list[GaitEvent] = []
+    for side in ('left', 'right'):
+        coarse = _stances(zeni_events(markers, side, cfg, warnings), side, 'markers')
+        out += kinematic_events(markers, side, coarse, cfg, warnings)
+    return out
 
 
 def match_events(reference: list[GaitEvent], test: list[GaitEvent],

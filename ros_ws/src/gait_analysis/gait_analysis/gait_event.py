@@ -7,6 +7,8 @@ the recording's clock), ``source`` ("force_plate", "markers", "simulation") and 
 """
 from __future__ import annotations
 
+import csv
+import io
 import json
 import math
 from dataclasses import asdict, dataclass
@@ -59,3 +61,15 @@ def events_from_json(text: str) -> list[GaitEvent]:
 
 def events_to_json(events) -> str:
     return json.dumps([asdict(e) for e in sorted(events)], indent=1)
+
+
+CSV_COLUMNS = ('time_s', 'side', 'type', 'source', 'confidence', 'source_id')
+
+
+def events_to_csv(events) -> str:
+    """The same records as a CSV table (header ``CSV_COLUMNS``)."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=CSV_COLUMNS)
+    w.writeheader()
+    w.writerows(asdict(e) for e in sorted(events))
+    return buf.getvalue()

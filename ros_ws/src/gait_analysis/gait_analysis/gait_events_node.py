@@ -28,8 +28,8 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import ForcePlate, GaitEvent as GaitEventMsg, MarkerFrame
 
 from .bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag
-from .events import DetectionConfig, _stances, detect_events, kinematic_events, zeni_events
-from .gait_event import GaitEvent, events_to_json
+from .events import DetectionConfig, detect_events, marker_events
+from .gait_event import GaitEvent, events_to_csv, events_to_json
 from .json_safe import write_text
 from .lab_data import MarkerData
 from .msg_convert import event_to_msg, stamp_to_s
@@ -102,10 +102,9 @@ class GaitEventsNode(Node):
         self.declare_parameter('linger_s', 1.0)
         gp = lambda n: self.get_parameter(n).value          # noqa: E731
         sides = dict(s.split('=', 1) for s in gp('plate_sides') if '=' in s)
-        thr = float(gp('threshold_n'))
-        self.cfg = DetectionConfig(contact_on_n=thr, contact_off_n=0.75 * thr,
-                                   heel=gp('heel_marker'), toe=gp('toe_marker'),
-                                   pelvis=tuple(gp('pelvis_markers')), plate_sides=sides)
+        self.cfg = DetectionConfig.for_threshold(
+            float(gp('threshold_n')), heel=gp('heel_marker'), toe=gp('toe_marker'),
+            pelvis=tuple(gp('pelvis_markers')), plate_sides=sides)
         self._pub = self.create_publisher(GaitEventMsg, '~/events',
                                           QoSProfile(depth=1000,
                                                      reliability=ReliabilityPolicy.RELIABLE))
@@ -153,10 +152,7 @@ class GaitEventsNode(Node):
             write_text(out, events_to_json(events))
         csv_out = self.get_parameter('events_csv').value
         if csv_out:
-            lines = ['time_s,side,type,source,confidence,source_id'] + [
-                f'{e.time_s:.6f},{e.side},{e.type},{e.source},{e.confidence:.3f},{e.source_id}'
-                for e in events]
-            write_text(csv_out, '\n'.join(lines) + '\n')
+            write_text(csv_out, events_to_csv(events))
         self.get_logger().info(f'{bag}: {len(events)} events' +
                                (f' -> {out}' if out else ''))
 
@@ -259,12 +255,7 @@ class GaitEventsNode(Node):
         t = np.array([f[0] for f in self._frames])
         pos = np.stack([f[1] for f in self._frames])
         m = MarkerData(t, np.arange(len(t)), self._names, pos)
-        warnings: list[str] = []
-        cfg = self.cfg
-        found = []
-        for side in ('left', 'right'):
-            coarse = _stances(zeni_events(m, side, cfg, warnings), side, 'markers')
-            found += kinematic_events(m, side, coarse, cfg, warnings)
+        found = marker_events(m, self.cfg, [])
         horizon = t[-1] - self._delay
         with self._lock:
             done = [e for e in self.published if e.source == 'markers']

@@ -61,7 +61,7 @@ def section_solution(path: str, out: str) -> str:
 def section_sweep(path: str, out: str) -> str:
     from toe_opt.sweep_cli import _plots
     doc = json.load(open(path))
-    figs = _plots(doc, out, None)
+    figs = _plots(doc, out)
     rows = [[p['role'], _fmt(p['height_m'], 2), _fmt(p['mass_kg'], 1), p['status'],
              p['iterations'], _fmt(p['cost'], 4), _fmt(p['speed_m_s']),
              _fmt(p['push_off_nm_per_deg'])] for p in doc['points']]

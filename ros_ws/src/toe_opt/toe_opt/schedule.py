@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import yaml
@@ -89,7 +90,7 @@ class Schedule:
     def event_code(self, event: str) -> str:
         """Normalise 'LTO', 'left_toe_off', 'toe_off', ... to a code such as 'LTO' or 'TO'."""
         e = event.strip()
-        if e.upper() in self._codes():
+        if e.upper() in self._codes:
             return e.upper()
         low = e.lower()
         for prefix, side in (('left_', 'L'), ('right_', 'R'), ('l_', 'L'), ('r_', 'R')):
@@ -98,8 +99,9 @@ class Schedule:
         if low in EVENT_WORDS:
             return EVENT_WORDS[low]
         raise LookupError(f'unknown event {event!r}; expected one of '
-                          f'{sorted(self._codes())} or a name like heel_off, left_toe_off')
+                          f'{sorted(self._codes)} or a name like heel_off, left_toe_off')
 
+    @cached_property
     def _codes(self) -> dict[str, int]:
         """Event code -> index of the domain it opens (both sides, by symmetry)."""
         out = {}
@@ -112,7 +114,7 @@ class Schedule:
     def by_event(self, event: str) -> Setpoint:
         """Setpoint of the domain the walker is in after ``event`` (the last event seen)."""
         code = self.event_code(event)
-        codes = self._codes()
+        codes = self._codes
         if code in codes:
             return self.setpoints[codes[code]]
         matches = {i for c, i in codes.items() if c[1:] == code}
@@ -126,8 +128,8 @@ class Schedule:
         suffix = EVENT_TYPE_CODES.get(type_)
         if suffix is None or side not in (0, 1):
             raise LookupError(f'invalid gait event side={side} type={type_}')
-        return self.setpoints[self._codes()[code]] if (code := 'LR'[side] + suffix) \
-            in self._codes() else None
+        code = 'LR'[side] + suffix
+        return self.setpoints[self._codes[code]] if code in self._codes else None
 
 
 def default_springs_path() -> str:

@@ -33,7 +33,7 @@ def _subjects(path: str):
     return out
 
 
-def _plots(doc: dict, out_dir: str, springs_path: str | None) -> list[str]:
+def _plots(doc: dict, out_dir: str) -> list[str]:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -169,7 +169,7 @@ def main(argv=None) -> int:
         write_json_atomic(args.json, doc)
         print(f'wrote {args.json}')
     if args.plots:
-        for p in _plots(doc, args.plots, None):
+        for p in _plots(doc, args.plots):
             print(f'wrote {p}')
     return 0 if doc['n_converged'] == doc['n_points'] else 1
 
