@@ -14,6 +14,8 @@ import numpy as np
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
+from . import cdr_rows
+from .bulk_read import BulkReadError, read_fixed
 from .lab_data import MarkerData, PlateData
 
 MARKER_TYPE = 'toe_msgs/msg/MarkerFrame'
@@ -125,35 +127,75 @@ class LabBag:
     topics: dict = field(default_factory=dict)         # topic -> msgtype
 
 
-def _fast_plate_arrays(raw: list[bytes]):
-    """Vectorised CDR decode of ForcePlate messages that all have one length (constant
-    frame_id and plate name): returns (t, force, cop, moment, free) or None."""
-    n0 = len(raw[0])
-    if any(len(r) != n0 for r in raw):
-        return None
-    buf = np.frombuffer(b''.join(raw), dtype=np.uint8).reshape(len(raw), n0)
-    # CDR: 4-byte encapsulation header, then sec (int32), nanosec (uint32), frame_id
-    # (uint32 length + chars), plate_name, then 10 float64 aligned to 8 (relative to body):
-    # force xyz, moment xyz, centre of pressure xyz, free moment
-    sec = buf[:, 4:8].copy().view('<i4').ravel()
-    nsec = buf[:, 8:12].copy().view('<u4').ravel()
-    o = 12
-    ln = int(buf[0, o:o + 4].copy().view('<u4')[0])
-    o += 4 + ln
-    o = 4 + ((o - 4 + 3) // 4) * 4
-    ln = int(buf[0, o:o + 4].copy().view('<u4')[0])
-    o += 4 + ln
-    o = 4 + ((o - 4 + 7) // 8) * 8
-    if o + 10 * 8 != n0:
-        return None
-    vals = buf[:, o:o + 80].copy().view('<f8').reshape(len(raw), 10)
-    t = sec + nsec * 1e-9
-    return t, vals[:, 0:3], vals[:, 6:9], vals[:, 3:6], vals[:, 9]
+def _storage_files(reader) -> tuple[str | None, list[str]]:
+    """Storage plugin name and files of an open reader (None: no bulk read possible)."""
+    if reader.compression_mode == 'message':
+        return None, []
+    storages = getattr(reader.storage, 'storages', [reader.storage])   # a directory or a file
+    kinds = {type(s).__name__ for s in storages}
+    kind = {'Sqlite3Reader': 'sqlite3', 'McapReader': 'mcap'}.get(kinds.pop()) \
+        if len(kinds) == 1 else None
+    return kind, [str(s.path) for s in storages]
+
+
+def _bulk_columns(reader, topics: list[str], mocap_topic: str, store) -> dict[str, tuple]:
+    """Decoded arrays of every topic that can be read in bulk (one message layout); the
+    first and last message of each are checked against the rosbags deserializer."""
+    kind, files = _storage_files(reader)
+    if kind is None:
+        return {}
+    try:
+        blocks = read_fixed(files, kind, topics)
+    except BulkReadError:
+        return {}                        # read message by message (with its warnings)
+    out = {}
+    for topic, bl in blocks.items():
+        if not bl:
+            continue
+        rows = bl[0] if len(bl) == 1 else np.concatenate(bl)
+        try:
+            if topic == mocap_topic:
+                cols = cdr_rows.decode_markers(rows)
+                ok = cols is not None and _same_markers(cols, rows, store)
+            else:
+                cols = cdr_rows.decode_plates(rows)
+                ok = cols is not None and _same_plate(cols, rows, store)
+        except ValueError:
+            ok = False
+        if ok:
+            out[topic] = cols
+    return out
+
+
+def _same_markers(cols, rows, store) -> bool:
+    names, t, frame, pos = cols
+    for i in (0, len(rows) - 1):
+        m = store.deserialize_cdr(rows[i].tobytes(), MARKER_TYPE)
+        ref = [(p.x, p.y, p.z) for p in m.positions]
+        if list(m.marker_names) != names or m.frame_number != frame[i] or \
+                abs(_stamp(m) - t[i]) > 1e-9 or not np.allclose(ref, pos[i], equal_nan=True):
+            return False
+    return True
+
+
+def _same_plate(cols, rows, store) -> bool:
+    _name, t, force, moment, cop, free = cols
+    for i in (0, len(rows) - 1):
+        m = store.deserialize_cdr(rows[i].tobytes(), PLATE_TYPE)
+        ref = (m.force.x, m.force.y, m.force.z, m.moment.z, m.center_of_pressure.x,
+               m.free_moment)
+        got = (*force[i], moment[i, 2], cop[i, 0], free[i])
+        if abs(_stamp(m) - t[i]) > 1e-9 or not np.allclose(ref, got, equal_nan=True):
+            return False
+    return True
 
 
 def read_lab_bag(path: str, mocap_topic: str = DEFAULT_MOCAP_TOPIC,
                  plate_topics: list[str] | None = None, progress=None) -> LabBag:
-    """Markers and plates of a bag. ``plate_topics`` None: every ForcePlate topic."""
+    """Markers and plates of a bag. ``plate_topics`` None: every ForcePlate topic.
+
+    Topics whose messages share one layout are read in bulk (:mod:`bulk_read`,
+    :mod:`cdr_rows`); others, and damaged files, message by message."""
     store = typestore()
     warnings: list[str] = []
     try:
@@ -177,14 +219,20 @@ def read_lab_bag(path: str, mocap_topic: str = DEFAULT_MOCAP_TOPIC,
                            f'(topics: {sorted(topics)})')
         if mocap_topic not in topics:
             warnings.append(f'no mocap topic {mocap_topic}: force-plate events only')
-        cons = [c for c in reader.connections if c.topic == mocap_topic or c.topic in plates_wanted]
+        wanted = ([mocap_topic] if mocap_topic in topics else []) + list(plates_wanted)
+        columns = _bulk_columns(reader, wanted, mocap_topic, store)
+        cons = [c for c in reader.connections if c.topic in wanted and c.topic not in columns]
         raw = {c.topic: [] for c in cons}
-        total = sum(c.msgcount for c in cons)
+        total = sum(c.msgcount for c in reader.connections if c.topic in wanted)
+        done = sum(c.msgcount for c in reader.connections if c.topic in columns)
+        if progress is not None:
+            progress(done, total)
         try:
-            for k, (con, _ts, data) in enumerate(reader.messages(connections=cons)):
+            for k, (con, _ts, data) in enumerate(reader.messages(connections=cons) if cons
+                                                 else ()):
                 raw[con.topic].append(data)
                 if progress is not None and k % 20000 == 0:
-                    progress(k, total)
+                    progress(done + k, total)
         except Exception as exc:                          # noqa: BLE001 - truncated storage
             warnings.append(f'bag ended early ({exc}); using the {sum(map(len, raw.values()))} '
                             'messages read')
@@ -192,19 +240,27 @@ def read_lab_bag(path: str, mocap_topic: str = DEFAULT_MOCAP_TOPIC,
         reader.close()
 
     markers = None
-    if raw.get(mocap_topic):
+    if mocap_topic in columns:
+        markers = _marker_data(*columns[mocap_topic], warnings)
+    elif raw.get(mocap_topic):
         markers = _decode_markers(raw[mocap_topic], store, warnings)
     plates = []
     for topic in plates_wanted:
-        if raw.get(topic):
+        if topic in columns:
+            name, *arrays = columns[topic]
+            plates.append(_plate_data(topic, name, *arrays, warnings))
+        elif raw.get(topic):
             plates.append(_decode_plate(topic, raw[topic], store, warnings))
         else:
             warnings.append(f'{topic}: no messages')
     return LabBag(markers, plates, warnings, topics)
 
 
-def _order(t: np.ndarray, what: str, warnings: list[str]) -> np.ndarray:
-    """Indices sorting stamps, dropping exact duplicates; warns when reordering was needed."""
+def _order(t: np.ndarray, what: str, warnings: list[str]) -> np.ndarray | slice:
+    """Indices sorting stamps, dropping exact duplicates; warns when reordering was needed.
+    A slice (no copy) when the stamps already increase."""
+    if len(t) < 2 or bool((np.diff(t) > 0).all()):
+        return slice(None)
     idx = np.argsort(t, kind='stable')
     if np.any(np.diff(t) < 0):
         warnings.append(f'{what}: {int(np.sum(np.diff(t) < 0))} out-of-order stamps sorted')
@@ -237,6 +293,10 @@ def _decode_markers(raw, store, warnings) -> MarkerData:
         pos[i] = [(p.x, p.y, p.z) for p in m.positions]
     if bad:
         warnings.append(f'mocap: {bad} frames with a different marker set (matched by name)')
+    return _marker_data(names, t, frame, pos, warnings)
+
+
+def _marker_data(names, t, frame, pos, warnings) -> MarkerData:
     idx = _order(t, 'mocap', warnings)
     t, frame, pos = t[idx], frame[idx], pos[idx]
     gaps = np.diff(frame)
@@ -249,31 +309,26 @@ def _decode_markers(raw, store, warnings) -> MarkerData:
 
 
 def _decode_plate(topic, raw, store, warnings) -> PlateData:
-    fast = _fast_plate_arrays(raw)
+    """Per-message decode (messages of differing layouts)."""
     first = store.deserialize_cdr(raw[0], PLATE_TYPE)
-    if fast is not None:            # check the vectorised decode against the generic one
-        last = store.deserialize_cdr(raw[-1], PLATE_TYPE)
-        ref = (last.force.x, last.force.y, last.force.z, last.free_moment)
-        got = (*fast[1][-1], fast[4][-1])
-        if not np.allclose(ref, got, equal_nan=True):
-            fast = None
-    if fast is None:
-        n = len(raw)
-        t, f, c, mo, fr = np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), \
-            np.empty(n)
-        for i, data in enumerate(raw):
-            m = store.deserialize_cdr(data, PLATE_TYPE)
-            t[i] = _stamp(m)
-            f[i] = (m.force.x, m.force.y, m.force.z)
-            c[i] = (m.center_of_pressure.x, m.center_of_pressure.y, m.center_of_pressure.z)
-            mo[i] = (m.moment.x, m.moment.y, m.moment.z)
-            fr[i] = m.free_moment
-    else:
-        t, f, c, mo, fr = fast
+    n = len(raw)
+    t, f, c, mo, fr = np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), \
+        np.empty(n)
+    for i, data in enumerate(raw):
+        m = store.deserialize_cdr(data, PLATE_TYPE)
+        t[i] = _stamp(m)
+        f[i] = (m.force.x, m.force.y, m.force.z)
+        c[i] = (m.center_of_pressure.x, m.center_of_pressure.y, m.center_of_pressure.z)
+        mo[i] = (m.moment.x, m.moment.y, m.moment.z)
+        fr[i] = m.free_moment
+    return _plate_data(topic, first.plate_name, t, f, mo, c, fr, warnings)
+
+
+def _plate_data(topic, name, t, f, mo, c, fr, warnings) -> PlateData:
     idx = _order(t, topic, warnings)
-    bad = ~np.isfinite(f[idx]).all(axis=1)
+    f = f[idx]
+    bad = ~np.isfinite(f).all(axis=1)
     if bad.any():
         warnings.append(f'{topic}: {int(bad.sum())} samples with NaN force (treated as unloaded)')
-    force = np.where(np.isfinite(f[idx]), f[idx], 0.0)
-    return PlateData(first.plate_name or topic.rsplit('/', 1)[-1], t[idx], force, c[idx],
-                     mo[idx], fr[idx])
+    force = np.where(np.isfinite(f), f, 0.0)
+    return PlateData(name or topic.rsplit('/', 1)[-1], t[idx], force, c[idx], mo[idx], fr[idx])

@@ -1,0 +1,152 @@
+"""ForcePlate and MarkerFrame messages as rows of CDR bytes, decoded and encoded with numpy.
+
+A lab recording repeats one message layout: a plate's frame_id and name, a mocap system's
+marker names do not change, so every serialized message has the same length and its numbers
+sit at the same byte offsets. :func:`plate_layout` / :func:`marker_layout` find those offsets
+in one message (ROS 2 CDR: little-endian, 4-byte encapsulation header, alignment counted from
+the end of that header); the decoders then read whole columns of an ``(n, length)`` uint8
+array at once. Anything that does not fit (another length, other marker names) is reported
+as ``None`` so the caller can fall back to the per-message deserializer.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+_HEADER = 4                                     # CDR encapsulation header
+_LE = (0, 1)                                    # CDR_LE representation identifier
+
+
+def _align(o: int, n: int) -> int:
+    return _HEADER + ((o - _HEADER + n - 1) // n) * n
+
+
+def _u32(b: bytes, o: int) -> int:
+    return int.from_bytes(b[o:o + 4], 'little')
+
+
+def _string_end(b: bytes, o: int) -> int:
+    """Offset after a CDR string starting at (4-aligned) ``o``."""
+    return o + 4 + _u32(b, o)
+
+
+@dataclass(frozen=True)
+class PlateLayout:
+    length: int
+    name: str
+    values: int                # offset of force xyz, moment xyz, CoP xyz, free moment (f8)
+
+
+@dataclass(frozen=True)
+class MarkerLayout:
+    length: int
+    frame_number: int          # offset of the uint64
+    names: tuple[int, int]     # byte range of the marker-name sequence
+    marker_names: tuple[str, ...]
+    positions: int             # offset of the first f8 of the Point sequence
+
+
+def _header_end(b: bytes) -> int:
+    if len(b) < 16 or tuple(b[:2]) != _LE:
+        raise ValueError('not a little-endian CDR message')
+    return _string_end(b, 12)                  # after stamp (8 bytes) and frame_id
+
+
+def plate_layout(msg: bytes) -> PlateLayout:
+    """Offsets of a serialized toe_msgs/msg/ForcePlate."""
+    o = _align(_header_end(msg), 4)
+    name = msg[o + 4:o + 4 + _u32(msg, o)].rstrip(b'\0').decode()
+    o = _align(_string_end(msg, o), 8)
+    if o + 80 != len(msg):
+        raise ValueError(f'ForcePlate of {len(msg)} bytes, expected {o + 80}')
+    return PlateLayout(len(msg), name, o)
+
+
+def marker_layout(msg: bytes) -> MarkerLayout:
+    """Offsets of a serialized toe_msgs/msg/MarkerFrame."""
+    fn = _align(_header_end(msg), 8)
+    o = _align(fn + 8, 4)
+    start, count = o, _u32(msg, o)
+    o += 4
+    names = []
+    for _ in range(count):
+        o = _align(o, 4)
+        names.append(msg[o + 4:o + 4 + _u32(msg, o)].rstrip(b'\0').decode())
+        o = _string_end(msg, o)
+    names_end = o
+    o = _align(o, 4)
+    if _u32(msg, o) != count:
+        raise ValueError('MarkerFrame with a different number of names and positions')
+    o = _align(o + 4, 8)
+    if o + 24 * count != len(msg):
+        raise ValueError(f'MarkerFrame of {len(msg)} bytes, expected {o + 24 * count}')
+    return MarkerLayout(len(msg), fn, (start, names_end), tuple(names), o)
+
+
+def _f8(rows: np.ndarray, o: int, k: int) -> np.ndarray:
+    return np.ascontiguousarray(rows[:, o:o + 8 * k]).view('<f8')
+
+
+def stamps(rows: np.ndarray) -> np.ndarray:
+    """header.stamp of each row [s]."""
+    sec = np.ascontiguousarray(rows[:, 4:8]).view('<i4').ravel()
+    nsec = np.ascontiguousarray(rows[:, 8:12]).view('<u4').ravel()
+    return sec + nsec * 1e-9
+
+
+def decode_plates(rows: np.ndarray):
+    """(name, t, force, moment, cop, free_moment) of ``(n, length)`` ForcePlate rows, or None
+    when the rows do not share the first row's layout."""
+    lay = plate_layout(rows[0].tobytes())
+    if rows.shape[1] != lay.length:
+        return None
+    v = _f8(rows, lay.values, 10)
+    return lay.name, stamps(rows), v[:, 0:3], v[:, 3:6], v[:, 6:9], v[:, 9].copy()
+
+
+def decode_markers(rows: np.ndarray):
+    """(names, t, frame, positions (n, m, 3)) of MarkerFrame rows, or None when the rows do
+    not all carry the first row's marker names."""
+    lay = marker_layout(rows[0].tobytes())
+    if rows.shape[1] != lay.length:
+        return None
+    a, b = lay.names
+    if not (rows[:, a:b] == rows[0, a:b]).all():
+        return None
+    m = len(lay.marker_names)
+    frame = np.ascontiguousarray(rows[:, lay.frame_number:lay.frame_number + 8]).view('<u8')
+    pos = _f8(rows, lay.positions, 3 * m).reshape(len(rows), m, 3)
+    return list(lay.marker_names), stamps(rows), frame.ravel().astype(np.int64), pos
+
+
+def _put_stamps(rows: np.ndarray, t: np.ndarray) -> None:
+    ns = np.round(np.asarray(t, float) * 1e9).astype(np.int64)
+    sec, nsec = np.divmod(ns, 1_000_000_000)
+    rows[:, 4:8] = sec.astype('<i4').view(np.uint8).reshape(-1, 4)
+    rows[:, 8:12] = nsec.astype('<u4').view(np.uint8).reshape(-1, 4)
+
+
+def encode_plates(template: bytes, t, force, moment, cop, free) -> np.ndarray:
+    """Rows of ForcePlate messages: ``template`` (one serialized message of the plate) with
+    stamps and values replaced."""
+    lay = plate_layout(template)
+    n = len(t)
+    rows = np.tile(np.frombuffer(template, np.uint8), (n, 1))
+    _put_stamps(rows, t)
+    vals = np.concatenate([force, moment, cop, np.reshape(free, (n, 1))], axis=1)
+    rows[:, lay.values:] = np.ascontiguousarray(vals, '<f8').view(np.uint8)
+    return rows
+
+
+def encode_markers(template: bytes, t, frame, positions) -> np.ndarray:
+    """Rows of MarkerFrame messages from one serialized frame with the same marker names."""
+    lay = marker_layout(template)
+    n = len(t)
+    rows = np.tile(np.frombuffer(template, np.uint8), (n, 1))
+    _put_stamps(rows, t)
+    rows[:, lay.frame_number:lay.frame_number + 8] = np.asarray(frame, '<u8').view(
+        np.uint8).reshape(n, 8)
+    rows[:, lay.positions:] = np.ascontiguousarray(
+        np.reshape(positions, (n, -1)), '<f8').view(np.uint8)
+    return rows
