@@ -29,45 +29,69 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-def offline(minutes: float, n_markers: int) -> None:
-    from gait_analysis.bag_io import read_lab_bag, write_lab_bag
-    from gait_analysis.events import detect_events
-    from gait_analysis.lab_data import MarkerData
+def _tiled(minutes: float, n_markers: int):
+    """``minutes`` of walking: 20 steps of the optimal 9-link gait synthesized once (markers
+    100 Hz, plates 1 kHz), then repeated forward in time and space (the two-step gait is
+    periodic), with ``n_markers`` markers as a full lab marker set has."""
+    from gait_analysis.lab_data import MarkerData, PlateData
     from gait_analysis.synthetic import synthesize
     from toe_opt.gait_domains import domains_for
     from toe_opt.reference import load_reference
     from toe_opt.walker import Walker
     sol = load_reference('9link')
-    steps = int(np.ceil(minutes * 60 / sol.step_time_s))
-    rec = synthesize(sol, Walker(sol.params), [d.contacts for d in domains_for('9link')],
-                     steps=steps)
+    walker = Walker(sol.params)
+    block = 20
+    rec = synthesize(sol, walker, [d.contacts for d in domains_for('9link')], steps=block)
+    period = block * sol.step_time_s
+    shift = block * float(walker.com(sol.traj.q[-1][:, -1])[0] -
+                          walker.com(sol.traj.q[0][:, 0])[0])
+    reps = int(np.ceil(minutes * 60 / period))
     m = rec.markers
-    extra = n_markers - len(m.names)
-    if extra > 0:                               # more markers, as a full lab marker set has
-        pos = np.concatenate([m.positions] + [m.positions[:, :1] + 0.01 * (k + 1)
-                                              for k in range(extra)], axis=1)
-        m = MarkerData(m.t, m.frame, m.names + [f'extra{k}' for k in range(extra)], pos)
+    extra = max(n_markers - len(m.names), 0)
+    pos = np.concatenate([m.positions] + [m.positions[:, :1] + 0.01 * (k + 1)
+                                          for k in range(extra)], axis=1)
+    dx = np.array([1.0, 0.0, 0.0])
+    markers = MarkerData(np.concatenate([m.t + r * period for r in range(reps)]),
+                         np.arange(reps * len(m.t)), m.names + [f'extra{k}' for k in range(extra)],
+                         np.concatenate([pos + r * shift * dx for r in range(reps)]))
+    plates = [PlateData(p.name, np.concatenate([p.t + r * period for r in range(reps)]),
+                        np.tile(p.force, (reps, 1)),
+                        np.concatenate([p.cop + r * shift * dx for r in range(reps)]),
+                        np.tile(p.moment, (reps, 1)), np.tile(p.free_moment, reps))
+              for p in rec.plates]
+    return markers, plates
+
+
+def offline(minutes: float, n_markers: int, storages: list[str]) -> None:
+    from gait_analysis.bag_io import read_lab_bag, typestore, write_lab_bag
+    from gait_analysis.events import detect_events
+    m, plates = _tiled(minutes, n_markers)
+    typestore()                                  # built once per process (not per bag)
     d = tempfile.mkdtemp(prefix='toetune-bench-')
     try:
-        bag = os.path.join(d, 'walk')
-        t0 = time.perf_counter()
-        counts = write_lab_bag(bag, m, rec.plates)
-        t_write = time.perf_counter() - t0
-        duration = float(m.t[-1] - m.t[0])
-        n = sum(counts.values())
-        t0 = time.perf_counter()
-        lab = read_lab_bag(bag)
-        t_read = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        events, _ = detect_events(lab.markers, lab.plates)
-        t_detect = time.perf_counter() - t0
-        total = t_read + t_detect
-        print(f'offline: {duration:.0f} s recording, {n} messages ({len(m.names)} markers, '
-              f'2 plates at 1 kHz); write {t_write:.1f} s (not counted)')
-        print(f'  read {t_read:.2f} s ({n / t_read:,.0f} msg/s), detect {t_detect:.2f} s, '
-              f'{len(events)} events')
-        print(f'  throughput {duration / total:,.0f}x real time '
-              f'(1 h would take {3600 / (duration / total):.1f} s)', flush=True)
+        for storage in storages:
+            bag = os.path.join(d, storage)
+            t0 = time.perf_counter()
+            counts = write_lab_bag(bag, m, plates, storage=storage)
+            t_write = time.perf_counter() - t0
+            duration = float(m.t[-1] - m.t[0])
+            n = sum(counts.values())
+            t0 = time.perf_counter()
+            lab = read_lab_bag(bag)
+            t_read = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            events, _ = detect_events(lab.markers, lab.plates)
+            t_detect = time.perf_counter() - t0
+            total = t_read + t_detect
+            size = sum(os.path.getsize(os.path.join(bag, f)) for f in os.listdir(bag))
+            print(f'offline {storage}: {duration:.0f} s recording, {n} messages '
+                  f'({len(m.names)} markers at 100 Hz, {len(plates)} plates at 1 kHz), '
+                  f'{size / 1e6:.0f} MB; write {t_write:.1f} s (not counted)')
+            print(f'  read {t_read:.2f} s ({n / t_read:,.0f} msg/s), detect {t_detect:.2f} s, '
+                  f'{len(events)} events')
+            print(f'  throughput {duration / total:,.0f}x real time '
+                  f'(1 h would take {3600 / (duration / total):.1f} s)', flush=True)
+            shutil.rmtree(bag, ignore_errors=True)
     finally:
         shutil.rmtree(d, ignore_errors=True)
 
@@ -141,10 +165,13 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--minutes', type=float, default=2.0)
     ap.add_argument('--markers', type=int, default=40)
-    ap.add_argument('--live-samples', type=int, default=100, help='contact cycles')
+    ap.add_argument('--storage', choices=['sqlite3', 'mcap'], action='append',
+                    help='bag storage (repeatable; default both)')
+    ap.add_argument('--live-samples', type=int, default=100, help='contact cycles (0: none)')
     args = ap.parse_args()
-    offline(args.minutes, args.markers)
-    live(args.live_samples)
+    offline(args.minutes, args.markers, args.storage or ['mcap', 'sqlite3'])
+    if args.live_samples:
+        live(args.live_samples)
     return 0
 
 

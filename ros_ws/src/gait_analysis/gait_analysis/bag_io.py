@@ -80,41 +80,48 @@ def write_lab_bag(path: str, markers: MarkerData | None, plates: list[PlateData]
     Point = store.types['geometry_msgs/msg/Point']
     Vector3 = store.types['geometry_msgs/msg/Vector3']
     MF, FP = store.types[MARKER_TYPE], store.types[PLATE_TYPE]
-    streams = []                                      # (t, connection, bytes)
+    streams = []                                      # (stamps, connection, (n, L) rows)
     counts = {}
     with Writer(path, version=9, storage_plugin=plugin) as w:
-        if markers is not None:
+        if markers is not None and len(markers.t):
             con = w.add_connection(mocap_topic, MARKER_TYPE, typestore=store)
-            for i, t in enumerate(markers.t):
-                sec, ns = _ns(float(t))
-                pts = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
-                       for p in markers.positions[i]]
-                msg = MF(header=Header(stamp=Time(sec=sec, nanosec=ns), frame_id=frame_id),
-                         frame_number=int(markers.frame[i]), marker_names=list(markers.names),
-                         positions=pts)
-                streams.append((float(t), con, store.serialize_cdr(msg, MARKER_TYPE)))
+            sec, ns = _ns(float(markers.t[0]))
+            first = MF(header=Header(stamp=Time(sec=sec, nanosec=ns), frame_id=frame_id),
+                       frame_number=int(markers.frame[0]), marker_names=list(markers.names),
+                       positions=[Point(x=0.0, y=0.0, z=0.0) for _ in markers.names])
+            rows = cdr_rows.encode_markers(store.serialize_cdr(first, MARKER_TYPE), markers.t,
+                                           markers.frame, markers.positions)
+            streams.append((np.asarray(markers.t, float), con, rows))
             counts[mocap_topic] = len(markers.t)
         for p in plates:
             topic = plate_prefix + p.name
             con = w.add_connection(topic, PLATE_TYPE, typestore=store)
+            counts[topic] = len(p.t)
+            if not len(p.t):
+                continue
             mom = p.moment if p.moment is not None else np.zeros_like(p.force)
             free = p.free_moment if p.free_moment is not None else np.zeros(len(p.t))
-            for i, t in enumerate(p.t):
-                sec, ns = _ns(float(t))
-                f, c, m = p.force[i], p.cop[i], mom[i]
-                msg = FP(header=Header(stamp=Time(sec=sec, nanosec=ns), frame_id=frame_id),
-                         plate_name=p.name,
-                         force=Vector3(x=float(f[0]), y=float(f[1]), z=float(f[2])),
-                         moment=Vector3(x=float(m[0]), y=float(m[1]), z=float(m[2])),
-                         center_of_pressure=Point(x=float(c[0]), y=float(c[1]), z=float(c[2])),
-                         free_moment=float(free[i]))
-                streams.append((float(t), con, store.serialize_cdr(msg, PLATE_TYPE)))
-            counts[topic] = len(p.t)
-        streams.sort(key=lambda s: s[0])
-        for k, (t, con, data) in enumerate(streams):
-            w.write(con, int(round(t * 1e9)), data)
+            zero = Vector3(x=0.0, y=0.0, z=0.0)
+            first = FP(header=Header(stamp=Time(sec=0, nanosec=0), frame_id=frame_id),
+                       plate_name=p.name, force=zero, moment=zero,
+                       center_of_pressure=Point(x=0.0, y=0.0, z=0.0), free_moment=0.0)
+            rows = cdr_rows.encode_plates(store.serialize_cdr(first, PLATE_TYPE), p.t, p.force,
+                                          mom, p.cop, free)
+            streams.append((np.asarray(p.t, float), con, rows))
+        # all messages in time order (ties: the order above), written one by one by rosbags
+        t_all = np.concatenate([s[0] for s in streams]) if streams else np.empty(0)
+        which = np.concatenate([np.full(len(s[0]), k) for k, s in enumerate(streams)]) \
+            if streams else np.empty(0, int)
+        row = np.concatenate([np.arange(len(s[0])) for s in streams]) if streams else which
+        order = np.argsort(t_all, kind='stable')
+        stamps_ns = np.round(t_all * 1e9).astype(np.int64)
+        views = [(con, memoryview(rows.tobytes()), rows.shape[1]) for _, con, rows in streams]
+        for k, i in enumerate(order.tolist()):
+            con, buf, n = views[which[i]]
+            j = int(row[i])
+            w.write(con, int(stamps_ns[i]), buf[j * n:(j + 1) * n])
             if progress is not None and k % 10000 == 0:
-                progress(k, len(streams))
+                progress(k, len(order))
     return counts
 
 
@@ -326,9 +333,10 @@ def _decode_plate(topic, raw, store, warnings) -> PlateData:
 
 def _plate_data(topic, name, t, f, mo, c, fr, warnings) -> PlateData:
     idx = _order(t, topic, warnings)
-    f = f[idx]
-    bad = ~np.isfinite(f).all(axis=1)
-    if bad.any():
-        warnings.append(f'{topic}: {int(bad.sum())} samples with NaN force (treated as unloaded)')
-    force = np.where(np.isfinite(f), f, 0.0)
+    force = np.array(f[idx], float)
+    finite = np.isfinite(force)
+    if not finite.all():
+        bad = int((~finite.all(axis=1)).sum())
+        warnings.append(f'{topic}: {bad} samples with NaN force (treated as unloaded)')
+        force[~finite] = 0.0
     return PlateData(name or topic.rsplit('/', 1)[-1], t[idx], force, c[idx], mo[idx], fr[idx])

@@ -264,9 +264,10 @@ def _mcap_topics(mm, topics: list[str]) -> dict[str, Blocks | None]:
                 continue
             rows = _gather(buf, np.sort(np.concatenate(offs)))
             out[topic] = None if rows is None else out[topic] + [rows]
-    for topic, offs in direct.items():
-        if offs and out[topic] is not None:
-            rows = _gather(whole, np.concatenate(offs))
-            out[topic] = None if rows is None else out[topic] + [rows]
+    todo = [t for t, offs in direct.items() if offs and out[t] is not None]
+    with ThreadPoolExecutor(max_workers=2) as pool:     # numpy copies without the GIL
+        gathered = list(pool.map(lambda t: _gather(whole, np.concatenate(direct[t])), todo))
+    for topic, rows in zip(todo, gathered):
+        out[topic] = None if rows is None else out[topic] + [rows]
     del whole
     return out

@@ -53,8 +53,9 @@ def _header_end(b: bytes) -> int:
     return _string_end(b, 12)                  # after stamp (8 bytes) and frame_id
 
 
-def plate_layout(msg: bytes) -> PlateLayout:
+def plate_layout(msg) -> PlateLayout:
     """Offsets of a serialized toe_msgs/msg/ForcePlate."""
+    msg = bytes(msg)
     o = _align(_header_end(msg), 4)
     name = msg[o + 4:o + 4 + _u32(msg, o)].rstrip(b'\0').decode()
     o = _align(_string_end(msg, o), 8)
@@ -63,8 +64,9 @@ def plate_layout(msg: bytes) -> PlateLayout:
     return PlateLayout(len(msg), name, o)
 
 
-def marker_layout(msg: bytes) -> MarkerLayout:
+def marker_layout(msg) -> MarkerLayout:
     """Offsets of a serialized toe_msgs/msg/MarkerFrame."""
+    msg = bytes(msg)
     fn = _align(_header_end(msg), 8)
     o = _align(fn + 8, 4)
     start, count = o, _u32(msg, o)
@@ -84,30 +86,34 @@ def marker_layout(msg: bytes) -> MarkerLayout:
     return MarkerLayout(len(msg), fn, (start, names_end), tuple(names), o)
 
 
-def _f8(rows: np.ndarray, o: int, k: int) -> np.ndarray:
-    return np.ascontiguousarray(rows[:, o:o + 8 * k]).view('<f8')
+def _fields(rows: np.ndarray, **offsets) -> np.ndarray:
+    """Zero-copy structured view of C-contiguous ``(n, length)`` rows; ``offsets``: name ->
+    (offset, dtype)."""
+    rows = np.ascontiguousarray(rows)
+    dt = np.dtype({'names': list(offsets), 'formats': [f for _, f in offsets.values()],
+                   'offsets': [o for o, _ in offsets.values()], 'itemsize': rows.shape[1]})
+    return rows.view(dt).reshape(len(rows))
 
 
 def stamps(rows: np.ndarray) -> np.ndarray:
     """header.stamp of each row [s]."""
-    sec = np.ascontiguousarray(rows[:, 4:8]).view('<i4').ravel()
-    nsec = np.ascontiguousarray(rows[:, 8:12]).view('<u4').ravel()
-    return sec + nsec * 1e-9
+    f = _fields(rows, sec=(4, '<i4'), nsec=(8, '<u4'))
+    return f['sec'] + f['nsec'] * 1e-9
 
 
 def decode_plates(rows: np.ndarray):
     """(name, t, force, moment, cop, free_moment) of ``(n, length)`` ForcePlate rows, or None
-    when the rows do not share the first row's layout."""
+    when the rows do not share the first row's layout. Arrays are views into ``rows``."""
     lay = plate_layout(rows[0].tobytes())
     if rows.shape[1] != lay.length:
         return None
-    v = _f8(rows, lay.values, 10)
-    return lay.name, stamps(rows), v[:, 0:3], v[:, 3:6], v[:, 6:9], v[:, 9].copy()
+    v = _fields(rows, v=(lay.values, ('<f8', 10)))['v']
+    return lay.name, stamps(rows), v[:, 0:3], v[:, 3:6], v[:, 6:9], v[:, 9]
 
 
 def decode_markers(rows: np.ndarray):
     """(names, t, frame, positions (n, m, 3)) of MarkerFrame rows, or None when the rows do
-    not all carry the first row's marker names."""
+    not all carry the first row's marker names. Positions are a view into ``rows``."""
     lay = marker_layout(rows[0].tobytes())
     if rows.shape[1] != lay.length:
         return None
@@ -115,9 +121,8 @@ def decode_markers(rows: np.ndarray):
     if not (rows[:, a:b] == rows[0, a:b]).all():
         return None
     m = len(lay.marker_names)
-    frame = np.ascontiguousarray(rows[:, lay.frame_number:lay.frame_number + 8]).view('<u8')
-    pos = _f8(rows, lay.positions, 3 * m).reshape(len(rows), m, 3)
-    return list(lay.marker_names), stamps(rows), frame.ravel().astype(np.int64), pos
+    f = _fields(rows, frame=(lay.frame_number, '<u8'), pos=(lay.positions, ('<f8', (m, 3))))
+    return list(lay.marker_names), stamps(rows), f['frame'].astype(np.int64), f['pos']
 
 
 def _put_stamps(rows: np.ndarray, t: np.ndarray) -> None:

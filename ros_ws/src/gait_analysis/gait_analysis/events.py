@@ -18,6 +18,7 @@ Times are in the recording's clock [s]. Events carry the source and a confidence
 """
 from __future__ import annotations
 
+import warnings as pywarnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -95,9 +96,9 @@ def plate_contacts(plate: PlateData, cfg: DetectionConfig) -> list[tuple[float, 
     ons = _crossings(plate.t, fz, cfg.contact_on_n, True)
     offs = _crossings(plate.t, fz, cfg.contact_off_n, False)
     out: list[list[float]] = []
-    for t_on in ons:
-        later = offs[offs > t_on]
-        t_off = float(later[0]) if len(later) else float('nan')   # nan: loaded at the end
+    nxt = np.searchsorted(offs, ons, side='right')               # first fall after each rise
+    for t_on, k in zip(ons, nxt):
+        t_off = float(offs[k]) if k < len(offs) else float('nan')   # nan: loaded at the end
         if out and (t_on <= out[-1][1] or t_on - out[-1][1] < cfg.min_flight_s):
             out[-1][1] = t_off                                    # a dip, not a flight
             continue
@@ -117,35 +118,55 @@ def _foot_mid(markers: MarkerData, side: str, cfg: DetectionConfig) -> np.ndarra
         return None
 
 
-def _side_of_contact(plate, t_on, t_off, markers, cfg) -> tuple[str | None, float]:
-    """Foot on the plate during a contact: (side, confidence)."""
+_SIDE_FRACTIONS = np.linspace(0.1, 0.9, 9)        # instants of a contact compared
+
+
+def _sides_of_contacts(plate, spans: np.ndarray, markers, cfg) -> list[tuple[str | None, float]]:
+    """Foot on the plate in each contact ``spans`` (k, 2) [s]: (side, confidence).
+
+    The centre of pressure and each foot's heel-toe midpoint (horizontal) are compared at
+    nine instants across the contact (10 % ... 90 %); the foot with the smaller median
+    distance is on the plate, confidence 1 - nearer / farther."""
     if plate.name in cfg.plate_sides:
-        return cfg.plate_sides[plate.name], 1.0
-    if markers is None:
-        return None, 0.0
-    sel = (plate.t >= t_on) & (plate.t <= t_off)
-    cop = np.nanmedian(plate.cop[sel, :2], axis=0)
-    mt = (markers.t >= t_on) & (markers.t <= t_off)
+        return [(cfg.plate_sides[plate.name], 1.0)] * len(spans)
+    if markers is None or not len(spans) or len(markers.t) < 2:
+        return [(None, 0.0)] * len(spans)
+    at = spans[:, :1] + _SIDE_FRACTIONS * (spans[:, 1:] - spans[:, :1])       # (k, 9)
+    ip = np.clip(np.searchsorted(plate.t, at), 0, len(plate.t) - 1)
+    cop = plate.cop[ip, :2]                                                   # (k, 9, 2)
+    im = np.clip(np.searchsorted(markers.t, at), 0, len(markers.t) - 1)
+    inside = (at >= markers.t[0]) & (at <= markers.t[-1])
     d = {}
     for side in ('left', 'right'):
         mid = _foot_mid(markers, side, cfg)
-        if mid is not None and mt.any():
-            d[side] = float(np.nanmedian(np.linalg.norm(mid[mt, :2] - cop, axis=1)))
-    d = {k: v for k, v in d.items() if np.isfinite(v)}
-    if not d:
-        return None, 0.0
-    best = min(d, key=d.get)
-    other = max(d.values()) if len(d) > 1 else 2 * d[best] + 0.1
-    return best, float(np.clip(1.0 - d[best] / max(other, 1e-9), 0.0, 1.0))
+        if mid is None:
+            continue
+        dist = np.linalg.norm(mid[im, :2] - cop, axis=2)
+        dist[~inside] = np.nan
+        with pywarnings.catch_warnings():
+            pywarnings.simplefilter('ignore', RuntimeWarning)   # all-NaN rows: no markers
+            d[side] = np.nanmedian(dist, axis=1)
+    out = []
+    for k in range(len(spans)):
+        dk = {s: float(v[k]) for s, v in d.items() if np.isfinite(v[k])}
+        if not dk:
+            out.append((None, 0.0))
+            continue
+        best = min(dk, key=dk.get)
+        other = max(dk.values()) if len(dk) > 1 else 2 * dk[best] + 0.1
+        out.append((best, float(np.clip(1.0 - dk[best] / max(other, 1e-9), 0.0, 1.0))))
+    return out
 
 
 def plate_events(plate: PlateData, markers: MarkerData | None, cfg: DetectionConfig,
                  warnings: list[str]) -> list[GaitEvent]:
     out = []
-    for t_on, t_off in plate_contacts(plate, cfg):
-        a = t_on if np.isfinite(t_on) else plate.t[0]
-        b = t_off if np.isfinite(t_off) else plate.t[-1]
-        side, conf = _side_of_contact(plate, a, b, markers, cfg)
+    contacts = plate_contacts(plate, cfg)
+    spans = np.array([(t_on if np.isfinite(t_on) else plate.t[0],
+                       t_off if np.isfinite(t_off) else plate.t[-1])
+                      for t_on, t_off in contacts]).reshape(-1, 2)
+    for (t_on, t_off), (a, b), (side, conf) in zip(
+            contacts, spans, _sides_of_contacts(plate, spans, markers, cfg)):
         if side is None:
             warnings.append(f'{plate.name}: contact {a:.3f}-{b:.3f} s not assigned to a '
                             'foot (no markers; set plate_sides)')
@@ -185,12 +206,11 @@ def zeni_events(markers: MarkerData, side: str, cfg: DetectionConfig,
         warnings.append(f'{side}: no kinematic events ({exc})')
         return []
     fs = markers.rate_hz
-    heel = lowpass(heel, fs, cfg.marker_cutoff_hz)
-    toe = lowpass(toe, fs, cfg.marker_cutoff_hz)
-    pelvis = lowpass(pelvis, fs, cfg.marker_cutoff_hz)
-    forward = np.sign(np.nanmedian(toe[:, 0] - heel[:, 0])) or 1.0
-    h_rel = (heel[:, 0] - pelvis[:, 0]) * forward
-    t_rel = (toe[:, 0] - pelvis[:, 0]) * forward
+    # forward (x) positions only: Zeni's coordinates
+    heel, toe, pelvis = (lowpass(m[:, 0], fs, cfg.marker_cutoff_hz) for m in (heel, toe, pelvis))
+    forward = np.sign(np.nanmedian(toe - heel)) or 1.0
+    h_rel = (heel - pelvis) * forward
+    t_rel = (toe - pelvis) * forward
     dist = max(1, int(cfg.min_stride_gap_s * fs))
     out = []
     for y, kind in ((h_rel, 'heel_strike'), (-t_rel, 'toe_off')):
@@ -209,18 +229,43 @@ def zeni_events(markers: MarkerData, side: str, cfg: DetectionConfig,
 
 
 def _quad_root(tt: np.ndarray, hh: np.ndarray, t_ref: float) -> float | None:
-    """Time where a quadratic fit of height h(t) reaches 0, nearest ``t_ref`` (its vertex
-    if it never does); None with fewer than three samples."""
+    """Time where a least-squares quadratic of height h(t) reaches 0, nearest ``t_ref`` (its
+    vertex if it never does); None with fewer than three samples."""
     if len(tt) < 3:
         return None
-    a, b, c = np.polyfit(tt - t_ref, hh, 2)
-    if abs(a) < 1e-12:
-        return t_ref - c / b if b else None
+    scale = max(float(np.max(np.abs(tt - t_ref))), 1e-9)      # well-conditioned in u
+    u = (tt - t_ref) / scale
+    A = np.stack([u * u, u, np.ones_like(u)], axis=1)
+    try:
+        a, b, c = np.linalg.solve(A.T @ A, A.T @ hh)
+    except np.linalg.LinAlgError:
+        return None
+    if abs(a) < 1e-12 * max(abs(b), abs(c), 1e-300):
+        return t_ref - scale * c / b if b else None
     disc = b * b - 4 * a * c
     if disc < 0:
-        return t_ref - b / (2 * a)
+        return t_ref - scale * b / (2 * a)
     roots = ((-b + np.sqrt(disc)) / (2 * a), (-b - np.sqrt(disc)) / (2 * a))
-    return t_ref + min(roots, key=abs)
+    return t_ref + scale * min(roots, key=abs)
+
+
+def _percentile(x: np.ndarray, q: float) -> float:
+    """``np.nanpercentile(x, q)`` (linear) of a 1-D array, without its per-call overhead."""
+    x = x[np.isfinite(x)]
+    if not len(x):
+        return float('nan')
+    pos = q / 100.0 * (len(x) - 1)
+    k = int(pos)
+    if k + 1 >= len(x):
+        return float(np.max(x))
+    p = np.partition(x, (k, k + 1))
+    return float(p[k] + (pos - k) * (p[k + 1] - p[k]))
+
+
+def _run_start(mask: np.ndarray, j: int) -> int:
+    """Smallest i <= j with mask[i:j] all true (the start of the run ending before j)."""
+    false = np.flatnonzero(~mask[:j])
+    return int(false[-1]) + 1 if len(false) else 0
 
 
 def _transition(t, h, start: int, stop: int, low: float, high: float, rising: bool):
@@ -238,9 +283,7 @@ def _transition(t, h, start: int, stop: int, low: float, high: float, rising: bo
         if not len(above):
             return None
         j = above[0]
-        lo = j
-        while lo > 0 and hs[lo - 1] > low:
-            lo -= 1
+        lo = _run_start(hs > low, j)
         if lo == 0 and hs[0] > low:
             return None                      # never near the ground in the window
         seg = idx[lo:j + 1]
@@ -252,9 +295,7 @@ def _transition(t, h, start: int, stop: int, low: float, high: float, rising: bo
         j = below[0]
         if j == 0:
             return None
-        hi = j
-        while hi > 0 and hs[hi - 1] <= high:
-            hi -= 1
+        hi = _run_start(hs <= high, j)
         seg = idx[hi:j]
         t_ref = t[idx[j]]
     tt, hh = t[seg], h[seg]
@@ -311,10 +352,10 @@ def _lift_off(t, z, i0: int, i1: int, low: float, high: float, rise_speed: float
     if not len(above):
         return None
     j = above[0]
-    k = j
-    dt = float(np.median(np.diff(t[i0:i1])))
-    while k > 0 and seg[k] - seg[k - 1] > rise_speed * dt:
-        k -= 1                      # back to where the rise starts (slower than rise_speed)
+    dt = (t[i1 - 1] - t[i0]) / (i1 - 1 - i0) if rise_speed else 0.0
+    # back to where the rise starts (slower than rise_speed)
+    k = _run_start(np.concatenate([[False], np.diff(seg[:j + 1]) > rise_speed * dt]), j + 1) - 1
+    k = max(k, 0)
     level = seg[k]
     return _transition(t, z - level, i0 + k, i0 + j + 1, low, high, rising=True)
 
@@ -332,21 +373,25 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
     except ValueError as exc:
         warnings.append(f'{side}: no kinematic events ({exc})')
         return []
-    t, fs = markers.t, markers.rate_hz
+    t_all, fs = markers.t, markers.rate_hz
     fc = min(cfg.event_cutoff_hz, 0.4 * fs)
-    zh, zt = lowpass(heel[:, 2], fs, fc), lowpass(toe[:, 2], fs, fc)
+    zh_all, zt_all = lowpass(heel[:, 2], fs, fc), lowpass(toe[:, 2], fs, fc)
+    vz_all = np.gradient(zh_all, t_all)
     lo, hi = cfg.heel_rise_low_m, cfg.heel_rise_high_m
     out = []
     win = int(round(0.2 * fs))
     for a, b in stances:
-        i_a, i_b = np.searchsorted(t, a), np.searchsorted(t, b)
+        i_a, i_b = np.searchsorted(t_all, a), np.searchsorted(t_all, b)
         if i_b - i_a < 3:
             continue
-        base_h = float(np.nanpercentile(zh[i_a:i_b], 10))
-        base_t = float(np.nanpercentile(zt[i_a:i_b], 10))
-        hh, ht = zh - base_h, zt - base_t
-        hs = _touch_down(t, hh, i_a - win, i_a + win, lo, cfg.impact_speed_m_s,
-                         np.gradient(zh, t))
+        # the samples this stance's searches can reach, indices relative to w0
+        w0 = max(i_a - win - 5, 0)
+        w1 = min(max(i_b, i_a + win) + 2 * win + 5, len(t_all))
+        t, zh, zt, vz = t_all[w0:w1], zh_all[w0:w1], zt_all[w0:w1], vz_all[w0:w1]
+        i_a, i_b = i_a - w0, i_b - w0
+        base_h = _percentile(zh[i_a:i_b], 10)
+        hh = zh - base_h
+        hs = _touch_down(t, hh, i_a - win, i_a + win, lo, cfg.impact_speed_m_s, vz)
         if hs is not None:
             out.append(GaitEvent(hs[0], side, 'heel_strike', 'markers', hs[1], p + cfg.heel))
         i_hs = np.searchsorted(t, hs[0]) if hs is not None else i_a
