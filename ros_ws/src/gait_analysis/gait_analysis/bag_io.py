@@ -11,6 +11,7 @@ import os
 from dataclasses import dataclass, field
 
 import numpy as np
+import yaml
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
@@ -134,25 +135,44 @@ class LabBag:
     topics: dict = field(default_factory=dict)         # topic -> msgtype
 
 
-def _storage_files(reader) -> tuple[str | None, list[str]]:
-    """Storage plugin name and files of an open reader (None: no bulk read possible)."""
-    if reader.compression_mode == 'message':
-        return None, []
-    storages = getattr(reader.storage, 'storages', [reader.storage])   # a directory or a file
-    kinds = {type(s).__name__ for s in storages}
-    kind = {'Sqlite3Reader': 'sqlite3', 'McapReader': 'mcap'}.get(kinds.pop()) \
-        if len(kinds) == 1 else None
-    return kind, [str(s.path) for s in storages]
+@dataclass
+class _BagInfo:
+    storage: str | None                 # 'sqlite3' / 'mcap'; None: no bulk read
+    files: list[str]
+    topics: dict                        # topic -> msgtype
+    counts: dict                        # topic -> message count
 
 
-def _bulk_columns(reader, topics: list[str], mocap_topic: str, store) -> dict[str, tuple]:
+def _metadata_info(path: str) -> _BagInfo | None:
+    """What metadata.yaml says (None for a bare storage file or unreadable metadata: the
+    rosbags reader then decides)."""
+    meta = os.path.join(path, 'metadata.yaml')
+    try:
+        with open(meta) as f:
+            info = yaml.safe_load(f)['rosbag2_bagfile_information']
+        topics, counts = {}, {}
+        for entry in info['topics_with_message_count']:
+            name = entry['topic_metadata']['name']
+            topics[name] = entry['topic_metadata']['type']
+            counts[name] = int(entry['message_count'])
+        files = [os.path.join(path, os.path.basename(p)) for p in info['relative_file_paths']]
+        storage = info['storage_identifier']
+        compressed = str(info.get('compression_mode') or '').lower() not in ('', 'none')
+    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError):
+        return None
+    if compressed or storage not in ('sqlite3', 'mcap') or \
+            not all(os.path.isfile(f) for f in files):
+        storage = None
+    return _BagInfo(storage, files, topics, counts)
+
+
+def _bulk_columns(info: _BagInfo, topics: list[str], mocap_topic: str, store) -> dict[str, tuple]:
     """Decoded arrays of every topic that can be read in bulk (one message layout); the
     first and last message of each are checked against the rosbags deserializer."""
-    kind, files = _storage_files(reader)
-    if kind is None:
+    if info is None or info.storage is None:
         return {}
     try:
-        blocks = read_fixed(files, kind, topics)
+        blocks = read_fixed(info.files, info.storage, topics)
     except BulkReadError:
         return {}                        # read message by message (with its warnings)
     out = {}
@@ -197,14 +217,48 @@ def _same_plate(cols, rows, store) -> bool:
     return True
 
 
+def _wanted(topics: dict, mocap_topic: str, plate_topics, path: str,
+            warnings: list[str]) -> tuple[list[str], list[str]]:
+    """(all topics to read, plate topics) of a bag with ``topics`` {name: type}; raises
+    BagError for a wrong type, a missing plate topic or a bag with nothing to read."""
+    if mocap_topic in topics and topics[mocap_topic] != MARKER_TYPE:
+        raise BagError(f'{mocap_topic} has type {topics[mocap_topic]}, expected {MARKER_TYPE}')
+    plates = list(plate_topics) if plate_topics is not None else [
+        t for t, ty in topics.items() if ty == PLATE_TYPE]
+    for t in plates:
+        if t not in topics:
+            raise BagError(f'plate topic {t} not in the bag (topics: {sorted(topics)})')
+        if topics[t] != PLATE_TYPE:
+            raise BagError(f'{t} has type {topics[t]}, expected {PLATE_TYPE}')
+    if mocap_topic not in topics and not plates:
+        raise BagError(f'no mocap topic {mocap_topic} and no ForcePlate topic in {path} '
+                       f'(topics: {sorted(topics)})')
+    if mocap_topic not in topics:
+        warnings.append(f'no mocap topic {mocap_topic}: force-plate events only')
+    return ([mocap_topic] if mocap_topic in topics else []) + plates, plates
+
+
 def read_lab_bag(path: str, mocap_topic: str = DEFAULT_MOCAP_TOPIC,
                  plate_topics: list[str] | None = None, progress=None) -> LabBag:
     """Markers and plates of a bag. ``plate_topics`` None: every ForcePlate topic.
 
     Topics whose messages share one layout are read in bulk (:mod:`bulk_read`,
-    :mod:`cdr_rows`); others, and damaged files, message by message."""
+    :mod:`cdr_rows`); others, and damaged files, message by message with rosbags."""
     store = typestore()
-    warnings: list[str] = []
+    info = _metadata_info(path)
+    columns: dict[str, tuple] = {}
+    raw: dict[str, list] = {}
+    if info is not None and info.storage is not None:
+        warnings: list[str] = []
+        wanted, plates_wanted = _wanted(info.topics, mocap_topic, plate_topics, path, warnings)
+        columns = _bulk_columns(info, wanted, mocap_topic, store)
+        if all(t in columns or not info.counts.get(t) for t in wanted):
+            if progress is not None:
+                progress(sum(info.counts.get(t, 0) for t in wanted),
+                         sum(info.counts.get(t, 0) for t in wanted))
+            return _lab_bag(columns, raw, info.topics, mocap_topic, plates_wanted, store,
+                            warnings)
+    warnings = []
     try:
         reader = Reader(path)
         reader.open()
@@ -212,22 +266,7 @@ def read_lab_bag(path: str, mocap_topic: str = DEFAULT_MOCAP_TOPIC,
         raise BagError(f'cannot open bag {path}: {exc}') from exc
     try:
         topics = {c.topic: c.msgtype for c in reader.connections}
-        if mocap_topic in topics and topics[mocap_topic] != MARKER_TYPE:
-            raise BagError(f'{mocap_topic} has type {topics[mocap_topic]}, expected {MARKER_TYPE}')
-        plates_wanted = plate_topics if plate_topics is not None else [
-            t for t, ty in topics.items() if ty == PLATE_TYPE]
-        for t in plates_wanted:
-            if t not in topics:
-                raise BagError(f'plate topic {t} not in the bag (topics: {sorted(topics)})')
-            if topics[t] != PLATE_TYPE:
-                raise BagError(f'{t} has type {topics[t]}, expected {PLATE_TYPE}')
-        if mocap_topic not in topics and not plates_wanted:
-            raise BagError(f'no mocap topic {mocap_topic} and no ForcePlate topic in {path} '
-                           f'(topics: {sorted(topics)})')
-        if mocap_topic not in topics:
-            warnings.append(f'no mocap topic {mocap_topic}: force-plate events only')
-        wanted = ([mocap_topic] if mocap_topic in topics else []) + list(plates_wanted)
-        columns = _bulk_columns(reader, wanted, mocap_topic, store)
+        wanted, plates_wanted = _wanted(topics, mocap_topic, plate_topics, path, warnings)
         cons = [c for c in reader.connections if c.topic in wanted and c.topic not in columns]
         raw = {c.topic: [] for c in cons}
         total = sum(c.msgcount for c in reader.connections if c.topic in wanted)
@@ -245,7 +284,10 @@ def read_lab_bag(path: str, mocap_topic: str = DEFAULT_MOCAP_TOPIC,
                             'messages read')
     finally:
         reader.close()
+    return _lab_bag(columns, raw, topics, mocap_topic, plates_wanted, store, warnings)
 
+
+def _lab_bag(columns, raw, topics, mocap_topic, plates_wanted, store, warnings) -> LabBag:
     markers = None
     if mocap_topic in columns:
         markers = _marker_data(*columns[mocap_topic], warnings)

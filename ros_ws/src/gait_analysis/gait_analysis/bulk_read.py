@@ -9,7 +9,9 @@
   chunks) or from the decompressed chunk (zstd, lz4).
 
 Each topic comes back as a list of ``(n, length)`` uint8 blocks of serialized messages, in
-storage order, when all its messages have one length; ``None`` when they do not. Files that
+storage order, when all its messages have one length; ``None`` when they do not. (sqlite3
+checks only that the concatenation divides into n equal rows: a caller must verify each
+row's layout, as :mod:`cdr_rows` does, to rule out lengths that differ but add up.) Files that
 cannot be read this way (no summary or message index, an unknown compression, a damaged
 file) raise :class:`BulkReadError`: the caller then reads message by message with rosbags.
 """
@@ -68,14 +70,13 @@ def _sqlite_file(path: str, topics: list[str]) -> dict[str, Blocks | None]:
         return out
     cols = ', '.join(
         f"CAST(group_concat(data, '') FILTER (WHERE topic_id = {i}) AS BLOB), "
-        f'count(*) FILTER (WHERE topic_id = {i}), '
-        f'min(length(data)) FILTER (WHERE topic_id = {i}), '
-        f'max(length(data)) FILTER (WHERE topic_id = {i})' for _, i in wanted)
+        f'count(*) FILTER (WHERE topic_id = {i})' for _, i in wanted)
     query = f'SELECT {cols} FROM messages WHERE id >= ? AND id < ?'
 
     def scan(lo: int, hi: int) -> list:
         """Result rows for ids [lo, hi): one, or more when a blob exceeds SQLite's limit."""
         c = sqlite3.connect(uri, uri=True)
+        c.execute('PRAGMA mmap_size = 1073741824')       # read pages without copies
         try:
             return [c.execute(query, (lo, hi)).fetchone()]
         except sqlite3.DataError:                   # string or blob too big: halve
@@ -95,20 +96,14 @@ def _sqlite_file(path: str, topics: list[str]) -> dict[str, Blocks | None]:
         raise BulkReadError(f'{path}: {exc}') from exc
     for row in results:
         for k, (topic, _) in enumerate(wanted):
-            blob, n, lmin, lmax = row[4 * k:4 * k + 4]
+            blob, n = row[2 * k:2 * k + 2]
             if out[topic] is None or not n:
                 continue
-            if lmin != lmax:
-                out[topic] = None
+            if len(blob) % n:
+                out[topic] = None                     # certainly not one length
                 continue
-            out[topic].append(_rows(blob, n, lmin))
+            out[topic].append(np.frombuffer(blob, np.uint8).reshape(n, len(blob) // n))
     return out
-
-
-def _rows(blob: bytes, n: int, length: int) -> np.ndarray:
-    if len(blob) != n * length:
-        raise BulkReadError(f'concatenated {len(blob)} bytes for {n} x {length}')
-    return np.frombuffer(blob, np.uint8).reshape(n, length)
 
 
 # ---------------------------------------------------------------------------- mcap

@@ -86,6 +86,17 @@ def marker_layout(msg) -> MarkerLayout:
     return MarkerLayout(len(msg), fn, (start, names_end), tuple(names), o)
 
 
+def _constant(rows: np.ndarray, *spans: tuple[int, int]) -> bool:
+    """Whether every row has the first row's bytes in ``spans`` (encapsulation, frame_id,
+    names: what makes the layout; a row of another layout fails this)."""
+    for a, b in spans:
+        if b > a:
+            f = _fields(rows, x=(a, f'V{b - a}'))['x']      # one opaque item per row
+            if not bool((f == f[0]).all()):
+                return False
+    return True
+
+
 def _fields(rows: np.ndarray, **offsets) -> np.ndarray:
     """Zero-copy structured view of C-contiguous ``(n, length)`` rows; ``offsets``: name ->
     (offset, dtype)."""
@@ -105,7 +116,7 @@ def decode_plates(rows: np.ndarray):
     """(name, t, force, moment, cop, free_moment) of ``(n, length)`` ForcePlate rows, or None
     when the rows do not share the first row's layout. Arrays are views into ``rows``."""
     lay = plate_layout(rows[0].tobytes())
-    if rows.shape[1] != lay.length:
+    if rows.shape[1] != lay.length or not _constant(rows, (0, 4), (12, lay.values)):
         return None
     v = _fields(rows, v=(lay.values, ('<f8', 10)))['v']
     return lay.name, stamps(rows), v[:, 0:3], v[:, 3:6], v[:, 6:9], v[:, 9]
@@ -115,10 +126,8 @@ def decode_markers(rows: np.ndarray):
     """(names, t, frame, positions (n, m, 3)) of MarkerFrame rows, or None when the rows do
     not all carry the first row's marker names. Positions are a view into ``rows``."""
     lay = marker_layout(rows[0].tobytes())
-    if rows.shape[1] != lay.length:
-        return None
-    a, b = lay.names
-    if not (rows[:, a:b] == rows[0, a:b]).all():
+    if rows.shape[1] != lay.length or not _constant(
+            rows, (0, 4), (12, lay.frame_number), lay.names, (lay.positions - 4, lay.positions)):
         return None
     m = len(lay.marker_names)
     f = _fields(rows, frame=(lay.frame_number, '<u8'), pos=(lay.positions, ('<f8', (m, 3))))

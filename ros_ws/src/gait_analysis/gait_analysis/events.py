@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.signal import butter, filtfilt, find_peaks, lfilter
 
-from .gait_event import GaitEvent
+from .gait_event import GaitEvent, sort_events
 from .lab_data import MarkerData, PlateData
 
 SIDE_PREFIX = {'left': 'L.', 'right': 'R.'}
@@ -182,12 +182,12 @@ def _refine_peak(t, y, i) -> float:
     """Sub-sample time of an extremum at sample i (parabola through i-1, i, i+1)."""
     if i <= 0 or i >= len(y) - 1:
         return float(t[i])
-    y0, y1, y2 = y[i - 1], y[i], y[i + 1]
+    y0, y1, y2 = float(y[i - 1]), float(y[i]), float(y[i + 1])
     den = y0 - 2 * y1 + y2
     if den == 0 or not np.isfinite(den):
         return float(t[i])
     off = 0.5 * (y0 - y2) / den
-    return float(t[i] + np.clip(off, -1, 1) * (t[i + 1] - t[i]))
+    return float(t[i] + min(max(off, -1.0), 1.0) * (t[i + 1] - t[i]))
 
 
 def _pelvis(markers: MarkerData, cfg: DetectionConfig) -> np.ndarray:
@@ -230,22 +230,33 @@ def zeni_events(markers: MarkerData, side: str, cfg: DetectionConfig,
 
 def _quad_root(tt: np.ndarray, hh: np.ndarray, t_ref: float) -> float | None:
     """Time where a least-squares quadratic of height h(t) reaches 0, nearest ``t_ref`` (its
-    vertex if it never does); None with fewer than three samples."""
+    vertex if it never does); None with fewer than three distinct samples. (A handful of
+    samples: plain floats are faster here than numpy calls.)"""
     if len(tt) < 3:
         return None
-    scale = max(float(np.max(np.abs(tt - t_ref))), 1e-9)      # well-conditioned in u
-    u = (tt - t_ref) / scale
-    A = np.stack([u * u, u, np.ones_like(u)], axis=1)
-    try:
-        a, b, c = np.linalg.solve(A.T @ A, A.T @ hh)
-    except np.linalg.LinAlgError:
+    x = [v - t_ref for v in tt.tolist()]
+    scale = max(max(abs(v) for v in x), 1e-9)                 # well-conditioned in u
+    u = [v / scale for v in x]
+    h = hh.tolist()
+    u2 = [v * v for v in u]
+    s0, s1, s2 = float(len(u)), sum(u), sum(u2)
+    s3, s4 = sum(a * b for a, b in zip(u2, u)), sum(v * v for v in u2)
+    r2, r1, r0 = (sum(a * b for a, b in zip(u2, h)), sum(a * b for a, b in zip(u, h)),
+                  sum(h))
+    # normal equations [s4 s3 s2; s3 s2 s1; s2 s1 s0] [a b c]' = [r2 r1 r0]' (Cramer)
+    det = s4 * (s2 * s0 - s1 * s1) - s3 * (s3 * s0 - s1 * s2) + s2 * (s3 * s1 - s2 * s2)
+    if abs(det) < 1e-12 * s0 ** 3:
         return None
+    a = (r2 * (s2 * s0 - s1 * s1) - s3 * (r1 * s0 - s1 * r0) + s2 * (r1 * s1 - s2 * r0)) / det
+    b = (s4 * (r1 * s0 - s1 * r0) - r2 * (s3 * s0 - s1 * s2) + s2 * (s3 * r0 - r1 * s2)) / det
+    c = (s4 * (s2 * r0 - r1 * s1) - s3 * (s3 * r0 - r1 * s2) + r2 * (s3 * s1 - s2 * s2)) / det
     if abs(a) < 1e-12 * max(abs(b), abs(c), 1e-300):
         return t_ref - scale * c / b if b else None
     disc = b * b - 4 * a * c
     if disc < 0:
         return t_ref - scale * b / (2 * a)
-    roots = ((-b + np.sqrt(disc)) / (2 * a), (-b - np.sqrt(disc)) / (2 * a))
+    sq = disc ** 0.5
+    roots = ((-b + sq) / (2 * a), (-b - sq) / (2 * a))
     return t_ref + scale * min(roots, key=abs)
 
 
@@ -274,35 +285,32 @@ def _transition(t, h, start: int, stop: int, low: float, high: float, rising: bo
     next to the contact is fitted by a quadratic and extrapolated to zero height: exact
     for a soft (quadratic) and for an impact (linear) approach, and not delayed by the
     threshold. Returns (time, confidence) or None."""
-    idx = np.arange(max(start, 0), min(stop, len(h)))
-    if len(idx) < 2:
+    a0, b0 = max(start, 0), min(stop, len(h))
+    if b0 - a0 < 2:
         return None
-    hs = h[idx]
+    hs = h[a0:b0]
     if rising:
-        above = np.flatnonzero(hs > high)
-        if not len(above):
+        m = hs > high
+        j = int(np.argmax(m))
+        if not m[j]:
             return None
-        j = above[0]
         lo = _run_start(hs > low, j)
         if lo == 0 and hs[0] > low:
             return None                      # never near the ground in the window
-        seg = idx[lo:j + 1]
-        t_ref = t[idx[lo - 1]] if lo > 0 else t[seg[0]]
+        s0, s1 = a0 + lo, a0 + j + 1
+        t_ref = t[s0 - 1] if lo > 0 else t[s0]
     else:
-        below = np.flatnonzero(hs <= low)
-        if not len(below):
+        m = hs <= low
+        j = int(np.argmax(m))
+        if not m[j] or j == 0:
             return None
-        j = below[0]
-        if j == 0:
-            return None
-        hi = _run_start(hs <= high, j)
-        seg = idx[hi:j]
-        t_ref = t[idx[j]]
-    tt, hh = t[seg], h[seg]
+        s0, s1 = a0 + _run_start(hs <= high, j), a0 + j
+        t_ref = t[a0 + j]
+    tt, hh = t[s0:s1], h[s0:s1]
     t0 = _quad_root(tt, hh, t_ref)
     if t0 is None:
         # too few samples between the levels: interpolate the low crossing
-        k = idx[lo - 1] if rising else idx[j - 1]
+        k = max(s0 - 1, 0) if rising else a0 + j - 1
         h0, h1 = h[k], h[k + 1]
         t0 = t[k] + (low - h0) / (h1 - h0) * (t[k + 1] - t[k]) if h1 != h0 else t[k]
         return float(t0), 0.5
@@ -347,15 +355,14 @@ def _lift_off(t, z, i0: int, i1: int, low: float, high: float, rise_speed: float
     if i1 - i0 < 3:
         return None
     seg = z[i0:i1]
-    runmin = np.minimum.accumulate(np.where(np.isfinite(seg), seg, np.inf))
-    above = np.flatnonzero(seg - runmin > high)
-    if not len(above):
+    m = seg - np.fmin.accumulate(seg) > high           # above the running minimum (NaN-safe)
+    j = int(np.argmax(m))
+    if not m[j]:
         return None
-    j = above[0]
     dt = (t[i1 - 1] - t[i0]) / (i1 - 1 - i0) if rise_speed else 0.0
-    # back to where the rise starts (slower than rise_speed)
-    k = _run_start(np.concatenate([[False], np.diff(seg[:j + 1]) > rise_speed * dt]), j + 1) - 1
-    k = max(k, 0)
+    # back to where the rise starts (a step slower than rise_speed)
+    slow = np.flatnonzero(~(seg[1:j + 1] - seg[:j] > rise_speed * dt))
+    k = int(slow[-1]) + 1 if len(slow) else 0
     level = seg[k]
     return _transition(t, z - level, i0 + k, i0 + j + 1, low, high, rising=True)
 
@@ -417,7 +424,7 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
 
 
 def _stances(events: list[GaitEvent], side: str, source: str) -> list[tuple[float, float]]:
-    ev = sorted(e for e in events if e.side == side and e.source == source
+    ev = sort_events(e for e in events if e.side == side and e.source == source
                 and e.type in ('heel_strike', 'toe_off'))
     out = []
     for a, b in zip(ev, ev[1:]):
@@ -441,7 +448,7 @@ def detect_events(markers: MarkerData | None, plates: list[PlateData],
         events += plate_events(plate, markers, cfg, warnings)
     if markers is not None:
         events += marker_events(markers, cfg, warnings)
-    return sorted(events), warnings
+    return sort_events(events), warnings
 
 
 def marker_events(markers: MarkerData, cfg: DetectionConfig,

@@ -40,6 +40,13 @@ class GaitEvent:
             raise ValueError(f'event time must be finite, got {self.time_s!r}')
 
 
+def sort_events(events) -> list[GaitEvent]:
+    """Events in GaitEvent order (time first), by a tuple key: faster than the dataclass
+    comparisons for long recordings."""
+    return sorted(events, key=lambda e: (e.time_s, e.side, e.type, e.source, e.confidence,
+                                         e.source_id))
+
+
 def events_from_json(text: str) -> list[GaitEvent]:
     """Parse the JSON list form; raises ``ValueError`` naming the bad entry."""
     data = json.loads(text)
