@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import yaml
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from . import cdr_rows
@@ -72,10 +73,13 @@ def _ns(t: float) -> tuple[int, int]:
 def write_lab_bag(path: str, markers: MarkerData | None, plates: list[PlateData],
                   mocap_topic: str = DEFAULT_MOCAP_TOPIC,
                   plate_prefix: str = DEFAULT_PLATE_PREFIX, storage: str = 'sqlite3',
-                  frame_id: str = 'lab', progress=None) -> dict:
-    """Write markers and plates as a rosbag2 directory; returns {topic: message count}."""
+                  frame_id: str = 'lab', progress=None, zstd_chunks: bool = False) -> dict:
+    """Write markers and plates as a rosbag2 directory; returns {topic: message count}.
+    ``zstd_chunks``: zstd-compressed chunks (mcap storage only)."""
     store = typestore()
     plugin = {'sqlite3': StoragePlugin.SQLITE3, 'mcap': StoragePlugin.MCAP}[storage]
+    if zstd_chunks and storage != 'mcap':
+        raise ValueError('zstd chunks need the mcap storage')
     Header = store.types['std_msgs/msg/Header']
     Time = store.types['builtin_interfaces/msg/Time']
     Point = store.types['geometry_msgs/msg/Point']
@@ -83,7 +87,10 @@ def write_lab_bag(path: str, markers: MarkerData | None, plates: list[PlateData]
     MF, FP = store.types[MARKER_TYPE], store.types[PLATE_TYPE]
     streams = []                                      # (stamps, connection, (n, L) rows)
     counts = {}
-    with Writer(path, version=9, storage_plugin=plugin) as w:
+    writer = Writer(path, version=9, storage_plugin=plugin)
+    if zstd_chunks:
+        writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+    with writer as w:
         if markers is not None and len(markers.t):
             con = w.add_connection(mocap_topic, MARKER_TYPE, typestore=store)
             sec, ns = _ns(float(markers.t[0]))
@@ -253,6 +260,11 @@ def read_lab_bag(path: str, mocap_topic: str = DEFAULT_MOCAP_TOPIC,
         wanted, plates_wanted = _wanted(info.topics, mocap_topic, plate_topics, path, warnings)
         columns = _bulk_columns(info, wanted, mocap_topic, store)
         if all(t in columns or not info.counts.get(t) for t in wanted):
+            for t in wanted:
+                got, meant = len(columns[t][1]) if t in columns else 0, info.counts.get(t, 0)
+                if got < meant:
+                    warnings.append(f'{t}: {got} of the {meant} messages in metadata.yaml '
+                                    'found (bag cut short?)')
             if progress is not None:
                 progress(sum(info.counts.get(t, 0) for t in wanted),
                          sum(info.counts.get(t, 0) for t in wanted))

@@ -1,0 +1,164 @@
+"""Bulk bag reading (bulk_read + cdr_rows) against rosbags' per-message path."""
+import os
+
+import numpy as np
+import pytest
+from rosbags.rosbag2 import Writer
+
+from gait_analysis import bag_io, bulk_read, cdr_rows
+from gait_analysis.bulk_read import BulkReadError, read_fixed
+from gait_analysis.lab_data import MarkerData, PlateData
+
+
+def _recording(n_frames=250, n_markers=7, seed=1):
+    rng = np.random.default_rng(seed)
+    t = 1000.0 + np.arange(n_frames) / 100.0                       # stamps past 1e3 s
+    pos = rng.normal(size=(n_frames, n_markers, 3))
+    pos[5, 2] = np.nan                                             # a marker not seen
+    names = [f'M{k}' for k in range(n_markers - 1)] + ['R.Toe.Tip']
+    markers = MarkerData(t, np.arange(n_frames) + 7, names, pos)
+    plates = []
+    for k in range(2):
+        tp = 1000.0 + np.arange(10 * n_frames) / 1000.0
+        f = rng.normal(size=(len(tp), 3)) * 100
+        cop = np.where(rng.random((len(tp), 1)) < 0.3, np.nan, rng.normal(size=(len(tp), 3)))
+        plates.append(PlateData(f'plate_{k}', tp, f, cop, rng.normal(size=(len(tp), 3)),
+                                rng.normal(size=len(tp))))
+    return markers, plates
+
+
+def _per_message(path):
+    """The reference: every message deserialized by rosbags."""
+    orig = bag_io._bulk_columns
+    bag_io._bulk_columns = lambda *a, **k: {}
+    try:
+        return bag_io.read_lab_bag(path)
+    finally:
+        bag_io._bulk_columns = orig
+
+
+def _same(a, b):
+    assert a.markers.names == b.markers.names
+    for f in ('t', 'frame', 'positions'):
+        assert np.array_equal(getattr(a.markers, f), getattr(b.markers, f), equal_nan=True), f
+    assert [p.name for p in a.plates] == [p.name for p in b.plates]
+    for x, y in zip(a.plates, b.plates):
+        for f in ('t', 'force', 'cop', 'moment', 'free_moment'):
+            assert np.array_equal(getattr(x, f), getattr(y, f), equal_nan=True), f
+
+
+def test_cdr_rows_encode_decode_like_rosbags():
+    store = bag_io.typestore()
+    m, plates = _recording(20, 3)
+    T = store.types
+    first = T['toe_msgs/msg/MarkerFrame'](
+        header=T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=0, nanosec=0),
+                                        frame_id='vicon_world'),
+        frame_number=0, marker_names=m.names,
+        positions=[T['geometry_msgs/msg/Point'](x=0.0, y=0.0, z=0.0)] * len(m.names))
+    tpl = store.serialize_cdr(first, 'toe_msgs/msg/MarkerFrame')
+    rows = cdr_rows.encode_markers(tpl, m.t, m.frame, m.positions)
+    for i in (0, 5, 19):
+        msg = store.deserialize_cdr(rows[i].tobytes(), 'toe_msgs/msg/MarkerFrame')
+        assert msg.header.frame_id == 'vicon_world' and msg.frame_number == m.frame[i]
+        assert abs(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 - m.t[i]) < 1e-9
+        assert np.array_equal([(p.x, p.y, p.z) for p in msg.positions], m.positions[i],
+                              equal_nan=True)
+    names, t, frame, pos = cdr_rows.decode_markers(rows)
+    assert names == m.names and np.array_equal(frame, m.frame)
+    assert np.allclose(t, m.t, atol=1e-9, rtol=0) and np.array_equal(pos, m.positions,
+                                                                      equal_nan=True)
+    # a frame with other marker names (same byte length) is not decoded in bulk
+    other = first.__class__(header=first.header, frame_number=1,
+                            marker_names=['N0'] + m.names[1:], positions=first.positions)
+    mixed = np.concatenate([rows, np.frombuffer(
+        store.serialize_cdr(other, 'toe_msgs/msg/MarkerFrame'), np.uint8)[None]])
+    assert cdr_rows.decode_markers(mixed) is None
+    p = plates[0]
+    zero = T['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0)
+    fp = T['toe_msgs/msg/ForcePlate'](
+        header=first.header, plate_name=p.name, force=zero, moment=zero,
+        center_of_pressure=T['geometry_msgs/msg/Point'](x=0.0, y=0.0, z=0.0), free_moment=0.0)
+    rows = cdr_rows.encode_plates(store.serialize_cdr(fp, 'toe_msgs/msg/ForcePlate'), p.t,
+                                  p.force, p.moment, p.cop, p.free_moment)
+    msg = store.deserialize_cdr(rows[3].tobytes(), 'toe_msgs/msg/ForcePlate')
+    assert (msg.force.x, msg.moment.y, msg.free_moment) == (p.force[3, 0], p.moment[3, 1],
+                                                           p.free_moment[3])
+    name, t, force, moment, cop, free = cdr_rows.decode_plates(rows)
+    assert name == p.name and np.array_equal(force, p.force) and np.array_equal(
+        cop, p.cop, equal_nan=True) and np.array_equal(moment, p.moment)
+    with pytest.raises(ValueError):
+        cdr_rows.plate_layout(b'\x01\x00\x00\x00' + bytes(40))         # big-endian header
+
+
+@pytest.mark.parametrize('storage,compressed', [('sqlite3', False), ('mcap', False),
+                                                ('mcap', True)])
+def test_bulk_read_equals_per_message_read(tmp_path, monkeypatch, storage, compressed):
+    m, plates = _recording()
+    bag = str(tmp_path / 'bag')
+    bag_io.write_lab_bag(bag, m, plates, storage=storage, zstd_chunks=compressed)
+    ref = _per_message(bag)
+    # the bulk path does not need the rosbags reader at all for such a bag
+    monkeypatch.setattr(bag_io, 'Reader', None)
+    got = bag_io.read_lab_bag(bag)
+    monkeypatch.undo()
+    assert got.warnings == ref.warnings
+    _same(got, ref)
+    assert np.allclose(got.markers.positions, m.positions, equal_nan=True)
+    # files straight from bulk_read: one block per scan range / gather, rows of one length
+    files = [os.path.join(bag, f) for f in os.listdir(bag) if f.endswith(('.db3', '.mcap'))]
+    blocks = read_fixed(files, storage, ['/mocap/markers', '/force_plates/plate_1', '/nope'])
+    if storage == 'mcap':
+        with open(files[0], 'rb') as f:
+            chunks = bulk_read._summary(f.read())[1]
+        assert {c['compression'] for c in chunks} == {'zstd' if compressed else ''}
+    assert blocks['/nope'] == [] and sum(len(b) for b in blocks['/mocap/markers']) == 250
+    assert sum(len(b) for b in blocks['/force_plates/plate_1']) == 2500
+
+
+def test_mixed_layouts_fall_back_to_per_message(tmp_path):
+    """Frames with another marker set (another length) and a plate whose frame_id changes:
+    read per message, values matched by name, nothing lost."""
+    store = bag_io.typestore()
+    T = store.types
+    H, Tm = T['std_msgs/msg/Header'], T['builtin_interfaces/msg/Time']
+    P, V = T['geometry_msgs/msg/Point'], T['geometry_msgs/msg/Vector3']
+    bag = str(tmp_path / 'mixed')
+    with Writer(bag, version=9) as w:
+        cm = w.add_connection('/mocap/markers', 'toe_msgs/msg/MarkerFrame', typestore=store)
+        cp = w.add_connection('/force_plates/p', 'toe_msgs/msg/ForcePlate', typestore=store)
+        for k in range(6):
+            names = ['A', 'B'] if k != 3 else ['B', 'A', 'Extra']
+            pos = [P(x=float(k), y=float(names.index(n)), z=0.0) for n in names]
+            msg = T['toe_msgs/msg/MarkerFrame'](header=H(stamp=Tm(sec=k, nanosec=0),
+                                                         frame_id='lab'),
+                                                frame_number=k, marker_names=names,
+                                                positions=pos)
+            w.write(cm, k * 10**9, store.serialize_cdr(msg, 'toe_msgs/msg/MarkerFrame'))
+            fp = T['toe_msgs/msg/ForcePlate'](
+                header=H(stamp=Tm(sec=k, nanosec=0), frame_id='lab' if k < 4 else 'mat'),
+                plate_name='p', force=V(x=0.0, y=0.0, z=float(k)), moment=V(x=0.0, y=0.0, z=0.0),
+                center_of_pressure=P(x=0.0, y=0.0, z=0.0), free_moment=0.0)
+            w.write(cp, k * 10**9 + 1, store.serialize_cdr(fp, 'toe_msgs/msg/ForcePlate'))
+    lab = bag_io.read_lab_bag(bag)
+    assert lab.markers.names == ['A', 'B']
+    assert np.array_equal(lab.markers.positions[3], [[3, 1, 0], [3, 0, 0]])   # by name
+    assert any('different marker set' in w for w in lab.warnings)
+    assert np.array_equal(lab.plates[0].force[:, 2], np.arange(6))
+
+
+def test_damaged_mcap_is_reported_not_misread(tmp_path):
+    m, plates = _recording(100, 3)
+    bag = str(tmp_path / 'cut')
+    bag_io.write_lab_bag(bag, m, plates, storage='mcap')
+    path = [os.path.join(bag, f) for f in os.listdir(bag) if f.endswith('.mcap')][0]
+    with pytest.raises(BulkReadError):
+        with open(path, 'r+b') as f:
+            f.truncate(os.path.getsize(path) * 2 // 3)
+        read_fixed([path], 'mcap', ['/mocap/markers'])
+    try:
+        lab = bag_io.read_lab_bag(bag)
+    except bag_io.BagError as exc:
+        assert 'bag' in str(exc)
+    else:
+        assert lab.warnings, 'a cut mcap must be reported'
