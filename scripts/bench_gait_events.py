@@ -96,12 +96,17 @@ def offline(minutes: float, n_markers: int, storages: list[str]) -> None:
         shutil.rmtree(d, ignore_errors=True)
 
 
-def live(samples: int) -> None:
+def live(cycles: int) -> None:
+    """Plate samples at 1 kHz (100 ms unloaded, 100 ms loaded per cycle) into the running
+    node; each received event is matched to the sample that decides it (heel strike: the
+    first loaded sample; toe-off: the first sample min_flight_s after the fall) and the
+    delay from publishing that sample to receiving the event is reported."""
     import rclpy
     from geometry_msgs.msg import Vector3
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from toe_msgs.msg import ForcePlate, GaitEvent
+    min_flight = 0.05
     proc = subprocess.Popen([os.path.join(HERE, 'run'), 'gait_analysis', 'gait_events',
                              '--ros-args', '-p', 'plate_sides:=[plate_0=right]'],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -113,9 +118,10 @@ def live(samples: int) -> None:
     spin = threading.Thread(target=ex.spin, daemon=True)
     spin.start()
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    got = []
-    node.create_subscription(GaitEvent, '/gait_events/events',
-                             lambda m: got.append(time.perf_counter()), qos)
+    got = []                                            # (receive time, type, event time)
+    node.create_subscription(GaitEvent, '/gait_events/events', lambda m: got.append(
+        (time.perf_counter(), m.type, m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)),
+        qos)
     pub = node.create_publisher(ForcePlate, '/force_plates/plate_0', qos)
     try:
         t_end = time.time() + 30
@@ -126,32 +132,39 @@ def live(samples: int) -> None:
                 return
             time.sleep(0.1)
         time.sleep(1.0)
-        delays = []
-        t = 0.0
+        n = cycles * 200
+        stamps = np.arange(1, n + 1) * 0.001
+        fz = np.where(np.arange(n) % 200 >= 100, 600.0, 0.0)
+        sent = np.empty(n)
         start = time.perf_counter()
-        for k in range(samples):
-            # 100 ms unloaded, 100 ms loaded (1 kHz): the first loaded sample decides a heel
-            # strike; a toe-off is decided by the sample min_flight_s (50 ms) after the fall
-            for j in range(200):
-                t += 0.001
-                fz = 600.0 if j >= 100 else 0.0
-                msg = ForcePlate(plate_name='plate_0', force=Vector3(x=0.0, y=0.0, z=fz))
-                msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int((t % 1) * 1e9)
-                while time.perf_counter() - start < t:      # at the plate's real rate
-                    time.sleep(0.0002)
-                n0 = len(got)
-                sent = time.perf_counter()
-                pub.publish(msg)
-                if k > 0 and j in (51, 100):
-                    while len(got) == n0 and time.perf_counter() - sent < 0.5:
-                        time.sleep(0.0001)
-                    if len(got) > n0:
-                        delays.append(got[-1] - sent)
-                    start += time.perf_counter() - sent              # do not count the wait
+        for k in range(n):
+            msg = ForcePlate(plate_name='plate_0', force=Vector3(x=0.0, y=0.0, z=fz[k]))
+            sec = int(stamps[k])
+            msg.header.stamp.sec, msg.header.stamp.nanosec = sec, int(round(
+                (stamps[k] - sec) * 1e9))
+            while time.perf_counter() - start < stamps[k]:     # at the plate's real rate
+                time.sleep(0.0002)
+            pub.publish(msg)
+            sent[k] = time.perf_counter()
+        time.sleep(1.0)
+        delays, kinds = [], []
+        for t_rx, kind, t_ev in got:
+            if kind == GaitEvent.HEEL_STRIKE:
+                k = int(np.searchsorted(stamps, t_ev - 1e-9))    # first sample at/after it
+            elif kind == GaitEvent.TOE_OFF:
+                late = stamps - t_ev >= min_flight
+                k = int(np.argmax(late)) if late.any() else -1
+            else:
+                continue
+            if 0 <= k < n:
+                delays.append(t_rx - sent[k])
+                kinds.append(kind)
         d = np.array(delays) * 1e3
-        print(f'live: {len(d)} events, publish-to-event delay ms p50 {np.percentile(d, 50):.2f}'
-              f'  p90 {np.percentile(d, 90):.2f}  p99 {np.percentile(d, 99):.2f}  '
-              f'max {d.max():.2f}')
+        print(f'live: {len(d)} events ({2 * cycles - 1} expected) from {n} samples at 1 kHz; '
+              f'delay from publishing the deciding sample to receiving the event, ms: '
+              f'p50 {np.percentile(d, 50):.2f}  p90 {np.percentile(d, 90):.2f}  '
+              f'p99 {np.percentile(d, 99):.2f}  max {d.max():.2f}  '
+              f'(target <= 5 ms; negative would mean a wrong attribution: min {d.min():.2f})')
     finally:
         os.killpg(proc.pid, signal.SIGINT)
         proc.wait(timeout=20)
@@ -167,7 +180,7 @@ def main() -> int:
     ap.add_argument('--markers', type=int, default=40)
     ap.add_argument('--storage', choices=['sqlite3', 'mcap'], action='append',
                     help='bag storage (repeatable; default both)')
-    ap.add_argument('--live-samples', type=int, default=100, help='contact cycles (0: none)')
+    ap.add_argument('--live-samples', type=int, default=100, help='live contact cycles of 200 ms (0: none)')
     args = ap.parse_args()
     offline(args.minutes, args.markers, args.storage or ['mcap', 'sqlite3'])
     if args.live_samples:
