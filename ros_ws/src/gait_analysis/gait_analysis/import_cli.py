@@ -70,21 +70,26 @@ def read_c3d(path: str) -> tuple[MarkerData, list[PlateData]]:
     first = int(c['header']['points']['first_frame'])
     t = (np.arange(n)) / rate
     pos = np.transpose(pts, (2, 1, 0)).copy()
-    # ezc3d marks missing markers with NaN already (residual < 0)
+    # ezc3d gives NaN for points with a negative residual (not seen); a point with any
+    # coordinate missing is missing as a whole
+    pos[np.isnan(pos).any(axis=2)] = np.nan
     markers = MarkerData(t, np.arange(first, first + n), names, pos)
     plates = []
     for k, fp in enumerate(c['data'].get('platform', [])):
         f = np.asarray(fp['force']).T                           # N
         cop_scale = 1e-3 if str(fp.get('unit_position', 'mm')).strip() == 'mm' else 1.0
         cop = np.asarray(fp['center_of_pressure']).T * cop_scale
-        m = np.asarray(fp['moment']).T * (1e-3 if str(fp.get('unit_moment', 'Nmm')).strip() == 'Nmm'
-                                          else 1.0)
-        tz = np.asarray(fp['Tz']).T[:, 2] * (1e-3 if str(fp.get('unit_moment', 'Nmm')).strip()
-                                             == 'Nmm' else 1.0)
+        m_scale = 1e-3 if str(fp.get('unit_moment', 'Nmm')).strip() == 'Nmm' else 1.0
+        m = np.asarray(fp['moment']).T * m_scale
+        tz = np.asarray(fp['Tz']).T[:, 2] * m_scale
         arate = float(par['ANALOG']['RATE']['value'][0])
         ta = np.arange(len(f)) / arate
-        # force the subject applies to the plate: ezc3d reports the plate's reaction
-        force = -f if np.nanmedian(f[:, 2]) < 0 else f
+        # lab bags carry the vertical load as +z (as the .mot ground reactions do); C3D files
+        # differ in sign convention, so the sign comes from the sample of largest vertical
+        # load, and force, moment and free moment change sign together
+        peak = np.nanargmax(np.abs(f[:, 2])) if np.isfinite(f[:, 2]).any() else 0
+        sign = -1.0 if f[peak, 2] < 0 else 1.0
+        force, m, tz = sign * f, sign * m, sign * tz
         cop = np.where((force[:, 2] > 10.0)[:, None], cop, np.nan)
         plates.append(PlateData(f'plate_{k}', ta, force, cop, m, tz))
     return markers, plates
