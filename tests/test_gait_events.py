@@ -161,7 +161,7 @@ def synth():
 
 
 def _errors(rec, events, source, kind, tol):
-    ref = [e for e in rec.truth if e.type == kind]
+    ref = [e for e in rec.truth if e.type == kind and e.source_id != 'heel_lift']
     test = [e for e in events if e.source == source and e.type == kind]
     n, hits, err = match_events(ref, test, tol)
     return n, hits, np.abs(np.array(err))
@@ -179,17 +179,24 @@ def test_synthetic_kinematic_strike_and_toe_off_within_a_frame(synth):
     frame = 1 / 100.0
     for kind in ('heel_strike', 'toe_off'):
         n, hits, err = _errors(rec, events, 'markers', kind, frame)
-        assert len(err) >= n - 2, (kind, n, len(err))
+        assert len(err) >= n - 1, (kind, n, len(err))    # one stance cut by the end
         assert np.median(err) <= frame, (kind, err)
 
 
-@pytest.mark.xfail(strict=True, reason='the optimal walker lifts its heel with ~zero '
-                   'velocity and acceleration, so the heel marker rises ~3 frames later than '
-                   'the contact ends; remove when heel-off detection meets one frame')
 def test_synthetic_heel_off_within_a_frame(synth):
+    """Against the time the heel leaves the ground ('heel_lift'): the walker's heel rests
+    unloaded on the ground for ~20 ms after its contact force ends ('domain'), which no
+    marker can see."""
     rec, events = synth
-    n, hits, err = _errors(rec, events, 'markers', 'heel_off', 0.01)
-    assert np.median(err) <= 0.01, err
+    lift = [e for e in rec.truth if e.type == 'heel_off' and e.source_id == 'heel_lift']
+    release = [e for e in rec.truth if e.type == 'heel_off' and e.source_id == 'domain']
+    assert len(lift) == len(release) >= 7
+    gap = np.array([a.time_s - b.time_s for a, b in zip(lift, release)])
+    assert np.all((gap > 0.01) & (gap < 0.04)), gap
+    test = [e for e in events if e.source == 'markers' and e.type == 'heel_off']
+    n, hits, err = match_events(lift, test, 0.01)
+    assert len(err) >= n - 1, (n, len(err))       # stances cut by the recording's ends too
+    assert np.median(np.abs(err)) <= 0.01, err
 
 
 def test_plate_contact_hysteresis_merges_dips():

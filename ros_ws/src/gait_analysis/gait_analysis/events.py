@@ -388,7 +388,9 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
     out = []
     win = int(round(0.2 * fs))
     for a, b in stances:
-        i_a, i_b = np.searchsorted(t_all, a), np.searchsorted(t_all, b)
+        open_start = not np.isfinite(a)             # stance under way when recording began
+        i_a = 0 if open_start else int(np.searchsorted(t_all, a))
+        i_b = len(t_all) - 1 if not np.isfinite(b) else int(np.searchsorted(t_all, b))
         if i_b - i_a < 3:
             continue
         # the samples this stance's searches can reach, indices relative to w0
@@ -398,7 +400,8 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
         i_a, i_b = i_a - w0, i_b - w0
         base_h = _percentile(zh[i_a:i_b], 10)
         hh = zh - base_h
-        hs = _touch_down(t, hh, i_a - win, i_a + win, lo, cfg.impact_speed_m_s, vz)
+        hs = None if open_start else _touch_down(t, hh, i_a - win, i_a + win, lo,
+                                                 cfg.impact_speed_m_s, vz)
         if hs is not None:
             out.append(GaitEvent(hs[0], side, 'heel_strike', 'markers', hs[1], p + cfg.heel))
         i_hs = np.searchsorted(t, hs[0]) if hs is not None else i_a
@@ -413,23 +416,35 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
         if ho is not None:
             out.append(GaitEvent(ho[0], side, 'heel_off', 'markers', ho[1], p + cfg.heel))
         else:
-            warnings.append(f'{side}: heel-off not found in stance {a:.3f}-{b:.3f} s')
+            warnings.append(f'{side}: heel-off not found in stance {_span(a, b)}')
         i_ho = np.searchsorted(t, ho[0]) if ho is not None else i_hs
         to = _lift_off(t, zt, i_ho, i_end, lo, hi)
         if to is not None:
             out.append(GaitEvent(to[0], side, 'toe_off', 'markers', to[1], p + cfg.toe))
         else:
-            warnings.append(f'{side}: toe-off not found in stance {a:.3f}-{b:.3f} s')
+            warnings.append(f'{side}: toe-off not found in stance {_span(a, b)}')
     return out
 
 
+def _span(a: float, b: float) -> str:
+    """'1.200-1.850 s', with the recording's start or end for an open stance."""
+    return (f'{a:.3f}' if np.isfinite(a) else 'start') + '-' + \
+        (f'{b:.3f} s' if np.isfinite(b) else 'end of recording')
+
+
 def _stances(events: list[GaitEvent], side: str, source: str) -> list[tuple[float, float]]:
+    """(heel strike, toe-off) of each stance; a stance cut by the recording's start or end
+    has NaN for the end it lacks (a leading toe-off, a trailing heel strike)."""
     ev = sort_events(e for e in events if e.side == side and e.source == source
-                and e.type in ('heel_strike', 'toe_off'))
+                     and e.type in ('heel_strike', 'toe_off'))
     out = []
+    if ev and ev[0].type == 'toe_off':
+        out.append((float('nan'), ev[0].time_s))
     for a, b in zip(ev, ev[1:]):
         if a.type == 'heel_strike' and b.type == 'toe_off':
             out.append((a.time_s, b.time_s))
+    if ev and ev[-1].type == 'heel_strike':
+        out.append((ev[-1].time_s, float('nan')))
     return out
 
 

@@ -6,7 +6,11 @@ Positions between collocation points come from the cubic Hermite interpolant of 
 (the collocation's own representation). Markers: heel, MTP and toe tip of each foot and the
 hip (``V.Sacral``), at +-``half_width`` sideways; ground reaction forces: the sum of each
 foot's contact forces, one plate per foot, centre of pressure the force-weighted contact
-point. Gaussian noise of chosen size is added. Event truth comes from the domain boundaries.
+point. Gaussian noise of chosen size is added. Event truth comes from the domain boundaries
+(``source_id`` 'domain'), plus, for each heel-off, the time the heel actually leaves the
+ground (``source_id`` 'heel_lift': the noise-free heel first rises ``LIFT_M`` above its
+contact height). The two differ: the optimal walker's heel rests unloaded on the ground for
+~20 ms after its contact force has gone, and a marker can only see the lift.
 """
 from __future__ import annotations
 
@@ -24,6 +28,7 @@ _EVENT = {'RHO': ('right', 'heel_off'), 'LHS': ('left', 'heel_strike'),
           'RTO': ('right', 'toe_off'), 'LTO': ('left', 'toe_off')}
 _SWAP = {'left': 'right', 'right': 'left'}
 MARKER_POINTS = {'Heel': 'heel', 'MTP': 'mtp', 'Toe.Tip': 'toe'}
+LIFT_M = 1e-4                   # heel above its contact height that counts as lifted [m]
 
 
 @dataclass
@@ -42,6 +47,22 @@ def _step_samples(sol, walker, t_query: np.ndarray) -> np.ndarray:
         if sel.any() and hi > lo:
             q[:, sel] = CubicHermiteSpline(t, qd, dqd, axis=1)(t_query[sel])
     return q
+
+
+def _heel_lift(sol, walker, side: str, t_release: float, resolution_s: float = 1e-4):
+    """Step time [s] when the heel of ``side`` ('r'/'l') first rises ``LIFT_M`` above its
+    height at ``t_release`` (its contact ending), within the step; None if it does not."""
+    tq = np.arange(t_release, sol.step_time_s, resolution_s)
+    if len(tq) < 2:
+        return None
+    q = _step_samples(sol, walker, tq)
+    z = np.array([walker.segment_points(q[:, j])[f'{side}_heel'][1] for j in range(len(tq))])
+    up = np.flatnonzero(z - z[0] > LIFT_M)
+    if not len(up) or up[0] == 0:
+        return None
+    j = up[0]                                        # interpolate the crossing
+    h0, h1 = z[j - 1] - z[0] - LIFT_M, z[j] - z[0] - LIFT_M
+    return float(tq[j - 1] + (tq[j] - tq[j - 1]) * (-h0) / (h1 - h0))
 
 
 def _foot_forces(sol, domain_contacts, walker, t_query):
@@ -120,8 +141,14 @@ def synthesize(sol, walker, domain_contacts, steps: int = 8, marker_rate_hz: flo
             code = name.split('_')[1]
             if code in _EVENT and t_end < T - 1e-12 or code == 'RTO':
                 side, typ = _EVENT[code]
-                truth.append(GaitEvent(t0_s + k * T + t_end, _SWAP[side] if swap else side, typ,
-                                       'simulation'))
+                truth.append(GaitEvent(float(t0_s + k * T + t_end), _SWAP[side] if swap else side, typ,
+                                       'simulation', 1.0, 'domain'))
+                if typ == 'heel_off':
+                    lift = _heel_lift(sol, walker, side[0], t_end)
+                    if lift is not None:
+                        truth.append(GaitEvent(t0_s + k * T + lift,
+                                               _SWAP[side] if swap else side, typ,
+                                               'simulation', 1.0, 'heel_lift'))
     pos += rng.normal(0.0, marker_noise_m, pos.shape)
     markers = MarkerData(tm + t0_s, np.arange(len(tm)), names, pos)
     plates = []
