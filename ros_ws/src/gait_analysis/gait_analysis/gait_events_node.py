@@ -2,11 +2,12 @@
 
 Live (parameter ``bag`` empty): subscribes to ``mocap_topic`` (toe_msgs/MarkerFrame) and
 ``plate_topics`` (toe_msgs/ForcePlate) and publishes toe_msgs/GaitEvent on ``~/events``
-(``/gait_events/events``) as soon as an event is decided: force-plate contacts from a
-causal hysteresis threshold at the sample that crosses it; marker events from the last
-``window_s`` of frames (filtered zero-phase over that window), published once they are
-``decision_delay_s`` old, i.e. decided with that much look-ahead. Toe-offs are decided
-``min_flight_s`` (50 ms) after the force falls, so that a short unloaded dip is not a step.
+(``/gait_events/events``) in the callback of the message that decides it (causal
+detectors of :mod:`live_events`): force-plate contacts at the sample that crosses the
+threshold (toe-offs ``min_flight_s`` = 50 ms after the force falls, so that a short unloaded
+dip is not a step); marker events from causally filtered heel and toe heights, at the frame
+that shows them (the first ``learn_s`` of frames teach the contact heights). Marker frames of
+the last ``window_s`` are kept to tell which foot is on a plate.
 Offline (``bag:=PATH``): the whole bag as fast as possible (zero-phase filters), events
 written to ``events_json`` / ``events_csv``, published once a subscriber is matched
 (waiting at most ``linger_s``), then the node exits. Bad input (wrong message type,
@@ -16,7 +17,6 @@ from __future__ import annotations
 
 import math
 import sys
-import threading
 import time
 from collections import deque
 
@@ -28,59 +28,11 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import ForcePlate, GaitEvent as GaitEventMsg, MarkerFrame
 
 from .bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag
-from .events import DetectionConfig, detect_events, marker_events
+from .events import DetectionConfig, detect_events
 from .gait_event import GaitEvent, events_to_csv, events_to_json
 from .json_safe import write_text
-from .lab_data import MarkerData
+from .live_events import FootStream, PlateStream
 from .msg_convert import event_to_msg, stamp_to_s
-
-
-class PlateStream:
-    """Causal contact detector of one plate: hysteresis thresholds, and unloaded dips
-    shorter than ``min_flight_s`` kept inside one contact (as offline). A heel strike is
-    decided at the sample that crosses the threshold; a toe-off once the plate has stayed
-    unloaded for ``min_flight_s`` (its time is still the interpolated crossing)."""
-
-    def __init__(self, name: str, on_n: float, off_n: float, min_flight_s: float):
-        self.name, self.on_n, self.off_n, self.min_flight = name, on_n, off_n, min_flight_s
-        self.loaded = None
-        self.last = None                   # (t, fz)
-        self.pending_off = None            # crossing time of a fall not yet decided
-        self.cop = (math.nan, math.nan)
-        self.period = None                 # smallest sample interval seen [s]
-
-    def push(self, t: float, fz: float, cop_xy) -> list[tuple[str, float]]:
-        out = []
-        if not math.isfinite(fz):
-            return out
-        if self.last is not None and t <= self.last[0]:
-            raise ValueError(f'{self.name}: stamp {t:.6f} s not after {self.last[0]:.6f} s')
-        if self.last is not None:
-            dt = t - self.last[0]
-            self.period = dt if self.period is None else min(self.period, dt)
-        if fz > self.on_n and all(math.isfinite(c) for c in cop_xy):
-            self.cop = cop_xy
-        if self.loaded is None:
-            self.loaded = fz > self.on_n
-        elif not self.loaded and fz > self.on_n:
-            self.loaded = True
-            if self.pending_off is not None:          # a dip, not a flight
-                self.pending_off = None
-            else:
-                out.append(('heel_strike', self._cross(t, fz, self.on_n)))
-        elif self.loaded and fz < self.off_n:
-            self.loaded = False
-            self.pending_off = self._cross(t, fz, self.off_n)
-        if self.pending_off is not None and not self.loaded and \
-                t - self.pending_off >= self.min_flight:
-            out.append(('toe_off', self.pending_off))
-            self.pending_off = None
-        self.last = (t, fz)
-        return out
-
-    def _cross(self, t, fz, level) -> float:
-        t0, f0 = self.last
-        return t0 + (level - f0) / (fz - f0) * (t - t0) if fz != f0 else t
 
 
 class GaitEventsNode(Node):
@@ -98,7 +50,7 @@ class GaitEventsNode(Node):
         self.declare_parameter('toe_marker', 'Toe.Tip')
         self.declare_parameter('pelvis_markers', ['V.Sacral'])
         self.declare_parameter('window_s', 3.0)
-        self.declare_parameter('decision_delay_s', 0.3)
+        self.declare_parameter('learn_s', 1.0)
         self.declare_parameter('linger_s', 1.0)
         gp = lambda n: self.get_parameter(n).value          # noqa: E731
         sides = dict(s.split('=', 1) for s in gp('plate_sides') if '=' in s)
@@ -108,8 +60,6 @@ class GaitEventsNode(Node):
         self._pub = self.create_publisher(GaitEventMsg, '~/events',
                                           QoSProfile(depth=1000,
                                                      reliability=ReliabilityPolicy.RELIABLE))
-        self.published: list[GaitEvent] = []
-        self._lock = threading.Lock()
         bag = gp('bag')
         if bag:
             self._offline(bag)
@@ -120,7 +70,9 @@ class GaitEventsNode(Node):
         self._names: list[str] | None = None
         self._last_frame_t = -math.inf
         self._window = float(gp('window_s'))
-        self._delay = float(gp('decision_delay_s'))
+        self._feet = {side: FootStream(side, self.cfg, float(gp('learn_s')))
+                      for side in ('left', 'right')}
+        self._foot_idx: dict[str, tuple[int, int]] | None = None
         # keep-all: samples queue up rather than being dropped while the node is busy
         inputs = QoSProfile(history=HistoryPolicy.KEEP_ALL,
                             reliability=ReliabilityPolicy.RELIABLE)
@@ -128,7 +80,6 @@ class GaitEventsNode(Node):
         for topic in gp('plate_topics'):
             self.create_subscription(ForcePlate, topic,
                                      lambda m, _t=topic: self._on_plate(_t, m), inputs)
-        self.create_timer(0.05, self._decide_markers)
         self.get_logger().info(f'live: mocap {gp("mocap_topic")}, plates {gp("plate_topics")}')
 
     # ------------------------------------------------------------------ offline
@@ -158,8 +109,6 @@ class GaitEventsNode(Node):
 
     # ------------------------------------------------------------------ live
     def _publish(self, ev: GaitEvent) -> None:
-        with self._lock:
-            self.published.append(ev)
         self._pub.publish(event_to_msg(ev))
 
     def _on_plate(self, topic: str, msg: ForcePlate) -> None:
@@ -247,27 +196,23 @@ class GaitEventsNode(Node):
             self._frames.popleft()
         if self._pending_plate:
             self._assign_pending()
+        self._marker_events(t, pos)
 
-    def _decide_markers(self) -> None:
-        """Marker events from the recent window, published once decision_delay_s old."""
-        if len(self._frames) < 20:
-            return
-        t = np.array([f[0] for f in self._frames])
-        pos = np.stack([f[1] for f in self._frames])
-        m = MarkerData(t, np.arange(len(t)), self._names, pos)
-        found = marker_events(m, self.cfg, [])
-        horizon = t[-1] - self._delay
-        with self._lock:
-            done = [e for e in self.published if e.source == 'markers']
-        for e in sorted(found):
-            if e.time_s > horizon:
-                continue
-            if any(d.side == e.side and d.type == e.type and abs(d.time_s - e.time_s) < 0.2
-                   for d in done):
-                continue
-            self._publish(e)
-            done.append(e)
-
+    def _marker_events(self, t: float, pos: np.ndarray) -> None:
+        """Push the frame's heel and toe heights through each foot's causal detector and
+        publish what it decides."""
+        if self._foot_idx is None:
+            self._foot_idx = {}
+            for side, fs in self._feet.items():
+                if fs.heel_name in self._names and fs.toe_name in self._names:
+                    self._foot_idx[side] = (self._names.index(fs.heel_name),
+                                            self._names.index(fs.toe_name))
+                else:
+                    self.get_logger().warning(f'{side}: no {fs.heel_name} / {fs.toe_name} '
+                                              'markers; no marker events for that foot')
+        for side, (i, j) in self._foot_idx.items():
+            for ev in self._feet[side].push(t, float(pos[i, 2]), float(pos[j, 2])):
+                self._publish(ev)
 
 def main(args=None) -> int:
     rclpy.init(args=args)

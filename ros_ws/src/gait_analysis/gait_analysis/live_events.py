@@ -1,0 +1,243 @@
+"""Causal gait-event detectors for live streams, one sample at a time. ROS-free.
+
+- :class:`PlateStream`: contacts of one force plate (hysteresis thresholds as offline); a
+  heel strike is decided at the sample that crosses the threshold, a toe-off once the plate
+  has stayed unloaded for ``min_flight_s``.
+- :class:`FootStream`: heel strike, heel-off and toe-off of one foot from its heel and toe
+  marker heights, by the rules of :func:`events.kinematic_events` applied to the past only:
+  heights low-passed by a causal 4th-order Butterworth (``event_cutoff_hz``), event times
+  corrected by that filter's low-frequency group delay. Heel strike: an impact is decided at
+  the first frame within ``heel_rise_low_m`` of the contact level; a soft landing when the
+  heel stops descending. Heel-off / toe-off: at the frame the marker has risen
+  ``heel_rise_high_m`` above its running minimum, the time extrapolated back from the rise.
+  Contact levels: the lowest heights of the first ``learn_s``, then the 10th percentile of
+  each stance (as offline).
+
+Times are the stream's stamps [s]; each ``push`` returns the events it decided.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.signal import butter, group_delay, sosfilt, sosfilt_zi
+
+from .events import DetectionConfig, SIDE_PREFIX, _crossings, _lift_off, _percentile
+from .gait_event import GaitEvent
+
+
+class PlateStream:
+    """Causal contact detector of one plate: hysteresis thresholds, and unloaded dips
+    shorter than ``min_flight_s`` kept inside one contact (as offline). A heel strike is
+    decided at the sample that crosses the threshold; a toe-off once the plate has stayed
+    unloaded for ``min_flight_s`` (its time is still the interpolated crossing)."""
+
+    def __init__(self, name: str, on_n: float, off_n: float, min_flight_s: float):
+        self.name, self.on_n, self.off_n, self.min_flight = name, on_n, off_n, min_flight_s
+        self.loaded = None
+        self.last = None                   # (t, fz)
+        self.pending_off = None            # crossing time of a fall not yet decided
+        self.cop = (math.nan, math.nan)
+        self.period = None                 # smallest sample interval seen [s]
+
+    def push(self, t: float, fz: float, cop_xy) -> list[tuple[str, float]]:
+        out = []
+        if not math.isfinite(fz):
+            return out
+        if self.last is not None and t <= self.last[0]:
+            raise ValueError(f'{self.name}: stamp {t:.6f} s not after {self.last[0]:.6f} s')
+        if self.last is not None:
+            dt = t - self.last[0]
+            self.period = dt if self.period is None else min(self.period, dt)
+        if fz > self.on_n and all(math.isfinite(c) for c in cop_xy):
+            self.cop = cop_xy
+        if self.loaded is None:
+            self.loaded = fz > self.on_n
+        elif not self.loaded and fz > self.on_n:
+            self.loaded = True
+            if self.pending_off is not None:          # a dip, not a flight
+                self.pending_off = None
+            else:
+                out.append(('heel_strike', self._cross(t, fz, self.on_n)))
+        elif self.loaded and fz < self.off_n:
+            self.loaded = False
+            self.pending_off = self._cross(t, fz, self.off_n)
+        if self.pending_off is not None and not self.loaded and \
+                t - self.pending_off >= self.min_flight:
+            out.append(('toe_off', self.pending_off))
+            self.pending_off = None
+        self.last = (t, fz)
+        return out
+
+    def _cross(self, t, fz, level) -> float:
+        t0, f0 = self.last
+        return t0 + (level - f0) / (fz - f0) * (t - t0) if fz != f0 else t
+
+
+class FootStream:
+    """Causal marker events of one foot; see the module docstring."""
+
+    KEEP_S = 4.0                            # samples kept for the fits [s]
+
+    def __init__(self, side: str, cfg: DetectionConfig | None = None, learn_s: float = 1.0):
+        self.side, self.cfg, self.learn_s = side, cfg or DetectionConfig(), learn_s
+        p = SIDE_PREFIX[side]
+        self.heel_name, self.toe_name = p + self.cfg.heel, p + self.cfg.toe
+        self._raw: list[tuple[float, float, float]] = []     # until the rate is known
+        self.t: list[float] = []                             # filtered samples
+        self.zh: list[float] = []
+        self.zt: list[float] = []
+        self.sos = None
+        self.delay_s = 0.0                  # filter group delay subtracted from times
+        self.levels = None                  # contact heights (heel, toe) [m]
+        self.phase = None                   # 'swing', 'stance' (heel down), 'heel_up'
+        self._i_phase = 0                   # sample where the phase began
+        self._landed = None                 # index where a soft landing reached 'low'
+        self._stance_start = 0
+        self._struck = False                # this stance began with a detected heel strike
+
+    # ---------------------------------------------------------------- input
+    def push(self, t: float, heel_z: float, toe_z: float) -> list[GaitEvent]:
+        """One frame (heights in the lab frame, z up [m]); NaN frames are skipped."""
+        if not (math.isfinite(heel_z) and math.isfinite(toe_z) and math.isfinite(t)):
+            return []
+        if self.t and t <= self.t[-1] or self._raw and t <= self._raw[-1][0]:
+            raise ValueError(f'{self.side}: frame stamp {t:.6f} s not after the previous one')
+        if self.sos is None and self.cfg.event_cutoff_hz is not None:
+            self._raw.append((t, heel_z, toe_z))
+            if len(self._raw) < 5:
+                return []
+            self._start_filter()
+            out = []
+            for s in self._raw:
+                out += self._sample(*s)
+            self._raw = []
+            return out
+        return self._sample(t, heel_z, toe_z)
+
+    def _start_filter(self) -> None:
+        fs = 1.0 / float(np.median(np.diff([s[0] for s in self._raw])))
+        fc = min(self.cfg.event_cutoff_hz, 0.4 * fs)
+        self.sos = butter(4, fc / (0.5 * fs), output='sos')
+        b, a = butter(4, fc / (0.5 * fs))
+        self.delay_s = float(group_delay((b, a), w=[1e-3])[1][0]) / fs
+        z0 = sosfilt_zi(self.sos)
+        self._zi = [z0 * self._raw[0][1], z0 * self._raw[0][2]]
+
+    def _filter(self, k: int, x: float) -> float:
+        if self.sos is None:
+            return x
+        y, self._zi[k] = sosfilt(self.sos, [x], zi=self._zi[k])
+        return float(y[0])
+
+    # ---------------------------------------------------------------- detection
+    def _sample(self, t: float, heel_z: float, toe_z: float) -> list[GaitEvent]:
+        self.t.append(t)
+        self.zh.append(self._filter(0, heel_z))
+        self.zt.append(self._filter(1, toe_z))
+        self._trim()
+        n = len(self.t) - 1
+        if self.levels is None:
+            if t - self.t[0] < self.learn_s:
+                return []
+            self.levels = (min(self.zh), min(self.zt))
+            self._set_initial_phase(n)
+            return []
+        lo, hi = self.cfg.heel_rise_low_m, self.cfg.heel_rise_high_m
+        h = self.zh[n] - self.levels[0]
+        out = []
+        if self.phase == 'swing':
+            out += self._touch_down(n, h, lo)
+        elif self.phase == 'stance':
+            seg = np.asarray(self.zh[self._i_phase:n + 1])
+            if n - self._i_phase >= 2 and seg[-1] - seg.min() > hi:
+                ho = _lift_off(np.asarray(self.t), np.asarray(self.zh), self._i_phase, n + 1,
+                               lo, hi)
+                if ho is not None:
+                    out.append(self._event(ho[0], 'heel_off', ho[1], self.heel_name))
+                self._enter('heel_up', n)
+        elif self.phase == 'heel_up':
+            seg = np.asarray(self.zt[self._i_phase:n + 1])
+            if n - self._i_phase >= 2 and seg[-1] - seg.min() > hi:
+                to = _lift_off(np.asarray(self.t), np.asarray(self.zt), self._i_phase, n + 1,
+                               lo, hi)
+                if to is not None:
+                    out.append(self._event(to[0], 'toe_off', to[1], self.toe_name))
+                self._stance_levels(n)
+                self._enter('swing', n)
+        return out
+
+    def _touch_down(self, n: int, h: float, low: float) -> list[GaitEvent]:
+        """Heel strike: an impact into the last ``low`` metres is extrapolated at once;
+        otherwise, once the heel is within ``heel_rise_high_m`` of its contact level (a
+        level learnt from earlier stances, so a looser band than offline), the moment it
+        stops descending."""
+        t, zh = self.t, self.zh
+        if n - self._i_phase < 2:
+            return []
+        dt = t[n] - t[n - 1]
+        v_in = (zh[n - 1] - zh[n]) / dt
+        h_prev = zh[n - 1] - self.levels[0]
+        if h <= low < h_prev and v_in > self.cfg.impact_speed_m_s:   # impact
+            t0 = min(t[n - 1] + h_prev / v_in, t[n] + dt)
+            return self._strike(t0, 0.9, n)
+        if self._landed is None:
+            if h > self.cfg.heel_rise_high_m:
+                return []
+            self._landed = n                           # near the ground: wait for the stop
+        j = self._landed
+        # heel vertical velocity by backward differences, which belong half a frame back
+        tt, zz = np.asarray(t[max(j - 4, 0):n + 1]), np.asarray(zh[max(j - 4, 0):n + 1])
+        dt = np.diff(tt)
+        c = _crossings(tt[1:] - 0.5 * dt, np.diff(zz) / dt, 0.0, True)
+        if len(c):
+            return self._strike(float(c[0]), 0.9, n)
+        if t[n] - t[j] > 0.2:
+            return self._strike(t[j], 0.4, n)
+        return []
+
+    def _strike(self, t0: float, conf: float, n: int) -> list[GaitEvent]:
+        self._landed = None
+        i_hs = int(np.searchsorted(self.t, t0))
+        self._stance_start = min(i_hs, n)
+        self._struck = True
+        self._enter('stance', min(i_hs + 2, n))          # heel-off searched after it, as offline
+        return [self._event(t0, 'heel_strike', conf, self.heel_name)]
+
+    def _event(self, t: float, kind: str, conf: float, marker: str) -> GaitEvent:
+        return GaitEvent(float(t) - self.delay_s, self.side, kind, 'markers', float(conf),
+                         marker)
+
+    def _enter(self, phase: str, n: int) -> None:
+        self.phase, self._i_phase = phase, n
+
+    def _set_initial_phase(self, n: int) -> None:
+        hi = self.cfg.heel_rise_high_m
+        h, g = self.zh[n] - self.levels[0], self.zt[n] - self.levels[1]
+        phase = 'stance' if h < hi else 'heel_up' if g < hi else 'swing'
+        self._stance_start = n
+        self._struck = False
+        self._enter(phase, n)
+
+    def _stance_levels(self, n: int) -> None:
+        """Contact levels from a whole stance (heel strike to toe-off) just ended."""
+        a = self._stance_start
+        if self._struck and n - a >= 3:
+            self.levels = (_percentile(np.asarray(self.zh[a:n + 1]), 10),
+                           _percentile(np.asarray(self.zt[a:n + 1]), 10))
+
+    def _trim(self) -> None:
+        """Drop samples older than KEEP_S (indices held by the state shift with them)."""
+        if self.t[-1] - self.t[0] <= 2 * self.KEEP_S:
+            return
+        k = int(np.searchsorted(self.t, self.t[-1] - self.KEEP_S))
+        k = min(k, self._i_phase, self._stance_start,
+                self._landed if self._landed is not None else k)
+        k = max(k - 4, 0)
+        if k <= 0:
+            return
+        del self.t[:k], self.zh[:k], self.zt[:k]
+        self._i_phase -= k
+        self._stance_start -= k
+        if self._landed is not None:
+            self._landed -= k

@@ -1,0 +1,72 @@
+"""Causal (live) detectors, ROS-free: decided from the past only, accurate within a frame."""
+import numpy as np
+import pytest
+
+from gait_analysis.events import match_events
+from gait_analysis.live_events import FootStream, PlateStream
+from test_gait_events import MOT, TRC, _synthetic, read_mot, read_trc
+from gait_analysis.events import detect_events
+
+
+def _stream(markers, learn_s=1.0):
+    """Events of both feet, each with the time of the frame that decided it."""
+    out = []
+    for side in ('left', 'right'):
+        fs = FootStream(side, learn_s=learn_s)
+        heel, toe = markers.marker(fs.heel_name)[:, 2], markers.marker(fs.toe_name)[:, 2]
+        for i, t in enumerate(markers.t):
+            out += [(e, float(t)) for e in fs.push(float(t), float(heel[i]), float(toe[i]))]
+    return out
+
+
+@pytest.fixture(scope='module')
+def synth():
+    rec = _synthetic(steps=12)
+    return rec, _stream(rec.markers)
+
+
+def test_live_marker_events_are_causal_and_within_a_frame(synth):
+    rec, decided = synth
+    frame = 0.01
+    # decided at or after the event (never from the future), at most ~0.25 s later
+    lag = np.array([t_dec - e.time_s for e, t_dec in decided])
+    assert lag.min() >= -frame and lag.max() < 0.25, lag
+    events = [e for e, _ in decided]
+    for kind in ('heel_strike', 'heel_off', 'toe_off'):
+        ref = [e for e in rec.truth if e.type == kind and
+               (kind != 'heel_off' or e.source_id == 'heel_lift')]
+        ref = [e for e in ref if e.time_s > rec.markers.t[0] + 1.2]      # after learning
+        n, hits, err = match_events(ref, [e for e in events if e.type == kind], frame)
+        assert len(err) >= n - 1, (kind, n, len(err))
+        assert np.median(np.abs(err)) <= frame, (kind, err)
+
+
+def test_live_marker_events_agree_with_the_plates_on_the_real_trial():
+    m, plates = read_trc(TRC), read_mot(MOT)
+    live = [e for e, _ in _stream(m)]
+    fp = [e for e in detect_events(m, plates)[0] if e.source == 'force_plate'
+          and e.time_s > m.t[0] + 1.0]                      # what the live stream can see
+    n, hits, err = match_events(fp, live, 1 / 60)
+    assert n >= 3 and hits >= n - 1, (n, hits, err)
+
+
+def test_foot_stream_rejects_time_going_back_and_skips_nan():
+    fs = FootStream('left')
+    assert fs.push(0.0, float('nan'), 0.05) == []
+    fs.push(0.01, 0.05, 0.05)
+    with pytest.raises(ValueError, match='not after'):
+        fs.push(0.005, 0.05, 0.05)
+
+
+def test_plate_stream_matches_offline_contacts():
+    m, plates = read_trc(TRC), read_mot(MOT)
+    offline = [e for e in detect_events(m, plates)[0] if e.source == 'force_plate']
+    for p in plates:
+        ps = PlateStream(p.name, 20.0, 15.0, 0.05)
+        live = []
+        for i, t in enumerate(p.t):
+            live += ps.push(float(t), float(p.force[i, 2]), tuple(p.cop[i, :2]))
+        want = sorted((e.time_s, e.type) for e in offline if e.source_id == p.name)
+        got = sorted((t, k) for k, t in live)
+        assert [k for _, k in got] == [k for _, k in want]
+        assert np.allclose([t for t, _ in got], [t for t, _ in want], atol=1e-9)
