@@ -1,13 +1,14 @@
 #!/usr/bin/env python3
 """Gait-event throughput and latency.
 
-Offline: a synthetic lab bag of ``--minutes`` of walking (1 kHz plates x 2, 100 Hz mocap
-with ``--markers`` markers; the optimal 9-link gait repeated) is written, then read and
-segmented as ``detect_events`` does; prints the seconds for each stage and the ratio of
-recording time to processing time (target: >= 1000x real time, i.e. 1 h in <= 3.6 s).
-Live: starts the gait_events node, publishes plate samples and reports the delay from
-publishing the sample that decides a contact event to receiving that event (target <= 5 ms;
-a toe-off is decided 50 ms after the force falls, so that a short dip is not a step).
+Offline: a synthetic lab recording of ``--minutes`` of walking (the optimal 9-link gait,
+1 kHz plates x 2, 100 Hz mocap with ``--markers`` markers) is written as a bag for each
+storage, then read and segmented as ``detect_events`` does; prints the seconds of each
+stage and the ratio of recording time to processing time (target >= 1000x real time, i.e.
+1 h in <= 3.6 s; run with ``--minutes 60`` for the full hour).
+Live: starts the gait_events node; plate samples at 1 kHz, then mocap frames at 100 Hz, at
+their real rates; each event received is attributed to the message that decided it and the
+delay from publishing that message to receiving the event is reported (target <= 5 ms).
 """
 from __future__ import annotations
 
@@ -96,7 +97,64 @@ def offline(minutes: float, n_markers: int, storages: list[str]) -> None:
         shutil.rmtree(d, ignore_errors=True)
 
 
-def live(cycles: int) -> None:
+def _report(what: str, delays) -> None:
+    d = np.array(delays) * 1e3
+    if not len(d):
+        print(f'{what}: no events received')
+        return
+    print(f'{what}; delay from publishing the deciding message to receiving the event, ms: '
+          f'p50 {np.percentile(d, 50):.2f}  p90 {np.percentile(d, 90):.2f}  '
+          f'p99 {np.percentile(d, 99):.2f}  max {d.max():.2f}  (target <= 5 ms; '
+          f'min {d.min():.2f}, negative would mean a wrong attribution)', flush=True)
+
+
+def _live_markers(node, got, seconds: float) -> None:
+    """Mocap frames of the synthetic walk at 100 Hz into the node; the frame that decides
+    each marker event is known from running the same causal detector here."""
+    from geometry_msgs.msg import Point
+    from gait_analysis.live_events import FootStream
+    from toe_msgs.msg import MarkerFrame
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    m, _ = _tiled(seconds / 60.0, 40)               # a full lab marker set
+    deciding = {}
+    for side in ('left', 'right'):
+        fs = FootStream(side)
+        heel, toe = m.marker(fs.heel_name)[:, 2], m.marker(fs.toe_name)[:, 2]
+        for i, t in enumerate(m.t):
+            for e in fs.push(float(t), float(heel[i]), float(toe[i])):
+                deciding[(e.side, e.type, round(e.time_s, 6))] = i
+    pub = node.create_publisher(MarkerFrame, '/mocap/markers',
+                                QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    t_end = time.time() + 10
+    while pub.get_subscription_count() == 0 and time.time() < t_end:
+        time.sleep(0.05)
+    sent = np.empty(len(m.t))
+    start = time.perf_counter() - m.t[0]
+    for i, t in enumerate(m.t):
+        msg = MarkerFrame(frame_number=int(m.frame[i]), marker_names=list(m.names),
+                          positions=[Point(x=float(a), y=float(b), z=float(c))
+                                     for a, b, c in m.positions[i]])
+        sec = int(t)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, int(round((t - sec) * 1e9))
+        while time.perf_counter() - start < t:
+            time.sleep(0.0002)
+        pub.publish(msg)
+        sent[i] = time.perf_counter()
+    time.sleep(1.0)
+    side_name = {0: 'left', 1: 'right'}
+    type_name = {0: 'heel_strike', 2: 'heel_off', 3: 'toe_off'}
+    delays = []
+    for t_rx, kind, t_ev, side, source in got:
+        if source != 1 or kind not in type_name:             # markers only
+            continue
+        i = deciding.get((side_name[side], type_name[kind], round(t_ev, 6)))
+        if i is not None:
+            delays.append(t_rx - sent[i])
+    _report(f'live markers: {len(delays)} of {len(deciding)} events from {len(m.t)} frames '
+            f'at 100 Hz ({len(m.names)} markers)', delays)
+
+
+def live(cycles: int, marker_seconds: float = 20.0) -> None:
     """Plate samples at 1 kHz (100 ms unloaded, 100 ms loaded per cycle) into the running
     node; each received event is matched to the sample that decides it (heel strike: the
     first loaded sample; toe-off: the first sample min_flight_s after the fall) and the
@@ -118,10 +176,10 @@ def live(cycles: int) -> None:
     spin = threading.Thread(target=ex.spin, daemon=True)
     spin.start()
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    got = []                                            # (receive time, type, event time)
+    got = []                           # (receive time, type, event time, side, source)
     node.create_subscription(GaitEvent, '/gait_events/events', lambda m: got.append(
-        (time.perf_counter(), m.type, m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)),
-        qos)
+        (time.perf_counter(), m.type, m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
+         m.side, m.source)), qos)
     pub = node.create_publisher(ForcePlate, '/force_plates/plate_0', qos)
     try:
         t_end = time.time() + 30
@@ -148,7 +206,7 @@ def live(cycles: int) -> None:
             sent[k] = time.perf_counter()
         time.sleep(1.0)
         delays, kinds = [], []
-        for t_rx, kind, t_ev in got:
+        for t_rx, kind, t_ev, _side, _source in got:
             if kind == GaitEvent.HEEL_STRIKE:
                 k = int(np.searchsorted(stamps, t_ev - 1e-9))    # first sample at/after it
             elif kind == GaitEvent.TOE_OFF:
@@ -159,12 +217,10 @@ def live(cycles: int) -> None:
             if 0 <= k < n:
                 delays.append(t_rx - sent[k])
                 kinds.append(kind)
-        d = np.array(delays) * 1e3
-        print(f'live: {len(d)} events ({2 * cycles - 1} expected) from {n} samples at 1 kHz; '
-              f'delay from publishing the deciding sample to receiving the event, ms: '
-              f'p50 {np.percentile(d, 50):.2f}  p90 {np.percentile(d, 90):.2f}  '
-              f'p99 {np.percentile(d, 99):.2f}  max {d.max():.2f}  '
-              f'(target <= 5 ms; negative would mean a wrong attribution: min {d.min():.2f})')
+        _report(f'live plates: {len(delays)} events ({2 * cycles - 1} expected) from {n} '
+                'samples at 1 kHz', delays)
+        got.clear()
+        _live_markers(node, got, marker_seconds)
     finally:
         os.killpg(proc.pid, signal.SIGINT)
         proc.wait(timeout=20)
