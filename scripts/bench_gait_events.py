@@ -63,7 +63,7 @@ def _tiled(minutes: float, n_markers: int):
     return markers, plates
 
 
-def offline(minutes: float, n_markers: int, storages: list[str]) -> None:
+def offline(minutes: float, n_markers: int, storages: list[str], repeat: int = 1) -> None:
     from gait_analysis.bag_io import read_lab_bag, typestore, write_lab_bag
     from gait_analysis.events import detect_events
     m, plates = _tiled(minutes, n_markers)
@@ -77,21 +77,23 @@ def offline(minutes: float, n_markers: int, storages: list[str]) -> None:
             t_write = time.perf_counter() - t0
             duration = float(m.t[-1] - m.t[0])
             n = sum(counts.values())
-            t0 = time.perf_counter()
-            lab = read_lab_bag(bag)
-            t_read = time.perf_counter() - t0
-            t0 = time.perf_counter()
-            events, _ = detect_events(lab.markers, lab.plates)
-            t_detect = time.perf_counter() - t0
-            total = t_read + t_detect
             size = sum(os.path.getsize(os.path.join(bag, f)) for f in os.listdir(bag))
             print(f'offline {storage}: {duration:.0f} s recording, {n} messages '
                   f'({len(m.names)} markers at 100 Hz, {len(plates)} plates at 1 kHz), '
                   f'{size / 1e6:.0f} MB; write {t_write:.1f} s (not counted)')
-            print(f'  read {t_read:.2f} s ({n / t_read:,.0f} msg/s), detect {t_detect:.2f} s, '
-                  f'{len(events)} events')
-            print(f'  throughput {duration / total:,.0f}x real time '
-                  f'(1 h would take {3600 / (duration / total):.1f} s)', flush=True)
+            for run in range(repeat):
+                t0 = time.perf_counter()
+                lab = read_lab_bag(bag)
+                t_read = time.perf_counter() - t0
+                t0 = time.perf_counter()
+                events, _ = detect_events(lab.markers, lab.plates)
+                t_detect = time.perf_counter() - t0
+                total = t_read + t_detect
+                del lab
+                print(f'  run {run + 1}: read {t_read:.2f} s ({n / t_read:,.0f} msg/s), detect '
+                      f'{t_detect:.2f} s, {len(events)} events; throughput '
+                      f'{duration / total:,.0f}x real time (1 h would take '
+                      f'{3600 / (duration / total):.1f} s)', flush=True)
             shutil.rmtree(bag, ignore_errors=True)
     finally:
         shutil.rmtree(d, ignore_errors=True)
@@ -236,9 +238,11 @@ def main() -> int:
     ap.add_argument('--markers', type=int, default=40)
     ap.add_argument('--storage', choices=['sqlite3', 'mcap'], action='append',
                     help='bag storage (repeatable; default both)')
+    ap.add_argument('--repeat', type=int, default=3,
+                    help='read + detect each bag this many times (the first may be cold)')
     ap.add_argument('--live-samples', type=int, default=100, help='live contact cycles of 200 ms (0: none)')
     args = ap.parse_args()
-    offline(args.minutes, args.markers, args.storage or ['mcap', 'sqlite3'])
+    offline(args.minutes, args.markers, args.storage or ['mcap', 'sqlite3'], args.repeat)
     if args.live_samples:
         live(args.live_samples)
     return 0

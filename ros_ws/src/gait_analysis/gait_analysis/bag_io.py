@@ -387,10 +387,10 @@ def _decode_plate(topic, raw, store, warnings) -> PlateData:
 
 def _plate_data(topic, name, t, f, mo, c, fr, warnings) -> PlateData:
     idx = _order(t, topic, warnings)
-    force = np.array(f[idx], float)
+    force = f[idx]
     finite = np.isfinite(force)
     if not finite.all():
         bad = int((~finite.all(axis=1)).sum())
         warnings.append(f'{topic}: {bad} samples with NaN force (treated as unloaded)')
-        force[~finite] = 0.0
+        force = np.where(finite, force, 0.0)
     return PlateData(name or topic.rsplit('/', 1)[-1], t[idx], force, c[idx], mo[idx], fr[idx])

@@ -88,13 +88,20 @@ def marker_layout(msg) -> MarkerLayout:
 
 def _constant(rows: np.ndarray, *spans: tuple[int, int]) -> bool:
     """Whether every row has the first row's bytes in ``spans`` (encapsulation, frame_id,
-    names: what makes the layout; a row of another layout fails this)."""
+    names: what makes the layout; a row of another layout fails this). One pass over the
+    rows as 8-byte words, the bytes outside the spans (stamps) masked out."""
+    rows = np.ascontiguousarray(rows)
+    end = max(b for _, b in spans)
+    width = 8 * ((end + 7) // 8)
+    if width > rows.shape[1]:
+        return all(bool((rows[:, a:b] == rows[0, a:b]).all()) for a, b in spans)
+    mask = np.zeros(width, np.uint8)
     for a, b in spans:
-        if b > a:
-            f = _fields(rows, x=(a, f'V{b - a}'))['x']      # one opaque item per row
-            if not bool((f == f[0]).all()):
-                return False
-    return True
+        mask[a:b] = 0xFF
+    w = rows[:, :width].view('<u8')
+    diff = np.bitwise_xor(w, w[0])
+    np.bitwise_and(diff, mask.view('<u8'), out=diff)
+    return not bool(diff.any())
 
 
 def _fields(rows: np.ndarray, **offsets) -> np.ndarray:
