@@ -143,29 +143,34 @@ class FootStream:
             self.levels = (min(self.zh), min(self.zt))
             self._set_initial_phase(n)
             return []
-        lo, hi = self.cfg.heel_rise_low_m, self.cfg.heel_rise_high_m
         h = self.zh[n] - self.levels[0]
         out = []
         if self.phase == 'swing':
-            out += self._touch_down(n, h, lo)
+            out += self._touch_down(n, h, self.cfg.heel_rise_low_m)
         elif self.phase == 'stance':
-            seg = np.asarray(self.zh[self._i_phase:n + 1])
-            if n - self._i_phase >= 2 and seg[-1] - seg.min() > hi:
-                ho = _lift_off(np.asarray(self.t), np.asarray(self.zh), self._i_phase, n + 1,
-                               lo, hi)
+            lifted, ho = self._lift(self.zh, n)
+            if lifted:
                 if ho is not None:
                     out.append(self._event(ho[0], 'heel_off', ho[1], self.heel_name))
                 self._enter('heel_up', n)
         elif self.phase == 'heel_up':
-            seg = np.asarray(self.zt[self._i_phase:n + 1])
-            if n - self._i_phase >= 2 and seg[-1] - seg.min() > hi:
-                to = _lift_off(np.asarray(self.t), np.asarray(self.zt), self._i_phase, n + 1,
-                               lo, hi)
+            lifted, to = self._lift(self.zt, n)
+            if lifted:
                 if to is not None:
                     out.append(self._event(to[0], 'toe_off', to[1], self.toe_name))
                 self._stance_levels(n)
                 self._enter('swing', n)
         return out
+
+    def _lift(self, z: list[float], n: int):
+        """(lifted, lift-off): whether heights ``z`` have risen ``heel_rise_high_m`` above
+        their minimum since the phase began, and if so the lift-off (time, confidence) by
+        :func:`events._lift_off` over those past samples (None if it finds none)."""
+        seg = np.asarray(z[self._i_phase:n + 1])
+        if n - self._i_phase < 2 or seg[-1] - seg.min() <= self.cfg.heel_rise_high_m:
+            return False, None
+        return True, _lift_off(np.asarray(self.t), np.asarray(z), self._i_phase, n + 1,
+                               self.cfg.heel_rise_low_m, self.cfg.heel_rise_high_m)
 
     def _touch_down(self, n: int, h: float, low: float) -> list[GaitEvent]:
         """Heel strike: an impact into the last ``low`` metres is extrapolated at once;
