@@ -99,8 +99,11 @@ def test_replay_through_all_three_nodes(tmp_path, client):
         th.start()
         rep = subprocess.Popen([RUN, 'gait_analysis', 'replay', bag, '--rate', '1.0'],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        time.sleep(2.0)
-        opt.kill()                                  # SIGKILL mid-replay
+        # SIGKILL mid-replay, once the pipeline has delivered (process start-up varies: a
+        # fixed delay here once killed the optimizer before its first setpoint)
+        assert wait_for(lambda: len(setpoint_t) >= 2, timeout=30), (ge.output(), opt.output())
+        assert rep.poll() is None, 'the replay ended before the optimizer was killed'
+        opt.kill()
         killed_at = time.monotonic()
         opt = _optimizer(cache, str(tmp_path / 'opt2.log'))
         out, err = rep.communicate(timeout=120)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import queue
+import signal
 import traceback
 from dataclasses import asdict, dataclass, field
 
@@ -29,6 +30,9 @@ class SolveJob:
 
 
 def _run(jobs, events, cancel_id, cache_dir: str):
+    # Ctrl-C reaches the whole process group: the node stops this worker itself (a None
+    # job, or terminate), so the worker ignores SIGINT instead of printing a traceback
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     # imported here: the parent process need not load casadi
     from .anthropometry import Anthropometry
     from .reference import builtin_guess
