@@ -220,11 +220,23 @@ def test_import_and_detect_cli(tmp_path):
     assert r.returncode == 0, r.stderr
     assert '/force_plates/plate_0: 1501 messages' in r.stdout
     out = str(tmp_path / 'events.json')
+    ev_bag = str(tmp_path / 'events_bag')
     r = _run('gait_analysis', 'detect_events', bag, '--json', out, '--csv',
-             str(tmp_path / 'events.csv'))
+             str(tmp_path / 'events.csv'), '--events-bag', ev_bag)
     assert r.returncode == 0, r.stderr
     events = json.load(open(out))
     assert events and all({'side', 'type', 'time_s', 'source'} <= set(e) for e in events)
+    # the events bag holds the same events, as toe_msgs/GaitEvent stamped at their times
+    from rosbags.rosbag2 import Reader
+    ts = typestore()
+    with Reader(ev_bag) as rd:
+        assert [c.topic for c in rd.connections] == ['/gait_events/events']
+        msgs = [ts.deserialize_cdr(d, c.msgtype) for c, _, d in rd.messages()]
+    G = ts.types['toe_msgs/msg/GaitEvent']
+    assert len(msgs) == len(events)
+    for m, e in zip(msgs, events):
+        assert abs(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 - e['time_s']) < 1e-9
+        assert m.type == getattr(G, e['type'].upper()) and m.source_id == e['source_id']
     assert {e['source'] for e in events} == {'force_plate', 'markers'}
     assert open(tmp_path / 'events.csv').readline().startswith('time_s,side,type')
     markers_only = str(tmp_path / 'markers_only')

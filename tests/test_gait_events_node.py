@@ -44,6 +44,7 @@ def test_offline_bag_mode_writes_and_publishes(tmp_path, client):
     out = str(tmp_path / 'events.json')
     node = Launched('gait_analysis', 'gait_events', '--ros-args', '-p', f'bag:={bag}',
                     '-p', f'events_json:={out}', '-p', 'linger_s:=4.0',
+                    '-p', f'events_bag:={tmp_path}/events_bag',
                     log_path=str(tmp_path / 'offline.log'))
     assert wait_for(lambda: not node.alive(), timeout=90), node.output()
     assert node.proc.returncode == 0, node.output()
@@ -53,6 +54,10 @@ def test_offline_bag_mode_writes_and_publishes(tmp_path, client):
     assert [round(e['time_s'], 6) for e in events] == [round(e.time_s, 6) for e in expected]
     assert wait_for(lambda: len(got) == len(events), timeout=10), (len(got), len(events))
     node.stop()
+    from rosbags.rosbag2 import Reader
+    with Reader(str(tmp_path / 'events_bag')) as rd:
+        assert [(c.topic, c.msgcount) for c in rd.connections] == [('/gait_events/events',
+                                                                     len(events))]
 
 
 def test_offline_bad_bag_is_reported(tmp_path):

@@ -133,6 +133,33 @@ def write_lab_bag(path: str, markers: MarkerData | None, plates: list[PlateData]
     return counts
 
 
+def write_events_bag(path: str, events, topic: str = '/gait_events/events',
+                     storage: str = 'sqlite3', frame_id: str = '') -> int:
+    """Gait events as toe_msgs/msg/GaitEvent on ``topic`` of a new bag, each at its event
+    time (header stamp and bag timestamp); returns the number written."""
+    store = typestore()
+    G = store.types[EVENT_TYPE]
+    Header = store.types['std_msgs/msg/Header']
+    Time = store.types['builtin_interfaces/msg/Time']
+    codes = {'side': {'left': G.SIDE_LEFT, 'right': G.SIDE_RIGHT},
+             'type': {n: getattr(G, n.upper()) for n in ('heel_strike', 'foot_flat', 'heel_off',
+                                                         'toe_off', 'toe_strike', 'toe_joint_off')},
+             'source': {n: getattr(G, 'SOURCE_' + n.upper())
+                        for n in ('force_plate', 'markers', 'simulation')}}
+    plugin = {'sqlite3': StoragePlugin.SQLITE3, 'mcap': StoragePlugin.MCAP}[storage]
+    evs = sorted(events)
+    with Writer(path, version=9, storage_plugin=plugin) as w:
+        con = w.add_connection(topic, EVENT_TYPE, typestore=store)
+        for e in evs:
+            sec, ns = _ns(e.time_s)
+            msg = G(header=Header(stamp=Time(sec=sec, nanosec=ns), frame_id=frame_id),
+                    side=codes['side'][e.side], type=codes['type'][e.type],
+                    source=codes['source'][e.source], source_id=e.source_id,
+                    confidence=float(e.confidence))
+            w.write(con, sec * 1_000_000_000 + ns, store.serialize_cdr(msg, EVENT_TYPE))
+    return len(evs)
+
+
 # ---------------------------------------------------------------------------- reading
 @dataclass
 class LabBag:

@@ -1,14 +1,14 @@
 """``detect_events BAG --json OUT``: gait events of a lab bag, for scripts.
 
 JSON: a list of events with keys side, type, time_s, source (and confidence, source_id);
-``--csv`` writes the same as a table. Warnings (missing topics, NaN or dropped frames,
+``--csv`` writes the same as a table, ``--events-bag`` as a bag of toe_msgs/GaitEvent. Warnings (missing topics, NaN or dropped frames,
 out-of-order stamps, a truncated bag) go to stderr; exit status 2 if the bag is unusable."""
 from __future__ import annotations
 
 import argparse
 import sys
 
-from .bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag
+from .bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag, write_events_bag
 from .events import DetectionConfig, detect_events
 from .gait_event import events_to_csv, events_to_json
 from .json_safe import write_text
@@ -41,6 +41,8 @@ def main(argv=None) -> int:
     ap.add_argument('bag')
     ap.add_argument('--json', help='write events here')
     ap.add_argument('--csv', help='write events here as CSV')
+    ap.add_argument('--events-bag', help='write events here as a bag (toe_msgs/GaitEvent on '
+                    '/gait_events/events)')
     add_config_args(ap)
     args = ap.parse_args(argv)
     try:
@@ -63,4 +65,11 @@ def main(argv=None) -> int:
     if args.csv:
         write_text(args.csv, events_to_csv(events))
         print(f'wrote {args.csv}')
+    if args.events_bag:
+        try:
+            n = write_events_bag(args.events_bag, events)
+        except (FileExistsError, OSError) as exc:
+            print(f'error: {exc}', file=sys.stderr)
+            return 2
+        print(f'wrote {args.events_bag} ({n} events)')
     return 0

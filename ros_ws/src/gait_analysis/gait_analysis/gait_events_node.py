@@ -9,7 +9,7 @@ dip is not a step); marker events from causally filtered heel and toe heights, a
 that shows them (the first ``learn_s`` of frames teach the contact heights). Marker frames of
 the last ``window_s`` are kept to tell which foot is on a plate.
 Offline (``bag:=PATH``): the whole bag as fast as possible (zero-phase filters), events
-written to ``events_json`` / ``events_csv``, published once a subscriber is matched
+written to ``events_json`` / ``events_csv`` / ``events_bag``, published once a subscriber is matched
 (waiting at most ``linger_s``), then the node exits. Bad input (wrong message type,
 NaN samples, stamps going back, a corrupt bag) is logged; the node keeps running.
 """
@@ -27,7 +27,7 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import ForcePlate, GaitEvent as GaitEventMsg, MarkerFrame
 
-from .bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag
+from .bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag, write_events_bag
 from .events import DetectionConfig, detect_events
 from .gait_event import GaitEvent, events_to_csv, events_to_json
 from .json_safe import write_text
@@ -42,6 +42,7 @@ class GaitEventsNode(Node):
         self.declare_parameter('bag', '')
         self.declare_parameter('events_json', '')
         self.declare_parameter('events_csv', '')
+        self.declare_parameter('events_bag', '')
         self.declare_parameter('mocap_topic', DEFAULT_MOCAP_TOPIC)
         self.declare_parameter('plate_topics', ['/force_plates/plate_0', '/force_plates/plate_1'])
         self.declare_parameter('plate_sides', [''])          # e.g. ['plate_0=right']
@@ -104,6 +105,12 @@ class GaitEventsNode(Node):
         csv_out = self.get_parameter('events_csv').value
         if csv_out:
             write_text(csv_out, events_to_csv(events))
+        bag_out = self.get_parameter('events_bag').value
+        if bag_out:
+            try:
+                write_events_bag(bag_out, events, self.get_fully_qualified_name() + '/events')
+            except (FileExistsError, OSError) as exc:
+                self.get_logger().error(f'events bag {bag_out}: {exc}')
         self.get_logger().info(f'{bag}: {len(events)} events' +
                                (f' -> {out}' if out else ''))
 
