@@ -70,3 +70,29 @@ def test_plate_stream_matches_offline_contacts():
         got = sorted((t, k) for k, t in live)
         assert [k for _, k in got] == [k for _, k in want]
         assert np.allclose([t for t, _ in got], [t for t, _ in want], atol=1e-9)
+
+
+def test_foot_stream_standing_still_stays_bounded_then_walks_on(synth):
+    """A minute of quiet standing (both heights at their contact level) in the middle of a
+    walk: the buffer stays bounded, nothing is reported while standing, and the events of
+    the walk afterwards are still found."""
+    rec, _ = synth
+    m = rec.markers
+    fs = FootStream('right')
+    heel, toe = m.marker(fs.heel_name)[:, 2], m.marker(fs.toe_name)[:, 2]
+    out, longest = [], 0
+    half = len(m.t) // 2
+    for i in range(half):
+        out += fs.push(float(m.t[i]), float(heel[i]), float(toe[i]))
+    t_stand = float(m.t[half - 1])
+    level_h, level_t = float(np.min(heel[:half])), float(np.min(toe[:half]))
+    standing = [fs.push(t_stand + 0.01 * (k + 1), level_h, level_t) for k in range(6000)]
+    longest = len(fs.t)
+    shift = 60.0 + 0.01
+    after = []
+    for i in range(half, len(m.t)):
+        after += fs.push(float(m.t[i]) + shift, float(heel[i]), float(toe[i]))
+    assert longest <= 2 * FootStream.KEEP_S * 100 + 2
+    assert sum(len(e) for e in standing) <= 2         # at most the stance it stood in
+    kinds = {e.type for e in after}
+    assert {'heel_strike', 'heel_off', 'toe_off'} <= kinds, kinds

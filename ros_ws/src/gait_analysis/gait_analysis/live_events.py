@@ -232,17 +232,16 @@ class FootStream:
                            _percentile(np.asarray(self.zt[a:n + 1]), 10))
 
     def _trim(self) -> None:
-        """Drop samples older than KEEP_S (indices held by the state shift with them)."""
+        """Keep the last KEEP_S of samples (trimmed once they span twice that). Indices held
+        by the state shift with them; a phase older than that (a subject standing still)
+        continues from the oldest sample kept, so memory and work per frame stay bounded."""
         if self.t[-1] - self.t[0] <= 2 * self.KEEP_S:
             return
         k = int(np.searchsorted(self.t, self.t[-1] - self.KEEP_S))
-        k = min(k, self._i_phase, self._stance_start,
-                self._landed if self._landed is not None else k)
-        k = max(k - 4, 0)
         if k <= 0:
             return
         del self.t[:k], self.zh[:k], self.zt[:k]
-        self._i_phase -= k
-        self._stance_start -= k
+        self._i_phase = max(self._i_phase - k, 0)
+        self._stance_start = max(self._stance_start - k, 0)
         if self._landed is not None:
-            self._landed -= k
+            self._landed = max(self._landed - k, 0)
