@@ -139,9 +139,10 @@ def test_real_trial_plate_and_kinematic_events_agree(trial):
         kinds = {e.type for e in fp if e.side == side}
         assert kinds == {'heel_strike', 'toe_off'}, side
         assert all(e.source_id == plate for e in fp if e.side == side)
-    n, hits, errors = match_events(fp, kin, FRAME_60HZ)
-    assert len(errors) >= 4                       # every plate event inside the marker data
-    assert hits / len(errors) >= 0.98, np.round(np.array(errors) * 1e3, 1)
+    inside = [e for e in fp if m.t[0] < e.time_s < m.t[-1]]
+    n, hits, errors = match_events(inside, kin, FRAME_60HZ)
+    assert len(inside) == 8 and len(errors) == n     # every plate event inside the marker data
+    assert hits / n >= 0.98, np.round(np.array(errors) * 1e3, 1)
     assert any(e.type == 'heel_off' for e in kin)
 
 
@@ -179,7 +180,7 @@ def test_synthetic_kinematic_strike_and_toe_off_within_a_frame(synth):
     frame = 1 / 100.0
     for kind in ('heel_strike', 'toe_off'):
         n, hits, err = _errors(rec, events, 'markers', kind, frame)
-        assert len(err) >= n - 1, (kind, n, len(err))    # one stance cut by the end
+        assert len(err) == n, (kind, n, len(err))        # also where the recording cuts
         assert np.median(err) <= frame, (kind, err)
 
 
@@ -195,7 +196,7 @@ def test_synthetic_heel_off_within_a_frame(synth):
     assert np.all((gap > 0.01) & (gap < 0.04)), gap
     test = [e for e in events if e.source == 'markers' and e.type == 'heel_off']
     n, hits, err = match_events(lift, test, 0.01)
-    assert len(err) >= n - 1, (n, len(err))       # stances cut by the recording's ends too
+    assert len(err) == n, (n, len(err))           # stances cut by the recording's ends too
     assert np.median(np.abs(err)) <= 0.01, err
 
 

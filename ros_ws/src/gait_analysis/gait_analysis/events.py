@@ -387,6 +387,7 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
     lo, hi = cfg.heel_rise_low_m, cfg.heel_rise_high_m
     out = []
     win = int(round(0.2 * fs))
+    last_base = None
     for a, b in stances:
         open_start = not np.isfinite(a)             # stance under way when recording began
         i_a = 0 if open_start else int(np.searchsorted(t_all, a))
@@ -423,6 +424,17 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
             out.append(GaitEvent(to[0], side, 'toe_off', 'markers', to[1], p + cfg.toe))
         else:
             warnings.append(f'{side}: toe-off not found in stance {_span(a, b)}')
+        last_base = base_h
+    # a landing after the last toe-off, too close to the recording's end for Zeni to see:
+    # the heel coming down to the last stance's contact level
+    if stances and np.isfinite(stances[-1][1]) and last_base is not None:
+        i0 = int(np.searchsorted(t_all, stances[-1][1] + cfg.min_contact_s))
+        if len(t_all) - i0 >= 3:
+            hs = _touch_down(t_all, zh_all - last_base, i0, len(t_all), lo,
+                             cfg.impact_speed_m_s, vz_all)
+            if hs is not None and hs[0] > stances[-1][1] + cfg.min_contact_s:
+                out.append(GaitEvent(hs[0], side, 'heel_strike', 'markers', 0.8 * hs[1],
+                                     p + cfg.heel))
     return out
 
 
