@@ -112,6 +112,16 @@ def synthesize(sol, walker, domain_contacts, steps: int = 8, marker_rate_hz: flo
     cop = {s: np.full((len(tp), 3), np.nan) for s in ('r', 'l')}
     truth = []
     edges = np.concatenate([[0.0], np.cumsum(sol.traj.durations)])
+    # events of one unswapped step: (time in the step [s], side, type, source_id)
+    step_events = []
+    for name, t_end in zip(sol.domain_names, edges[1:]):
+        code = name.split('_')[1]
+        if code in _EVENT and t_end < T - 1e-12 or code == 'RTO':
+            side, typ = _EVENT[code]
+            step_events.append((float(t_end), side, typ, 'domain'))
+            lift = _heel_lift(sol, walker, side[0], t_end) if typ == 'heel_off' else None
+            if lift is not None:
+                step_events.append((lift, side, typ, 'heel_lift'))
     for k in range(steps):
         swap = k % 2 == 1
         sm = (tm >= k * T) & (tm < (k + 1) * T)
@@ -137,18 +147,8 @@ def synthesize(sol, walker, domain_contacts, steps: int = 8, marker_rate_hz: flo
             force[dst][sp, 0], force[dst][sp, 2] = fx, fz
             y = -half_width_m if dst == 'r' else half_width_m
             cop[dst][sp] = np.stack([cx + k * L, np.full(len(cx), y), np.zeros(len(cx))], 1)
-        for name, t_end in zip(sol.domain_names, edges[1:]):
-            code = name.split('_')[1]
-            if code in _EVENT and t_end < T - 1e-12 or code == 'RTO':
-                side, typ = _EVENT[code]
-                truth.append(GaitEvent(float(t0_s + k * T + t_end), _SWAP[side] if swap else side, typ,
-                                       'simulation', 1.0, 'domain'))
-                if typ == 'heel_off':
-                    lift = _heel_lift(sol, walker, side[0], t_end)
-                    if lift is not None:
-                        truth.append(GaitEvent(t0_s + k * T + lift,
-                                               _SWAP[side] if swap else side, typ,
-                                               'simulation', 1.0, 'heel_lift'))
+        truth += [GaitEvent(t0_s + k * T + t_ev, _SWAP[side] if swap else side, typ,
+                            'simulation', 1.0, sid) for t_ev, side, typ, sid in step_events]
     pos += rng.normal(0.0, marker_noise_m, pos.shape)
     markers = MarkerData(tm + t0_s, np.arange(len(tm)), names, pos)
     plates = []
