@@ -18,6 +18,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from . import cdr_rows
 from .bulk_read import BulkReadError, read_fixed
+from .gait_event import SIDES, SOURCES, TYPES, sort_events
 from .lab_data import MarkerData, PlateData
 
 MARKER_TYPE = 'toe_msgs/msg/MarkerFrame'
@@ -70,6 +71,17 @@ def _ns(t: float) -> tuple[int, int]:
 
 
 # ---------------------------------------------------------------------------- writing
+def _writer(path: str, storage: str, zstd_chunks: bool = False) -> Writer:
+    """A rosbags writer of a new bag directory (``storage`` 'sqlite3' or 'mcap')."""
+    plugin = {'sqlite3': StoragePlugin.SQLITE3, 'mcap': StoragePlugin.MCAP}[storage]
+    if zstd_chunks and storage != 'mcap':
+        raise ValueError('zstd chunks need the mcap storage')
+    writer = Writer(path, version=9, storage_plugin=plugin)
+    if zstd_chunks:
+        writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+    return writer
+
+
 def write_lab_bag(path: str, markers: MarkerData | None, plates: list[PlateData],
                   mocap_topic: str = DEFAULT_MOCAP_TOPIC,
                   plate_prefix: str = DEFAULT_PLATE_PREFIX, storage: str = 'sqlite3',
@@ -77,9 +89,6 @@ def write_lab_bag(path: str, markers: MarkerData | None, plates: list[PlateData]
     """Write markers and plates as a rosbag2 directory; returns {topic: message count}.
     ``zstd_chunks``: zstd-compressed chunks (mcap storage only)."""
     store = typestore()
-    plugin = {'sqlite3': StoragePlugin.SQLITE3, 'mcap': StoragePlugin.MCAP}[storage]
-    if zstd_chunks and storage != 'mcap':
-        raise ValueError('zstd chunks need the mcap storage')
     Header = store.types['std_msgs/msg/Header']
     Time = store.types['builtin_interfaces/msg/Time']
     Point = store.types['geometry_msgs/msg/Point']
@@ -87,10 +96,7 @@ def write_lab_bag(path: str, markers: MarkerData | None, plates: list[PlateData]
     MF, FP = store.types[MARKER_TYPE], store.types[PLATE_TYPE]
     streams = []                                      # (stamps, connection, (n, L) rows)
     counts = {}
-    writer = Writer(path, version=9, storage_plugin=plugin)
-    if zstd_chunks:
-        writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-    with writer as w:
+    with _writer(path, storage, zstd_chunks) as w:
         if markers is not None and len(markers.t):
             con = w.add_connection(mocap_topic, MARKER_TYPE, typestore=store)
             sec, ns = _ns(float(markers.t[0]))
@@ -116,11 +122,12 @@ def write_lab_bag(path: str, markers: MarkerData | None, plates: list[PlateData]
             rows = cdr_rows.encode_plates(store.serialize_cdr(first, PLATE_TYPE), p.t, p.force,
                                           mom, p.cop, free)
             streams.append((np.asarray(p.t, float), con, rows))
+        if not streams:
+            return counts
         # all messages in time order (ties: the order above), written one by one by rosbags
-        t_all = np.concatenate([s[0] for s in streams]) if streams else np.empty(0)
-        which = np.concatenate([np.full(len(s[0]), k) for k, s in enumerate(streams)]) \
-            if streams else np.empty(0, int)
-        row = np.concatenate([np.arange(len(s[0])) for s in streams]) if streams else which
+        t_all = np.concatenate([s[0] for s in streams])
+        which = np.concatenate([np.full(len(s[0]), k) for k, s in enumerate(streams)])
+        row = np.concatenate([np.arange(len(s[0])) for s in streams])
         order = np.argsort(t_all, kind='stable')
         stamps_ns = np.round(t_all * 1e9).astype(np.int64)
         views = [(con, memoryview(rows.tobytes()), rows.shape[1]) for _, con, rows in streams]
@@ -141,14 +148,12 @@ def write_events_bag(path: str, events, topic: str = '/gait_events/events',
     G = store.types[EVENT_TYPE]
     Header = store.types['std_msgs/msg/Header']
     Time = store.types['builtin_interfaces/msg/Time']
-    codes = {'side': {'left': G.SIDE_LEFT, 'right': G.SIDE_RIGHT},
-             'type': {n: getattr(G, n.upper()) for n in ('heel_strike', 'foot_flat', 'heel_off',
-                                                         'toe_off', 'toe_strike', 'toe_joint_off')},
-             'source': {n: getattr(G, 'SOURCE_' + n.upper())
-                        for n in ('force_plate', 'markers', 'simulation')}}
-    plugin = {'sqlite3': StoragePlugin.SQLITE3, 'mcap': StoragePlugin.MCAP}[storage]
-    evs = sorted(events)
-    with Writer(path, version=9, storage_plugin=plugin) as w:
+    # the message's constants are named after the record's vocabularies
+    codes = {'side': {n: getattr(G, 'SIDE_' + n.upper()) for n in SIDES},
+             'type': {n: getattr(G, n.upper()) for n in TYPES},
+             'source': {n: getattr(G, 'SOURCE_' + n.upper()) for n in SOURCES}}
+    evs = sort_events(events)
+    with _writer(path, storage) as w:
         con = w.add_connection(topic, EVENT_TYPE, typestore=store)
         for e in evs:
             sec, ns = _ns(e.time_s)
@@ -293,8 +298,8 @@ def read_lab_bag(path: str, mocap_topic: str = DEFAULT_MOCAP_TOPIC,
                     warnings.append(f'{t}: {got} of the {meant} messages in metadata.yaml '
                                     'found (bag cut short?)')
             if progress is not None:
-                progress(sum(info.counts.get(t, 0) for t in wanted),
-                         sum(info.counts.get(t, 0) for t in wanted))
+                total = sum(info.counts.get(t, 0) for t in wanted)
+                progress(total, total)
             return _lab_bag(columns, raw, info.topics, mocap_topic, plates_wanted, store,
                             warnings)
     warnings = []

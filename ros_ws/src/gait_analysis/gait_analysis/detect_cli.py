@@ -1,8 +1,9 @@
 """``detect_events BAG --json OUT``: gait events of a lab bag, for scripts.
 
 JSON: a list of events with keys side, type, time_s, source (and confidence, source_id);
-``--csv`` writes the same as a table, ``--events-bag`` as a bag of toe_msgs/GaitEvent. Warnings (missing topics, NaN or dropped frames,
-out-of-order stamps, a truncated bag) go to stderr; exit status 2 if the bag is unusable."""
+``--csv`` writes the same as a table, ``--events-bag`` as a bag of toe_msgs/GaitEvent.
+Warnings (missing topics, NaN or dropped frames, out-of-order stamps, a truncated bag) go
+to stderr; exit status 2 if the bag is unusable."""
 from __future__ import annotations
 
 import argparse

@@ -67,7 +67,7 @@ def events_from_json(text: str) -> list[GaitEvent]:
 
 
 def events_to_json(events) -> str:
-    return json.dumps([asdict(e) for e in sorted(events)], indent=1)
+    return json.dumps([asdict(e) for e in sort_events(events)], indent=1)
 
 
 CSV_COLUMNS = ('time_s', 'side', 'type', 'source', 'confidence', 'source_id')
@@ -78,5 +78,5 @@ def events_to_csv(events) -> str:
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=CSV_COLUMNS)
     w.writeheader()
-    w.writerows(asdict(e) for e in sorted(events))
+    w.writerows(asdict(e) for e in sort_events(events))
     return buf.getvalue()
