@@ -1,7 +1,7 @@
 """Whole topics out of rosbag2 storage files without a Python call per message.
 
 - sqlite3: one scan per range of message ids concatenates each wanted topic's blobs inside
-  SQLite (``group_concat ... FILTER``) and counts their lengths; ranges run on two threads
+  SQLite (``group_concat ... FILTER``) and counts them; ranges run on two threads
   (SQLite releases the GIL while it scans). A rowid range is visited in id order, i.e. in
   the order the recorder stored the messages.
 - mcap: the summary's chunk indexes and each chunk's message indexes give the offset of

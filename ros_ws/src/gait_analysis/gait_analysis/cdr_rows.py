@@ -42,7 +42,7 @@ class PlateLayout:
 class MarkerLayout:
     length: int
     frame_number: int          # offset of the uint64
-    names: tuple[int, int]     # byte range of the marker-name sequence
+    names: tuple[int, int]     # byte range of the name sequence and the positions count
     marker_names: tuple[str, ...]
     positions: int             # offset of the first f8 of the Point sequence
 
@@ -76,11 +76,11 @@ def marker_layout(msg) -> MarkerLayout:
         o = _align(o, 4)
         names.append(msg[o + 4:o + 4 + _u32(msg, o)].rstrip(b'\0').decode())
         o = _string_end(msg, o)
-    names_end = o
     o = _align(o, 4)
     if _u32(msg, o) != count:
         raise ValueError('MarkerFrame with a different number of names and positions')
-    o = _align(o + 4, 8)
+    names_end = o + 4
+    o = _align(names_end, 8)
     if o + 24 * count != len(msg):
         raise ValueError(f'MarkerFrame of {len(msg)} bytes, expected {o + 24 * count}')
     return MarkerLayout(len(msg), fn, (start, names_end), tuple(names), o)
@@ -133,8 +133,8 @@ def decode_markers(rows: np.ndarray):
     """(names, t, frame, positions (n, m, 3)) of MarkerFrame rows, or None when the rows do
     not all carry the first row's marker names. Positions are a view into ``rows``."""
     lay = marker_layout(rows[0].tobytes())
-    if rows.shape[1] != lay.length or not _constant(
-            rows, (0, 4), (12, lay.frame_number), lay.names, (lay.positions - 4, lay.positions)):
+    if rows.shape[1] != lay.length or not _constant(rows, (0, 4), (12, lay.frame_number),
+                                                    lay.names):
         return None
     m = len(lay.marker_names)
     f = _fields(rows, frame=(lay.frame_number, '<u8'), pos=(lay.positions, ('<f8', (m, 3))))
@@ -143,9 +143,13 @@ def decode_markers(rows: np.ndarray):
 
 def _put_stamps(rows: np.ndarray, t: np.ndarray) -> None:
     ns = np.round(np.asarray(t, float) * 1e9).astype(np.int64)
-    sec, nsec = np.divmod(ns, 1_000_000_000)
-    rows[:, 4:8] = sec.astype('<i4').view(np.uint8).reshape(-1, 4)
-    rows[:, 8:12] = nsec.astype('<u4').view(np.uint8).reshape(-1, 4)
+    f = _fields(rows, sec=(4, '<i4'), nsec=(8, '<u4'))
+    f['sec'], f['nsec'] = np.divmod(ns, 1_000_000_000)
+
+
+def _tile(template, n: int) -> np.ndarray:
+    """n C-contiguous copies of one serialized message (so :func:`_fields` writes into it)."""
+    return np.tile(np.frombuffer(bytes(template), np.uint8), (n, 1))
 
 
 def encode_plates(template: bytes, t, force, moment, cop, free) -> np.ndarray:
@@ -153,10 +157,10 @@ def encode_plates(template: bytes, t, force, moment, cop, free) -> np.ndarray:
     stamps and values replaced."""
     lay = plate_layout(template)
     n = len(t)
-    rows = np.tile(np.frombuffer(template, np.uint8), (n, 1))
+    rows = _tile(template, n)
     _put_stamps(rows, t)
-    vals = np.concatenate([force, moment, cop, np.reshape(free, (n, 1))], axis=1)
-    rows[:, lay.values:] = np.ascontiguousarray(vals, '<f8').view(np.uint8)
+    _fields(rows, v=(lay.values, ('<f8', 10)))['v'] = np.concatenate(
+        [force, moment, cop, np.reshape(free, (n, 1))], axis=1)
     return rows
 
 
@@ -164,10 +168,9 @@ def encode_markers(template: bytes, t, frame, positions) -> np.ndarray:
     """Rows of MarkerFrame messages from one serialized frame with the same marker names."""
     lay = marker_layout(template)
     n = len(t)
-    rows = np.tile(np.frombuffer(template, np.uint8), (n, 1))
+    rows = _tile(template, n)
     _put_stamps(rows, t)
-    rows[:, lay.frame_number:lay.frame_number + 8] = np.asarray(frame, '<u8').view(
-        np.uint8).reshape(n, 8)
-    rows[:, lay.positions:] = np.ascontiguousarray(
-        np.reshape(positions, (n, -1)), '<f8').view(np.uint8)
+    m = len(lay.marker_names)
+    f = _fields(rows, frame=(lay.frame_number, '<u8'), pos=(lay.positions, ('<f8', (m, 3))))
+    f['frame'], f['pos'] = frame, np.reshape(positions, (n, m, 3))
     return rows
