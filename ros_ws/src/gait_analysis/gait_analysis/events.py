@@ -322,6 +322,17 @@ def _transition(t, h, start: int, stop: int, low: float, high: float, rising: bo
     return float(t0), conf
 
 
+def _impact_time(t0: float, t1: float, h0: float, h1: float, impact_speed: float):
+    """Touch-down of a heel coming down from height ``h0`` (time ``t0``) to ``h1`` (``t1``)
+    faster than ``impact_speed``: its constant-velocity approach extrapolated to zero height
+    (at most a frame after ``t1``). None for a slower approach."""
+    dt = t1 - t0
+    v_in = (h0 - h1) / dt
+    if v_in <= impact_speed:
+        return None
+    return float(min(t0 + h0 / v_in, t1 + dt))
+
+
 def _touch_down(t, h, start: int, stop: int, low: float, impact_speed: float, vz):
     """Heel-strike time from the heel height ``h`` over its contact level.
 
@@ -335,10 +346,9 @@ def _touch_down(t, h, start: int, stop: int, low: float, impact_speed: float, vz
         return None
     j = below[0]
     dt = t[j] - t[j - 1]
-    v_in = (h[j - 1] - h[j]) / dt
-    if v_in > impact_speed:
-        t0 = t[j - 1] + h[j - 1] / v_in
-        return float(min(t0, t[j] + dt)), 0.9
+    t0 = _impact_time(t[j - 1], t[j], h[j - 1], h[j], impact_speed)
+    if t0 is not None:
+        return t0, 0.9
     sel = np.arange(max(j - 3, 0), min(j + int(0.2 / dt), len(h) - 1))
     c = _crossings(t[sel], vz[sel], 0.0, True)
     if not len(c):

@@ -20,9 +20,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.signal import butter, group_delay, sosfilt, sosfilt_zi
+from scipy.signal import butter, group_delay, sos2tf, sosfilt, sosfilt_zi
 
-from .events import DetectionConfig, SIDE_PREFIX, _crossings, _lift_off, _percentile
+from .events import (DetectionConfig, SIDE_PREFIX, _crossings, _impact_time, _lift_off,
+                     _percentile)
 from .gait_event import GaitEvent
 
 
@@ -92,7 +93,7 @@ class FootStream:
         self.levels = None                  # contact heights (heel, toe) [m]
         self.phase = None                   # 'swing', 'stance' (heel down), 'heel_up'
         self._i_phase = 0                   # sample where the phase began
-        self._landed = None                 # index where a soft landing reached 'low'
+        self._landed = None                 # index where a landing came near the ground
         self._stance_start = 0
         self._struck = False                # this stance began with a detected heel strike
 
@@ -119,8 +120,7 @@ class FootStream:
         fs = 1.0 / float(np.median(np.diff([s[0] for s in self._raw])))
         fc = min(self.cfg.event_cutoff_hz, 0.4 * fs)
         self.sos = butter(4, fc / (0.5 * fs), output='sos')
-        b, a = butter(4, fc / (0.5 * fs))
-        self.delay_s = float(group_delay((b, a), w=[1e-3])[1][0]) / fs
+        self.delay_s = float(group_delay(sos2tf(self.sos), w=[1e-3])[1][0]) / fs
         z0 = sosfilt_zi(self.sos)
         self._zi = [z0 * self._raw[0][1], z0 * self._raw[0][2]]
 
@@ -180,12 +180,11 @@ class FootStream:
         t, zh = self.t, self.zh
         if n - self._i_phase < 2:
             return []
-        dt = t[n] - t[n - 1]
-        v_in = (zh[n - 1] - zh[n]) / dt
         h_prev = zh[n - 1] - self.levels[0]
-        if h <= low < h_prev and v_in > self.cfg.impact_speed_m_s:   # impact
-            t0 = min(t[n - 1] + h_prev / v_in, t[n] + dt)
-            return self._strike(t0, 0.9, n)
+        if h <= low < h_prev:                      # entering the last ``low`` metres
+            t0 = _impact_time(t[n - 1], t[n], h_prev, h, self.cfg.impact_speed_m_s)
+            if t0 is not None:
+                return self._strike(t0, 0.9, n)
         if self._landed is None:
             if h > self.cfg.heel_rise_high_m:
                 return []
