@@ -14,20 +14,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import random
 import shutil
-import signal
-import subprocess
 import sys
 import tempfile
-import threading
 import time
 
 import numpy as np
-
-os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(101, 200)))
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-HERE = os.path.dirname(os.path.abspath(__file__))
+from bench_ros import node_under_test  # first: the isolated ROS domain, before rclpy loads
 
 
 def _tiled(minutes: float, n_markers: int):
@@ -161,29 +154,18 @@ def live(cycles: int, marker_seconds: float = 20.0) -> None:
     node; each received event is matched to the sample that decides it (heel strike: the
     first loaded sample; toe-off: the first sample min_flight_s after the fall) and the
     delay from publishing that sample to receiving the event is reported."""
-    import rclpy
     from geometry_msgs.msg import Vector3
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from toe_msgs.msg import ForcePlate, GaitEvent
     min_flight = 0.05
-    proc = subprocess.Popen([os.path.join(HERE, 'run'), 'gait_analysis', 'gait_events',
-                             '--ros-args', '-p', 'plate_sides:=[plate_0=right]'],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
-    rclpy.init()
-    node = rclpy.create_node('bench_gait_events')
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
-    spin = threading.Thread(target=ex.spin, daemon=True)
-    spin.start()
-    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    got = []                           # (receive time, type, event time, side, source)
-    node.create_subscription(GaitEvent, '/gait_events/events', lambda m: got.append(
-        (time.perf_counter(), m.type, m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
-         m.side, m.source)), qos)
-    pub = node.create_publisher(ForcePlate, '/force_plates/plate_0', qos)
-    try:
+    with node_under_test('gait_analysis', 'gait_events', '-p', 'plate_sides:=[plate_0=right]',
+                         client='bench_gait_events') as (_proc, node):
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        got = []                           # (receive time, type, event time, side, source)
+        node.create_subscription(GaitEvent, '/gait_events/events', lambda m: got.append(
+            (time.perf_counter(), m.type, m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
+             m.side, m.source)), qos)
+        pub = node.create_publisher(ForcePlate, '/force_plates/plate_0', qos)
         t_end = time.time() + 30
         while pub.get_subscription_count() == 0 or node.count_publishers(
                 '/gait_events/events') == 0:
@@ -207,7 +189,7 @@ def live(cycles: int, marker_seconds: float = 20.0) -> None:
             pub.publish(msg)
             sent[k] = time.perf_counter()
         time.sleep(1.0)
-        delays, kinds = [], []
+        delays = []
         for t_rx, kind, t_ev, _side, _source in got:
             if kind == GaitEvent.HEEL_STRIKE:
                 k = int(np.searchsorted(stamps, t_ev - 1e-9))    # first sample at/after it
@@ -218,18 +200,10 @@ def live(cycles: int, marker_seconds: float = 20.0) -> None:
                 continue
             if 0 <= k < n:
                 delays.append(t_rx - sent[k])
-                kinds.append(kind)
         _report(f'live plates: {len(delays)} events ({2 * cycles - 1} expected) from {n} '
                 'samples at 1 kHz', delays)
         got.clear()
         _live_markers(node, got, marker_seconds)
-    finally:
-        os.killpg(proc.pid, signal.SIGINT)
-        proc.wait(timeout=20)
-        ex.shutdown()
-        spin.join(timeout=2)
-        node.destroy_node()
-        rclpy.try_shutdown()
 
 
 def main() -> int:
@@ -240,7 +214,8 @@ def main() -> int:
                     help='bag storage (repeatable; default both)')
     ap.add_argument('--repeat', type=int, default=3,
                     help='read + detect each bag this many times (the first may be cold)')
-    ap.add_argument('--live-samples', type=int, default=100, help='live contact cycles of 200 ms (0: none)')
+    ap.add_argument('--live-samples', type=int, default=100,
+                    help='live contact cycles of 200 ms (0: none)')
     args = ap.parse_args()
     offline(args.minutes, args.markers, args.storage or ['mcap', 'sqlite3'], args.repeat)
     if args.live_samples:

@@ -14,27 +14,17 @@ Target (issue #4): >= 500 calls/s sustained, p99 <= 5 ms.
 from __future__ import annotations
 
 import argparse
-import os
-import random
-import signal
-import subprocess
 import sys
 import tempfile
 import threading
 import time
 
 import numpy as np
+from bench_ros import node_under_test  # first: the isolated ROS domain, before rclpy loads
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from toe_msgs.msg import StiffnessSchedule, Subject
+from toe_msgs.srv import GetStiffness, SetSubject
 
-os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(101, 200)))
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-
-import rclpy  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
-from toe_msgs.msg import StiffnessSchedule, Subject  # noqa: E402
-from toe_msgs.srv import GetStiffness, SetSubject  # noqa: E402
-
-HERE = os.path.dirname(os.path.abspath(__file__))
 SRV = '/toe_optimizer/get_stiffness'
 
 
@@ -91,24 +81,14 @@ def main() -> int:
     ap.add_argument('--nodes-per-domain', type=int, default=5)
     args = ap.parse_args()
     cache = tempfile.mkdtemp(prefix='toetune-bench-')
-    proc = subprocess.Popen([os.path.join(HERE, 'run'), 'toe_opt', 'optimizer', '--ros-args',
-                             '-p', f'model:={args.model}', '-p',
-                             f'nodes_per_domain:={args.nodes_per_domain}',
-                             '-p', f'cache_dir:={cache}'],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
-    rclpy.init()
-    node = rclpy.create_node('bench_services')
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
-    spinner = threading.Thread(target=ex.spin, daemon=True)
-    spinner.start()
-    schedules = []
-    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    node.create_subscription(StiffnessSchedule, '/toe_optimizer/stiffness_schedule',
-                             schedules.append, qos)
-    try:
+    with node_under_test('toe_opt', 'optimizer', '-p', f'model:={args.model}', '-p',
+                         f'nodes_per_domain:={args.nodes_per_domain}',
+                         '-p', f'cache_dir:={cache}', client='bench_services') as (proc, node):
+        schedules = []
+        qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        node.create_subscription(StiffnessSchedule, '/toe_optimizer/stiffness_schedule',
+                                 schedules.append, qos)
         t0 = time.perf_counter()
         while not schedules:
             if time.perf_counter() - t0 > 300 or proc.poll() is not None:
@@ -141,13 +121,6 @@ def main() -> int:
         report('during solve', np.concatenate(lat_all), float(np.mean(rates)),
                float(np.mean(piped)))
         print(f'  ({len(lat_all) * 1000} calls while the worker solved)')
-    finally:
-        os.killpg(proc.pid, signal.SIGINT)
-        proc.wait(timeout=20)
-        ex.shutdown()
-        spinner.join(timeout=2)
-        node.destroy_node()
-        rclpy.try_shutdown()
     return 0
 
 
