@@ -30,6 +30,13 @@ class Domain:
     def n_constraints(self) -> int:
         return sum(len(c.axes) for c in self.contacts)
 
+    @property
+    def force_rows(self) -> tuple[tuple[str, str, str], ...]:
+        """(side, point, axis) of every contact force row, in the order of the force vector:
+        for an ``'xz'`` constraint the horizontal (x) row, then the vertical (z) one. Forces are
+        world-frame components [N] of the ground's force on the point."""
+        return tuple((c.side, c.point, a) for c in self.contacts for a in c.axes)
+
 
 def _c(spec: str) -> tuple[Constraint, ...]:
     out = []

@@ -161,6 +161,11 @@ class Walker:
         """Whole-body centre of mass (x, z) [m]."""
         return ca.Function('com', [self._q] + self._extra, [self._com])
 
+    @cached_property
+    def com_jacobian(self) -> ca.Function:
+        """d(COM)/dq (2 x nq) [m, m/rad]: the COM velocity is ``com_jacobian(q) @ dq``."""
+        return ca.Function('com_J', [self._q] + self._extra, [ca.jacobian(self._com, self._q)])
+
     def point_expr(self, q, side: str, name: str):
         """Symbolic position (x, z) [m] of a named point of one leg (heel, mtp, toe, ...)."""
         return self._leg(q, side)['points'][name]

@@ -1,0 +1,323 @@
+"""Independent continuous-time check of a solved step: does it obey Newton between the points?
+
+A converged NLP only says the *transcription* is satisfied. This module re-checks a saved
+solution with code the NLP never sees (no defects, no corrections, no multipliers; only the
+walker's mass distribution, its equations of motion and the stored arrays):
+
+(a) **Momentum.** Over every Hermite-Simpson interval [a, b] of length h, the whole-body linear
+    momentum change ``m (v_com(b) - v_com(a))`` (COM velocity from q, q') must equal the
+    Simpson integral of the contact forces minus ``m g h`` (the forces are quadratic between
+    the points, so Simpson is exact for them). At impacts the momentum jump must equal the
+    impulse the new contacts can give (least squares from the velocity jump, normal impulse
+    >= 0). Reported as unexplained whole-body velocity [m/s].
+(b) **Energy.** Per domain ``E(end) - E(start)`` against the Simpson integral of the joint
+    power ``u . q'_joints`` (held contacts do no work); over the periodic step the actuator
+    work balances the impact losses. Residual as a fraction of the absolute actuator work.
+(c) **Forward simulation.** Each domain's constrained dynamics
+    ``[M -J^T; J 0] [q''; F] = [B u - h; -J' q']`` integrated by ``scipy.integrate.solve_ivp``
+    (DOP853, rtol 1e-10) from the solution's start state with the torques interpolated as
+    Hermite-Simpson assumes (quadratic through knot, midpoint, knot); the COM position and
+    velocity at the domain's end are compared with the solution's.
+(d) **Contacts between the points.** The state resampled with the Hermite-Simpson cubic
+    (``samples_per_interval`` per interval): held points must not move, free points must not
+    penetrate the ground (z >= 0), forces must stay in the friction cone with normal force >= 0.
+
+``verified`` needs every check within its :class:`Limits`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .anthropometry import G
+from .errors import VerificationError
+from .gait_domains import Domain, domains_for
+from .hermite_simpson import simpson_weights
+from .walker import SIDES, CONTACT_POINTS, Walker
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Acceptance limits (SI units)."""
+
+    momentum_m_s: float = 0.01          # unexplained whole-body velocity per interval / impact
+    com_position_m: float = 0.01        # forward simulation vs solution, at every domain end
+    com_velocity_m_s: float = 0.05
+    energy_fraction: float = 0.02       # energy residual / absolute actuator work
+    penetration_m: float = 0.003        # free contact points below the ground between points
+    held_drift_m: float = 0.003         # held contact points moving between points
+    force_fraction: float = 0.02        # friction-cone / unilateral violation [body weights]
+    samples_per_interval: int = 10
+    friction: float = 0.8               # coefficient the solution was made with
+
+
+@dataclass
+class Check:
+    name: str
+    value: float
+    limit: float
+    unit: str
+    where: str = ''
+
+    @property
+    def passed(self) -> bool:
+        return bool(np.isfinite(self.value) and self.value <= self.limit)
+
+    def line(self) -> str:
+        mark = 'ok  ' if self.passed else 'FAIL'
+        at = f'  (worst: {self.where})' if self.where else ''
+        return f'  {mark} {self.name:<34} {self.value:10.4g} {self.unit:<6} limit {self.limit:g}{at}'
+
+
+@dataclass
+class Verification:
+    checks: list[Check]
+    details: dict = field(default_factory=dict)
+
+    @property
+    def verified(self) -> bool:
+        return all(c.passed for c in self.checks)
+
+    def check(self, name: str) -> Check:
+        return next(c for c in self.checks if c.name == name)
+
+    def to_dict(self) -> dict:
+        return {'verified': self.verified,
+                'checks': [dict(asdict(c), passed=c.passed) for c in self.checks],
+                'details': self.details}
+
+    def report(self) -> str:
+        head = 'verified' if self.verified else 'NOT verified'
+        return '\n'.join([f'verification: {head}'] + [c.line() for c in self.checks])
+
+
+def _worst(values: dict) -> tuple[float, str]:
+    if not values:
+        return 0.0, ''
+    k = max(values, key=lambda key: values[key])
+    return float(values[k]), k
+
+
+class _DomainDynamics:
+    """Numeric M, h, stacked contact rows (phi, J, J'q') of one domain, one CasADi call."""
+
+    def __init__(self, walker: Walker, dom: Domain):
+        q, dq = ca.SX.sym('q', walker.nq), ca.SX.sym('dq', walker.nq)
+        phis, Js, jds = [], [], []
+        for side, point, axis in dom.force_rows:
+            phi, J, jd = walker.contact(side, point)(q, dq)
+            r = 0 if axis == 'x' else 1
+            phis.append(phi[r]); Js.append(J[r, :]); jds.append(jd[r])
+        self.nc = len(phis)
+        self.f = ca.Function('dyn', [q, dq], [walker.mass_matrix(q), walker.bias(q, dq),
+                                              ca.vertcat(*phis), ca.vertcat(*Js),
+                                              ca.vertcat(*jds)])
+        self.B = walker.B
+
+    def rows(self, q, dq):
+        M, h, phi, J, jd = (np.array(v) for v in self.f(q, dq))
+        return M, h.ravel(), phi.ravel(), J.reshape(self.nc, -1), jd.ravel()
+
+    def accel(self, q, dq, u):
+        """(q'', F) of the constrained dynamics [rad/s^2 | m/s^2, N]."""
+        M, h, _, J, jd = self.rows(q, dq)
+        n = M.shape[0]
+        K = np.zeros((n + self.nc, n + self.nc))
+        K[:n, :n], K[:n, n:], K[n:, :n] = M, -J.T, J
+        rhs = np.concatenate([self.B @ u - h, -jd])
+        sol = np.linalg.solve(K, rhs)
+        return sol[:n], sol[n:]
+
+
+def _quadratic(ya, ym, yb, s):
+    """Lagrange quadratic through (0, ya), (1/2, ym), (1, yb) at s in [0, 1] (columns)."""
+    s = np.asarray(s)
+    la = 2 * (s - 0.5) * (s - 1)
+    lm = -4 * s * (s - 1)
+    lb = 2 * s * (s - 0.5)
+    return np.outer(ya, la) + np.outer(ym, lm) + np.outer(yb, lb)
+
+
+def _hermite_simpson(xa, fa, fm, fb, h, s):
+    """State between the points as Hermite-Simpson assumes: x(t) with x' quadratic through
+    f_a, f_m, f_b (t = s h)."""
+    s = np.asarray(s)
+    t = s * h
+    return (xa[:, None] + np.outer(fa, t) + np.outer(-3 * fa + 4 * fm - fb, t ** 2 / (2 * h))
+            + np.outer(2 * fa - 4 * fm + 2 * fb, t ** 3 / (3 * h * h)))
+
+
+def _matched_domains(sol) -> tuple[Domain, ...]:
+    doms = domains_for(sol.model)
+    if [d.name for d in doms] != list(sol.domain_names):
+        raise VerificationError(f'domains {sol.domain_names} do not match model {sol.model}')
+    return doms
+
+
+def verify_solution(sol, limits: Limits | None = None) -> Verification:
+    """Check a :class:`~toe_opt.solution.StepSolution`; see the module docstring."""
+    lim = limits or Limits()
+    doms = _matched_domains(sol)
+    tr = sol.traj
+    for key in ('q', 'dq', 'ddq', 'u', 'f'):
+        if any(not np.all(np.isfinite(a)) for a in getattr(tr, key)):
+            raise VerificationError(f'solution has non-finite {key}')
+    w = Walker(sol.params)
+    if list(w.coord_names) != list(sol.coord_names):
+        raise VerificationError('coordinate names do not match the model')
+    m = sol.params.total_mass
+    mg = m * G
+    dyn = [_DomainDynamics(w, d) for d in doms]
+    com = lambda q: np.array(w.com(q)).ravel()                          # noqa: E731
+    vcom = lambda q, dq: np.array(w.com_jacobian(q)).reshape(2, -1) @ dq  # noqa: E731
+    energy = lambda q, dq: float(sum(float(e) for e in w.energy(q, dq)))  # noqa: E731
+
+    mom, mom_detail = {}, []
+    fz_total, t_total = 0.0, 0.0
+    energy_res, work_abs, work_net = {}, 0.0, 0.0
+    sim_pos, sim_vel, sim_detail = {}, {}, []
+    held, pen, cone = {}, {}, {}
+    for d, dom in enumerate(doms):
+        q, dq, ddq, u, f = (np.asarray(getattr(tr, k)[d], float)
+                            for k in ('q', 'dq', 'ddq', 'u', 'f'))
+        T = float(tr.durations[d])
+        M = q.shape[1]
+        K = (M - 1) // 2
+        h = T / K
+        rows = dom.force_rows
+        ix = [i for i, r in enumerate(rows) if r[2] == 'x']
+        iz = [i for i, r in enumerate(rows) if r[2] == 'z']
+        Fx, Fz = f[ix].sum(axis=0), f[iz].sum(axis=0)
+        # (a) momentum per interval
+        for k in range(K):
+            a, mid, b = 2 * k, 2 * k + 1, 2 * k + 2
+            dp = m * (vcom(q[:, b], dq[:, b]) - vcom(q[:, a], dq[:, a]))
+            imp = h / 6 * np.array([Fx[a] + 4 * Fx[mid] + Fx[b],
+                                    Fz[a] + 4 * Fz[mid] + Fz[b]]) - np.array([0, mg * h])
+            err = (dp - imp) / m
+            mom[f'{dom.name} interval {k}'] = float(np.linalg.norm(err))
+            mom_detail.append({'domain': dom.name, 'interval': k,
+                               'unexplained_m_s': err.tolist()})
+        wts = simpson_weights(M) * h
+        fz_total += float(np.sum(wts * Fz))
+        t_total += T
+        # (b) energy per domain
+        power = np.sum(u * dq[3:], axis=0)
+        W = float(np.sum(wts * power))
+        work_abs += float(np.sum(wts * np.abs(power)))
+        work_net += W
+        dE = energy(q[:, -1], dq[:, -1]) - energy(q[:, 0], dq[:, 0])
+        energy_res[dom.name] = dE - W
+        # (c) forward simulation with the torques as the transcription interpolates them
+        def rhs(t, y, u=u, dd=dyn[d], h=h, K=K):
+            k = min(int(t / h), K - 1)
+            s = t / h - k
+            uk = _quadratic(u[:, 2 * k], u[:, 2 * k + 1], u[:, 2 * k + 2], [s])[:, 0]
+            n = w.nq
+            qdd, _ = dd.accel(y[:n], y[n:], uk)
+            return np.concatenate([y[n:], qdd])
+        y0 = np.concatenate([q[:, 0], dq[:, 0]])
+        try:
+            ivp = solve_ivp(rhs, (0.0, T), y0, method='DOP853', rtol=1e-10, atol=1e-10)
+            ok = ivp.success
+        except np.linalg.LinAlgError:
+            ok = False
+        if ok:
+            ye = ivp.y[:, -1]
+            ep = float(np.linalg.norm(com(ye[:w.nq]) - com(q[:, -1])))
+            ev = float(np.linalg.norm(vcom(ye[:w.nq], ye[w.nq:]) - vcom(q[:, -1], dq[:, -1])))
+        else:
+            ep = ev = math.inf
+        sim_pos[dom.name], sim_vel[dom.name] = ep, ev
+        sim_detail.append({'domain': dom.name, 'com_position_error_m': ep,
+                           'com_velocity_error_m_s': ev})
+        # (d) contacts between the points
+        S = lim.samples_per_interval
+        s = np.linspace(0.0, 1.0, S + 1)
+        held_pts = {(sd, pt) for sd, pt, _ in rows}
+        phi0 = dyn[d].rows(q[:, 0], dq[:, 0])[2]
+        worst_held = worst_pen = worst_cone = 0.0
+        for k in range(K):
+            a, mid, b = 2 * k, 2 * k + 1, 2 * k + 2
+            qs = _hermite_simpson(q[:, a], dq[:, a], dq[:, mid], dq[:, b], h, s)
+            fs = _quadratic(f[:, a], f[:, mid], f[:, b], s)
+            for j in range(qs.shape[1]):
+                qj = qs[:, j]
+                worst_held = max(worst_held, float(np.max(np.abs(
+                    dyn[d].rows(qj, 0 * qj)[2] - phi0))) if rows else 0.0)
+                for sd in SIDES:
+                    for pt in CONTACT_POINTS:
+                        if (sd, pt) not in held_pts:
+                            z = float(np.array(w.contact(sd, pt)(qj, 0 * qj)[0])[1, 0])
+                            worst_pen = max(worst_pen, -z)
+                for sd in SIDES:
+                    zi = [i for i, r in enumerate(rows) if r[0] == sd and r[2] == 'z']
+                    xi = [i for i, r in enumerate(rows) if r[0] == sd and r[2] == 'x']
+                    if not zi:
+                        continue
+                    fz = float(np.sum(fs[zi, j]))
+                    viol = max([-float(fs[i, j]) for i in zi]
+                               + [abs(float(fs[i, j])) - lim.friction * fz for i in xi] + [0.0])
+                    worst_cone = max(worst_cone, viol / mg)
+        held[dom.name], pen[dom.name], cone[dom.name] = worst_held, max(worst_pen, 0.0), worst_cone
+    # impacts and other events
+    for d, dom in enumerate(doms[:-1]):
+        qm, dqm = tr.q[d][:, -1], tr.dq[d][:, -1]
+        dqp = tr.dq[d + 1][:, 0]
+        dp = m * (vcom(qm, dqp) - vcom(qm, dqm))
+        nxt = dyn[d + 1]
+        Mm, _, _, Jn, _ = nxt.rows(qm, dqm)
+        lam = np.linalg.lstsq(Jn.T, Mm @ (dqp - dqm), rcond=None)[0] if dom.impact \
+            else np.zeros(nxt.nc)
+        rows = doms[d + 1].force_rows
+        P = np.array([sum(lam[i] for i, r in enumerate(rows) if r[2] == ax) for ax in 'xz'])
+        err = (dp - P) / m
+        gen = Mm @ (dqp - dqm) - Jn.T @ lam
+        neg = max([0.0] + [-float(lam[i]) for i, r in enumerate(rows) if r[2] == 'z'])
+        key = f'event {dom.event}'
+        mom[key] = float(max(np.linalg.norm(err), np.max(np.abs(gen[:2])) / m, neg / m))
+        fz_total += float(P[1])
+        mom_detail.append({'event': dom.event, 'impulse_ns': lam.tolist(),
+                           'unexplained_m_s': err.tolist(),
+                           'generalised_residual': float(np.max(np.abs(gen)))})
+        energy_res[key] = 0.0 if dom.impact else (
+            energy(qm, dqp) - energy(qm, dqm))
+    # periodicity closes the cycle: the step's end state is the start state relabelled
+    R = w.relabel()
+    q0, dq0 = tr.q[0][:, 0], tr.dq[0][:, 0]
+    qe, dqe = tr.q[-1][:, -1], tr.dq[-1][:, -1]
+    impact_loss = sum(energy(tr.q[d][:, -1], tr.dq[d + 1][:, 0])
+                      - energy(tr.q[d][:, -1], tr.dq[d][:, -1])
+                      for d, dom in enumerate(doms[:-1]) if dom.impact)
+    cycle = energy(qe, dqe) - energy(q0, dq0)
+    e_res = sum(abs(v) for v in energy_res.values())
+    periodic = float(max(np.max(np.abs((R @ qe)[1:] - q0[1:])), np.max(np.abs(R @ dqe - dq0))))
+    mv, mw = _worst(mom)
+    pv, pw = _worst(sim_pos)
+    vv, vw = _worst(sim_vel)
+    hv, hw = _worst(held)
+    nv, nw = _worst(pen)
+    cv, cw = _worst(cone)
+    checks = [
+        Check('momentum balance', mv, lim.momentum_m_s, 'm/s', mw),
+        Check('energy residual', e_res / work_abs if work_abs > 0 else math.inf,
+              lim.energy_fraction, '', ''),
+        Check('forward simulation: COM position', pv, lim.com_position_m, 'm', pw),
+        Check('forward simulation: COM velocity', vv, lim.com_velocity_m_s, 'm/s', vw),
+        Check('held contacts between points', hv, lim.held_drift_m, 'm', hw),
+        Check('penetration between points', nv, lim.penetration_m, 'm', nw),
+        Check('friction cone / unilateral', cv, lim.force_fraction, 'BW', cw),
+    ]
+    details = {
+        'momentum': mom_detail, 'forward_simulation': sim_detail,
+        'energy': {'actuator_work_abs_j': work_abs, 'actuator_work_net_j': work_net,
+                   'impact_loss_j': impact_loss, 'cycle_energy_change_j': cycle,
+                   'residual_j': energy_res},
+        'vertical_support_fraction': (fz_total / (mg * t_total)) if t_total > 0 else math.nan,
+        'periodicity_error': periodic,
+    }
+    return Verification(checks, details)
