@@ -19,6 +19,14 @@ def defects(x_a, x_mid, x_b, f_a, f_mid, f_b, dt):
     return interp, simpson
 
 
+def interpolate(x_a, f_a, f_mid, f_b, dt, s):
+    """The state between the points as Hermite-Simpson assumes it: x(t), t = s dt, with x'
+    quadratic through f_a, f_mid, f_b (CasADi or numpy; s a scalar in [0, 1])."""
+    t = s * dt
+    return (x_a + f_a * t + (-3.0 * f_a + 4.0 * f_mid - f_b) * (t * t / (2.0 * dt))
+            + (2.0 * f_a - 4.0 * f_mid + 2.0 * f_b) * (t ** 3 / (3.0 * dt * dt)))
+
+
 def simpson_weights(n_points: int) -> np.ndarray:
     """Weights w_j (per unit interval length dt) for ``n_points = 2K + 1`` points.
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from .anthropometry import G, Anthropometry
 from .gait_domains import Domain, domains_for
-from .hermite_simpson import defects, simpson_weights
+from .hermite_simpson import defects, interpolate, simpson_weights
 from .walker import CONTACT_POINTS, SIDES, Walker
 
 
@@ -42,6 +42,15 @@ class SolveOptions:
     tol: float = 1e-6
     print_level: int = 0                # IPOPT print level (progress comes via callback)
     toe_stiffness_lock: bool = False    # 9-link: hold the toe joints at 0 (continuation)
+    # manifold corrections gamma (see _interval_function): bounded by what Hermite-Simpson
+    # integration error can be, and charged in the cost so that the optimiser gains nothing
+    # from them (unbounded, they acted as free impulses)
+    gamma_limit_m: float = 1e-3         # position rows [m]
+    gamma_limit_m_s: float = 1e-3       # velocity rows [m/s]
+    gamma_weight: float = 1e3           # cost weight on sum gamma^2 (gamma in m, m/s)
+    # accelerations the mesh resolves (a 0.2 kg swing toe otherwise whips between points)
+    max_joint_accel_rad_s2: float = 300.0   # pitch and joint angles
+    max_base_accel_m_s2: float = 30.0       # hip point x, z
     # SX-expand the NLP: set-up of tens of seconds (symbolic Hessian of the whole NLP), but
     # iterations ~10x faster than the MX graph (measured, 9-link at 11 points: ~1 s per
     # MX iteration); 'auto' expands only for cold starts
@@ -64,6 +73,8 @@ class Trajectory:
     durations: np.ndarray
     x: np.ndarray | None = None        # the whole NLP decision vector (for exact warm starts)
     lam_g: np.ndarray | None = None    # constraint multipliers at the solution
+    gamma: list[np.ndarray] | None = None      # manifold corrections per domain (4 nc x K)
+    impulses: list[np.ndarray] | None = None   # per impact event, rows of the next domain [N s]
 
 
 class _Progress(ca.Callback):
@@ -227,9 +238,16 @@ class StepProblem:
         g = [gam[i * nc:(i + 1) * nc] for i in range(4)]
         res = ca.vertcat(e1 - ca.vertcat(Jm @ g[0], Jm @ g[1]),
                          e2 - ca.vertcat(Jb @ g[2], Jb @ g[3]))
+        # free contact points stay above the ground at the quarter points too (the cubic
+        # between the points otherwise lets a swing toe dip a few mm into the floor)
+        held = {(c.side, c.point) for c in dom.contacts}
+        clear = [w.point_expr(interpolate(sym['qa'], sym['va'], sym['vm'], sym['vb'], dt, s),
+                              side, pt)[1]
+                 for s in (0.25, 0.75) for side in SIDES for pt in CONTACT_POINTS
+                 if (side, pt) not in held]
         return ca.Function(f'interval_{dom.name}', [sym[k] for k in names] + [gam, dt,
                                                                               self._subject],
-                           [res])
+                           [res, ca.vertcat(*clear)])
 
     # ------------------------------------------------------------------ NLP
     def _build(self):
@@ -242,7 +260,7 @@ class StepProblem:
         self._S = S
         mg = ca.Function('mg', [self._subject], [self._weight()])(S)
         weights = ca.DM(simpson_weights(M)).T
-        cost = 0
+        cost, penalty = 0, 0
         self.vars = []
         names = sw.coord_names
         for dom in self.domains:
@@ -275,11 +293,19 @@ class StepProblem:
                 if opt.toe_stiffness_lock and key == 'mtp':
                     ti.subject_to(V['q'][i, :].T == 0)
             cost += dt * ca.sum2(ca.sum1(V['u'] ** 2) * weights) / mg
-            e = self._interval_function(dom).map(K)(
+            a_lim = np.r_[[opt.max_base_accel_m_s2] * 2, [opt.max_joint_accel_rad_s2] * (nq - 2)]
+            ti.subject_to(ti.bounded(-ca.repmat(a_lim, 1, M), V['ddq'], ca.repmat(a_lim, 1, M)))
+            g_lim = np.r_[[opt.gamma_limit_m] * nc, [opt.gamma_limit_m_s] * nc,
+                          [opt.gamma_limit_m] * nc, [opt.gamma_limit_m_s] * nc]
+            ti.subject_to(ti.bounded(-ca.repmat(g_lim, 1, K), V['gamma'], ca.repmat(g_lim, 1, K)))
+            penalty += opt.gamma_weight * ca.sumsqr(V['gamma'])
+            e, clear = self._interval_function(dom).map(K)(
                 V['q'][:, 0:-1:2], V['dq'][:, 0:-1:2], V['ddq'][:, 0:-1:2],
                 V['q'][:, 1::2], V['dq'][:, 1::2], V['ddq'][:, 1::2],
                 V['q'][:, 2::2], V['dq'][:, 2::2], V['ddq'][:, 2::2], V['gamma'], dt, S)
             ti.subject_to(ca.vec(e) == 0)
+            if clear.shape[0]:
+                ti.subject_to(ca.vec(clear) >= 0)
         # events between domains
         self.impulses = []
         mtot = mg / G
@@ -315,12 +341,13 @@ class StepProblem:
         self.step_time = sum(V['T'] for V in self.vars)
         ti.subject_to(self.step_time <= opt.max_step_time_s)
         self.cost = cost
-        ti.minimize(cost)
+        ti.minimize(cost + penalty)
         # numeric accessors, evaluated on (x, p)
         outs = []
         for V in self.vars:
-            outs += [V['q'], V['dq'], V['ddq'], V['u'], V['f'], V['T']]
-        self._unpack = ca.Function('unpack', [ti.x, ti.p], outs + [cost])
+            outs += [V['q'], V['dq'], V['ddq'], V['u'], V['f'], V['T'], V['gamma']]
+        outs += [mtot * lam for lam in self.impulses]
+        self._unpack = ca.Function('unpack', [ti.x, ti.p], outs + [cost, penalty])
         self._bounds = ca.Function('bounds', [ti.p], [ti.lbg, ti.ubg])
 
     # ------------------------------------------------------------------ solver
@@ -472,7 +499,8 @@ class StepProblem:
         x = np.array(r['x']).ravel()
         out = [np.array(v) for v in self._unpack(x, self.subject_values)]
         nd = len(self.domains)
-        per = [out[6 * d:6 * d + 6] for d in range(nd)]
+        per = [out[7 * d:7 * d + 7] for d in range(nd)]
+        impulses = [o.ravel() for o in out[7 * nd:-2]]
         durations = np.array([float(np.ravel(p[5])[0]) for p in per])
         M = self.opt.nodes_per_domain
         t_start = np.concatenate([[0], np.cumsum(durations)[:-1]])
@@ -480,7 +508,8 @@ class StepProblem:
             t=[ts + np.linspace(0, T, M) for ts, T in zip(t_start, durations)],
             q=[p[0] for p in per], dq=[p[1] for p in per], ddq=[p[2] for p in per],
             u=[p[3] for p in per], f=[p[4] for p in per], durations=durations,
-            x=x, lam_g=np.array(r['lam_g']).ravel())
+            x=x, lam_g=np.array(r['lam_g']).ravel(), gamma=[p[6] for p in per],
+            impulses=impulses)
         g = np.array(r['g']).ravel()
         viol = float(np.max(np.concatenate([[0.0], lbg - g, g - ubg])))
         return traj, {
@@ -489,6 +518,7 @@ class StepProblem:
             'iterations': int(stats.get('iter_count', -1)),
             'solve_time_s': wall,
             'setup_time_s': setup,
-            'cost': float(np.ravel(out[-1])[0]),
+            'cost': float(np.ravel(out[-2])[0]),
+            'correction_penalty': float(np.ravel(out[-1])[0]),
             'max_constraint_violation': viol,
         }

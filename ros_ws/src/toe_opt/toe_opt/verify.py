@@ -13,11 +13,17 @@ walker's mass distribution, its equations of motion and the stored arrays):
 (b) **Energy.** Per domain ``E(end) - E(start)`` against the Simpson integral of the joint
     power ``u . q'_joints`` (held contacts do no work); over the periodic step the actuator
     work balances the impact losses. Residual as a fraction of the absolute actuator work.
-(c) **Forward simulation.** Each domain's constrained dynamics
+
+(c) **Forward simulation.** The constrained dynamics
     ``[M -J^T; J 0] [q''; F] = [B u - h; -J' q']`` integrated by ``scipy.integrate.solve_ivp``
-    (DOP853, rtol 1e-10) from the solution's start state with the torques interpolated as
-    Hermite-Simpson assumes (quadratic through knot, midpoint, knot); the COM position and
-    velocity at the domain's end are compared with the solution's.
+    (DOP853, rtol 1e-10) with the torques interpolated as Hermite-Simpson assumes (quadratic
+    through knot, midpoint, knot), from every knot's state to the next knot: the COM position
+    and velocity gaps there are the transcription's local error. Open loop over a whole
+    domain the same simulation is judged only where the domain is short against its fastest
+    unstable mode: the walkers' linearised constrained dynamics have modes growing at 20-35 /s
+    (a loaded foot balanced on a contact point, a loaded bent knee), so over a 0.3 s domain
+    any local error, however small, grows 1e3-1e5 fold. Those domains get the growth rate and
+    their open-loop end error reported (``details.forward_simulation``), not judged.
 (d) **Contacts between the points.** The state resampled with the Hermite-Simpson cubic
     (``samples_per_interval`` per interval): held points must not move, free points must not
     penetrate the ground (z >= 0), forces must stay in the friction cone with normal force >= 0.
@@ -45,8 +51,14 @@ class Limits:
     """Acceptance limits (SI units)."""
 
     momentum_m_s: float = 0.01          # unexplained whole-body velocity per interval / impact
-    com_position_m: float = 0.01        # forward simulation vs solution, at every domain end
+    # forward simulation vs solution: knot to knot, every interval
+    shot_position_m: float = 0.001
+    shot_velocity_m_s: float = 0.01
+    # ... and open-loop over whole domains whose fastest unstable mode grows at most
+    # ``max_amplification``-fold over the domain (longer domains: reported, not judged)
+    com_position_m: float = 0.01
     com_velocity_m_s: float = 0.05
+    max_amplification: float = 10.0
     energy_fraction: float = 0.02       # energy residual / absolute actuator work
     penetration_m: float = 0.003        # free contact points below the ground between points
     held_drift_m: float = 0.003         # held contact points moving between points
@@ -151,6 +163,47 @@ def _hermite_simpson(xa, fa, fm, fb, h, s):
             + np.outer(2 * fa - 4 * fm + 2 * fb, t ** 3 / (3 * h * h)))
 
 
+def _shoot(w, dd, u, h, K, k, q, dq, com, vcom):
+    """COM (position, velocity) error [m, m/s] of a forward simulation from knot ``k`` to knot
+    ``k + 1`` (``k = None``: from the domain's start to its end), torques quadratic per
+    interval as Hermite-Simpson assumes; inf if the integration fails."""
+    n = w.nq
+    t0, t1 = (0.0, K * h) if k is None else (k * h, (k + 1) * h)
+    a, b = (0, 2 * K) if k is None else (2 * k, 2 * k + 2)
+
+    def rhs(t, y):
+        i = min(int(t / h), K - 1)
+        s = t / h - i
+        ui = _quadratic(u[:, 2 * i], u[:, 2 * i + 1], u[:, 2 * i + 2], [s])[:, 0]
+        return np.concatenate([y[n:], dd.accel(y[:n], y[n:], ui)[0]])
+
+    try:
+        ivp = solve_ivp(rhs, (t0, t1), np.concatenate([q[:, a], dq[:, a]]), method='DOP853',
+                        rtol=1e-10, atol=1e-10)
+    except np.linalg.LinAlgError:
+        return math.inf, math.inf
+    if not ivp.success:
+        return math.inf, math.inf
+    ye = ivp.y[:, -1]
+    return (float(np.linalg.norm(com(ye[:n]) - com(q[:, b]))),
+            float(np.linalg.norm(vcom(ye[:n], ye[n:]) - vcom(q[:, b], dq[:, b]))))
+
+
+def _unstable_rate(w, dd, q, dq, u) -> float:
+    """Largest real part [1/s] of the eigenvalues of the constrained dynamics linearised at
+    (q, q') with the torques held: how fast an open-loop error grows."""
+    n = w.nq
+    y0 = np.concatenate([q, dq])
+    f = lambda y: np.concatenate([y[n:], dd.accel(y[:n], y[n:], u)[0]])  # noqa: E731
+    A = np.zeros((2 * n, 2 * n))
+    eps = 1e-6
+    for i in range(2 * n):
+        e = np.zeros(2 * n)
+        e[i] = eps
+        A[:, i] = (f(y0 + e) - f(y0 - e)) / (2 * eps)
+    return float(np.max(np.linalg.eigvals(A).real))
+
+
 def _matched_domains(sol) -> tuple[Domain, ...]:
     doms = domains_for(sol.model)
     if [d.name for d in doms] != list(sol.domain_names):
@@ -212,29 +265,19 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
         work_net += W
         dE = energy(q[:, -1], dq[:, -1]) - energy(q[:, 0], dq[:, 0])
         energy_res[dom.name] = dE - W
-        # (c) forward simulation with the torques as the transcription interpolates them
-        def rhs(t, y, u=u, dd=dyn[d], h=h, K=K):
-            k = min(int(t / h), K - 1)
-            s = t / h - k
-            uk = _quadratic(u[:, 2 * k], u[:, 2 * k + 1], u[:, 2 * k + 2], [s])[:, 0]
-            n = w.nq
-            qdd, _ = dd.accel(y[:n], y[n:], uk)
-            return np.concatenate([y[n:], qdd])
-        y0 = np.concatenate([q[:, 0], dq[:, 0]])
-        try:
-            ivp = solve_ivp(rhs, (0.0, T), y0, method='DOP853', rtol=1e-10, atol=1e-10)
-            ok = ivp.success
-        except np.linalg.LinAlgError:
-            ok = False
-        if ok:
-            ye = ivp.y[:, -1]
-            ep = float(np.linalg.norm(com(ye[:w.nq]) - com(q[:, -1])))
-            ev = float(np.linalg.norm(vcom(ye[:w.nq], ye[w.nq:]) - vcom(q[:, -1], dq[:, -1])))
-        else:
-            ep = ev = math.inf
-        sim_pos[dom.name], sim_vel[dom.name] = ep, ev
-        sim_detail.append({'domain': dom.name, 'com_position_error_m': ep,
-                           'com_velocity_error_m_s': ev})
+        # (c) forward simulation with the torques as the transcription interpolates them:
+        # from every knot to the next (the gap is the local error), and open-loop over the
+        # whole domain (reported with the growth rate of its fastest unstable mode)
+        for k in range(K):
+            ep, ev = _shoot(w, dyn[d], u, h, K, k, q, dq, com, vcom)
+            key = f'{dom.name} interval {k}'
+            sim_pos[key], sim_vel[key] = ep, ev
+        ep, ev = _shoot(w, dyn[d], u, h, K, None, q, dq, com, vcom)
+        rate = _unstable_rate(w, dyn[d], q[:, M // 2], dq[:, M // 2], u[:, M // 2])
+        sim_detail.append({'domain': dom.name, 'open_loop_com_position_error_m': ep,
+                           'open_loop_com_velocity_error_m_s': ev,
+                           'fastest_unstable_rate_1_s': rate,
+                           'open_loop_amplification': float(np.exp(rate * T))})
         # (d) contacts between the points
         S = lim.samples_per_interval
         s = np.linspace(0.0, 1.0, S + 1)
@@ -302,12 +345,17 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
     hv, hw = _worst(held)
     nv, nw = _worst(pen)
     cv, cw = _worst(cone)
+    judged = [x for x in sim_detail if x['open_loop_amplification'] <= lim.max_amplification]
+    dpv, dpw = _worst({x['domain']: x['open_loop_com_position_error_m'] for x in judged})
+    dvv, dvw = _worst({x['domain']: x['open_loop_com_velocity_error_m_s'] for x in judged})
     checks = [
         Check('momentum balance', mv, lim.momentum_m_s, 'm/s', mw),
         Check('energy residual', e_res / work_abs if work_abs > 0 else math.inf,
               lim.energy_fraction, '', ''),
-        Check('forward simulation: COM position', pv, lim.com_position_m, 'm', pw),
-        Check('forward simulation: COM velocity', vv, lim.com_velocity_m_s, 'm/s', vw),
+        Check('forward simulation: COM position', pv, lim.shot_position_m, 'm', pw),
+        Check('forward simulation: COM velocity', vv, lim.shot_velocity_m_s, 'm/s', vw),
+        Check('open-loop domain end: COM position', dpv, lim.com_position_m, 'm', dpw),
+        Check('open-loop domain end: COM velocity', dvv, lim.com_velocity_m_s, 'm/s', dvw),
         Check('held contacts between points', hv, lim.held_drift_m, 'm', hw),
         Check('penetration between points', nv, lim.penetration_m, 'm', nw),
         Check('friction cone / unilateral', cv, lim.force_fraction, 'BW', cw),
