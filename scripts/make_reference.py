@@ -4,8 +4,8 @@ interpolation guess.
 
 The step NLP has several local optima (the walker may spend the step mostly in single or
 mostly in double support), so every model is solved from a small grid of generic guesses
-(step length x step time) and the lowest-cost converged solution is kept. Prints one line
-per start. Run: ``scripts/env.sh``-sourced python, or ``scripts/make_reference.py``.
+(step length x step time) and the lowest-cost solution that converged *and* passed the
+independent verification (toe_opt.verify) is kept. Prints one line per start. Run: ``scripts/env.sh``-sourced python, or ``scripts/make_reference.py``.
 """
 from __future__ import annotations
 
@@ -45,11 +45,13 @@ def main() -> int:
                 durs = ' '.join(f'{d["t_end_s"] - d["t_start_s"]:.3f}' for d in s['domains'])
                 print(f'  guess L={L} T={T}: {st["status"]} {st["iterations"]} it '
                       f'{time.perf_counter() - t0:.1f} s cost {st["cost"]:.4f} '
-                      f'domains [{durs}] s', flush=True)
-                if st['success'] and (best is None or st['cost'] < best.stats['cost']):
+                      f'verified {sol.verified} step {s["step_length_m"]:.3f} m '
+                      f'{s["step_time_s"]:.3f} s domains [{durs}] s', flush=True)
+                if st['success'] and sol.verified and \
+                        (best is None or st['cost'] < best.stats['cost']):
                     best = sol
         if best is None:
-            print(f'{model}: no start converged; reference left unchanged', file=sys.stderr)
+            print(f'{model}: no start converged and verified; reference left unchanged', file=sys.stderr)
             continue
         best.save(reference_path(model), pb.walker)
         print(f'{model}: kept cost {best.stats["cost"]:.4f} -> {reference_path(model)}')

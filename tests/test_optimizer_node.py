@@ -21,6 +21,7 @@ pytestmark = pytest.mark.slow
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 NODE = '/toe_optimizer'
+START_HEIGHT = 1.78          # not the reference's subject, so the node really solves
 DEG = math.pi / 180
 
 
@@ -47,7 +48,7 @@ def client():
 def node(tmp_path_factory, client):
     cache = tmp_path_factory.mktemp('cache')
     n = Launched('toe_opt', 'optimizer', '--ros-args', '-p', 'model:=9link',
-                 '-p', 'nodes_per_domain:=5', '-p', f'cache_dir:={cache}',
+                 '-p', f'height_m:={START_HEIGHT}', '-p', f'cache_dir:={cache}',
                  log_path=str(cache / 'optimizer.log'))
     # a subscriber that exists before the first schedule is published
     early = Latest(client, StiffnessSchedule, f'{NODE}/stiffness_schedule')
@@ -67,6 +68,7 @@ def test_late_subscriber_gets_the_schedule(node, client):
     s = late.last
     assert s.solution_id == early.last.solution_id and s.converged
     assert s.solver_status == 'Solve_Succeeded' and s.model == '9link'
+    assert s.verified and s.verification == 'verified'
     assert [p.domain_name for p in s.setpoints] == [
         'LTO_RHO', 'RHO_LHS', 'LHS_LTS', 'LTS_RTJO', 'RTJO_RTO']
     ph = [(p.phase_start, p.phase_end) for p in s.setpoints]
@@ -89,7 +91,7 @@ def test_late_subscriber_gets_the_schedule(node, client):
 def test_node_solves_a_mesh_the_reference_does_not_answer(node):
     n, _, _ = node
     out = n.output()
-    assert 'seeded the cache' not in out          # 5 points per domain: a real solve
+    assert 'seeded the cache' not in out          # not the reference's subject: a real solve
     assert 'job 1:' in out and 'converged in' in out
 
 
@@ -162,7 +164,7 @@ def test_set_subject_resolves_while_services_keep_answering(node, client):
     n, _, early = node
     old = early.last.solution_id
     r = client.call(SetSubject, f'{NODE}/set_subject',
-                    SetSubject.Request(subject=_subject(1.83, 84.0)))
+                    SetSubject.Request(subject=_subject(START_HEIGHT, 84.0)))
     assert r.success and not r.cached and r.solution_id != old
     latencies, answers = [], []
     while not any(m.solution_id == r.solution_id for m in early.msgs):
@@ -174,9 +176,9 @@ def test_set_subject_resolves_while_services_keep_answering(node, client):
     assert all(answers) and len(latencies) > 5
     assert max(latencies) < 0.5, max(latencies)       # never blocked by the solve
     new = early.last
-    assert new.subject.mass_kg == 84.0 and new.converged
+    assert new.subject.mass_kg == 84.0 and new.converged and new.verified
     back = client.call(SetSubject, f'{NODE}/set_subject',
-                       SetSubject.Request(subject=_subject(1.83, 80.0)))
+                       SetSubject.Request(subject=_subject(START_HEIGHT, 80.0)))
     assert back.success and back.cached and back.solution_id == old
     assert wait_for(lambda: early.last.solution_id == old, timeout=10)
 
@@ -215,7 +217,7 @@ def test_restart_loads_the_cached_solution(node, client, tmp_path):
     kept = early.last.solution_id
     n.stop()
     again = Launched('toe_opt', 'optimizer', '--ros-args', '-p', 'model:=9link',
-                     '-p', 'nodes_per_domain:=5', '-p', f'cache_dir:={cache}',
+                     '-p', f'height_m:={START_HEIGHT}', '-p', f'cache_dir:={cache}',
                      log_path=str(tmp_path / 'again.log'))
     try:
         sub = Latest(client, StiffnessSchedule, f'{NODE}/stiffness_schedule')

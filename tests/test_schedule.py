@@ -37,7 +37,8 @@ def _synthetic(k_right, k_left, durations=(0.2, 0.1, 0.1, 0.1, 0.2), M=5):
         t.append(t0 + np.linspace(0, T, M))
         t0 += T
     zeros = [np.zeros_like(a) for a in q]
-    traj = Trajectory(t, q, zeros, zeros, u, [np.zeros((1, M))] * 5, np.array(durations))
+    traj = Trajectory(t, q, zeros, zeros, u, [np.zeros((d.n_constraints, M)) for d in NINE_LINK],
+                      np.array(durations))
     stats = {'success': True, 'status': 'Solve_Succeeded', 'iterations': 1,
              'solve_time_s': 0.1, 'cost': 0.5}
     sol = StepSolution('9link', p, traj, stats, [d.name for d in NINE_LINK],
@@ -114,3 +115,17 @@ def test_spring_catalogue_and_recommendation(tmp_path):
     bad.write_text('springs:\n  - {name: x, stiffness_nm_per_deg: -1}\n')
     with pytest.raises(ValueError):
         load_springs(str(bad))
+
+
+def test_a_schedule_says_whether_its_solution_was_verified():
+    sol, w = _synthetic([1.0] * 5, [1.0] * 5)
+    springs = load_springs(SPRINGS)
+    s = build_schedule(sol, w, 'abc', springs)
+    assert not s.verified and s.verification == 'never checked'
+    # the synthetic 'solution' breaks every law of motion: the real check says so
+    sol.verify()
+    s = build_schedule(sol, w, 'abc', springs)
+    assert not s.verified and s.verification.startswith('NOT verified: ')
+    assert 'momentum balance' in s.verification
+    sol.verification = dict(sol.verification, verified=True)
+    assert build_schedule(sol, w, 'abc', springs).verification == 'verified'

@@ -1,4 +1,5 @@
-"""Hybrid step optimisation: toe stiffness maths, and a coarse solve re-checked independently."""
+"""Hybrid step optimisation: toe stiffness maths, and a solve from the generic guess re-checked
+independently."""
 import math
 
 import numpy as np
@@ -61,9 +62,10 @@ def test_contact_sets_are_independent():
 
 @pytest.fixture(scope='module')
 def coarse_7link(tmp_path_factory):
+    """7-link, reference mesh, from the generic interpolation guess (not the reference)."""
     pb = StepProblem(Anthropometry.from_subject(1.83, 80.0, '7link'),
-                     SolveOptions(nodes_per_domain=5, max_iter=500))
-    pb.interpolation_guess()
+                     SolveOptions(nodes_per_domain=11, max_iter=1000))
+    pb.interpolation_guess(0.6, 0.7)
     traj, stats = pb.solve()
     path = str(tmp_path_factory.mktemp('sol') / 'step7.json')
     StepSolution.from_problem(pb, traj, stats).save(path, pb.walker)
@@ -75,6 +77,7 @@ def test_coarse_7link_converges_from_the_generic_guess(coarse_7link):
     sol = StepSolution.load(path)
     s = sol.summary(pb.walker)
     assert s['converged'] and s['ipopt_status'] == 'Solve_Succeeded'
+    assert s['verified'] is True, sol.verification
     assert s['step_length_m'] >= 0.6 - 1e-6 and s['step_time_s'] <= 0.7 + 1e-6
     assert 0.5 < s['speed_m_s'] < 1.6
     assert s['cost'] > 0

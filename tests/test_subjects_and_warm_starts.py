@@ -1,6 +1,7 @@
 """Built-in guess, warm starts across subjects, the paper's sensitivity range, plots, cache.
 
-Coarse meshes (5 points per domain) keep this fast; full-size figures are in
+The reference mesh (11 points per domain) throughout: coarser meshes do not resolve the
+motion and their solutions fail verification. Full-size figures are in
 scripts/bench_optimizer.py.
 """
 import json
@@ -16,12 +17,12 @@ from toe_opt.solution import StepSolution
 from toe_opt.solution_cache import CacheCorrupt, SolutionCache, solution_key
 from toe_opt.transcription import SolveOptions, StepProblem
 
-COARSE = SolveOptions(nodes_per_domain=5, max_iter=1000)
+COARSE = SolveOptions(nodes_per_domain=11, max_iter=1000)
 
 
 @pytest.fixture(scope='module')
 def nine_link():
-    """9-link problem solved from the built-in guess (shipped reference, resampled)."""
+    """9-link problem solved from the built-in guess (the shipped reference, same mesh)."""
     pb = StepProblem(Anthropometry.from_subject(1.83, 80.0, '9link'), COARSE)
     used = builtin_guess(pb)
     traj, stats = pb.solve()
@@ -33,6 +34,7 @@ def test_reference_solutions_are_shipped_and_converged():
         ref = load_reference(model)
         assert ref is not None, model
         assert ref.stats['success'] and ref.stats['status'] == 'Solve_Succeeded'
+        assert ref.verified, model
         assert ref.traj.x is not None and ref.traj.lam_g is not None
         assert (ref.params.height_m, ref.params.mass_kg) == (1.83, 80.0)
 
@@ -42,7 +44,9 @@ def test_nine_link_converges_from_the_builtin_guess(nine_link):
     assert used == 'reference'
     assert stats['success'], stats
     assert stats['max_constraint_violation'] < 1e-6
-    s = StepSolution.from_problem(pb, traj, stats).summary(pb.walker)
+    sol = StepSolution.from_problem(pb, traj, stats)
+    assert sol.verified, sol.verification
+    s = sol.summary(pb.walker)
     assert s['step_length_m'] >= 0.6 - 1e-6 and s['step_time_s'] <= 0.7 + 1e-6
 
 
@@ -65,6 +69,8 @@ def test_paper_sensitivity_range_converges(nine_link, height, mass):
         t2, st = pb.solve()
         assert st['success'], (height, mass, st['status'])
         assert st['iterations'] < 150
+        sol = StepSolution.from_problem(pb, t2, st)
+        assert sol.verified, (height, mass, sol.verification)
         # the answer belongs to the new subject: body weight shows in the forces
         fz0 = sum(t2.f[0][k, 0] for k in (1, 2, 3))
         mg = pb.p.total_mass * 9.81
@@ -127,7 +133,7 @@ def test_solution_cache_keys_and_corruption(nine_link, tmp_path):
     assert k != solution_key(Anthropometry.from_subject(1.83, 80.5, '9link'), COARSE)
     assert k != solution_key(p, SolveOptions(nodes_per_domain=7))
     # reporting options do not change the answer, so not the key
-    assert k == solution_key(p, SolveOptions(nodes_per_domain=5, max_iter=10, print_level=5))
+    assert k == solution_key(p, SolveOptions(nodes_per_domain=11, max_iter=10, print_level=5))
     cache = SolutionCache(str(tmp_path))
     assert cache.load(k) is None
     cache.store(k, StepSolution.from_problem(pb, traj, stats), pb.walker)

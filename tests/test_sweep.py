@@ -32,9 +32,10 @@ def test_parse_range():
 
 
 def test_sweep_converges_with_warm_start_chains(client):
-    opts = asdict(SolveOptions(nodes_per_domain=5, max_iter=1000))
+    opts = asdict(SolveOptions(nodes_per_domain=11, max_iter=1000))
     res = run_sweep('9link', [1.62, 1.72, 1.83], [75.0, 85.0], opts, client)
     assert len(res) == 5 and all(r.converged for r in res), [(r.height_m, r.status) for r in res]
+    assert all(r.verified for r in res), [(r.height_m, r.mass_kg, r.verification) for r in res]
     by = {(r.height_m, r.mass_kg): r for r in res}
     assert by[(1.83, 80.0)].role == 'nominal' and by[(1.83, 80.0)].warm_from is None
     # continuation: each point starts from its neighbour towards the nominal subject
@@ -51,10 +52,10 @@ def test_sweep_converges_with_warm_start_chains(client):
 
 
 def test_subjects_start_from_the_nearest_sweep_point(client):
-    opts = asdict(SolveOptions(nodes_per_domain=5, max_iter=1000))
+    opts = asdict(SolveOptions(nodes_per_domain=11, max_iter=1000))
     res = run_sweep('9link', [1.62], [], opts, client, [('S1', 1.67, 58.0)])
     s1 = next(r for r in res if r.role == 'subject')
-    assert s1.converged and s1.label == 'S1' and s1.warm_from == (1.62, 80.0)
+    assert s1.converged and s1.verified and s1.label == 'S1' and s1.warm_from == (1.62, 80.0)
     assert s1.push_off_nm_per_deg is not None
 
 
@@ -71,7 +72,7 @@ def test_failed_points_are_reported_not_dropped(client):
 def test_sensitivity_coefficient_definition():
     def pr(h, m, cost, role):
         return PointResult(h, m, True, 'Solve_Succeeded', 1, 0.1, cost, 0.6, 0.9, 0.7, 1.0,
-                           None, role)
+                           None, role, verified=True)
     res = [pr(1.83, 80, 1.0, 'nominal'), pr(1.647, 80, 0.95, 'height')]   # -10 % -> -5 %
     assert sensitivity(res, 'height')['cost'] == pytest.approx(0.5)
     assert sensitivity(res, 'height')['push_off_nm_per_deg'] == pytest.approx(0.0)
@@ -81,7 +82,7 @@ def test_sensitivity_coefficient_definition():
 def test_sweep_cli_on_a_local_cluster(tmp_path):
     out = str(tmp_path / 'sweep.json')
     r = subprocess.run([os.path.join(REPO_ROOT, 'scripts', 'run'), 'toe_opt', 'sweep',
-                        '--model', '7link', '--nodes-per-domain', '3', '--heights', '1.75,1.83',
+                        '--model', '7link', '--nodes-per-domain', '11', '--heights', '1.75,1.83',
                         '--masses', '82', '--workers', '2', '--json', out, '--subjects',
                         os.path.join(REPO_ROOT, 'tests', 'fixtures', 'toe_experiment',
                                      '01. Preference.xlsx'),
@@ -89,6 +90,9 @@ def test_sweep_cli_on_a_local_cluster(tmp_path):
     assert r.returncode in (0, 1), r.stderr[-2000:]
     doc = json.load(open(out))
     assert doc['workers'] == 2 and doc['n_points'] == 3 + 20
+    assert doc['n_verified'] == sum(p['converged'] and p['verified'] for p in doc['points'])
+    assert r.returncode == (0 if doc['n_verified'] == doc['n_points'] else 1)
+    assert 'verified' in r.stdout
     assert {p['role'] for p in doc['points']} == {'nominal', 'height', 'mass', 'subject'}
     assert len(doc['subjects']) == 20
     s1 = doc['subjects']['S1']

@@ -12,4 +12,8 @@ float64[] profile_stiffness           # time-varying stiffness [N*m/rad]; NaN wh
 float64 cost                          # optimal cost (sum of squared torques / (m g)) [N*m^2*s/N]
 string solver_status                  # IPOPT return status, e.g. "Solve_Succeeded"
 bool converged                        # true if the solver reported success
+bool verified                         # true if the solution passed the independent physics
+                                      # check (toe_opt verify: momentum, energy, forward
+                                      # simulation, contacts between the collocation points)
+string verification                   # "verified", or which checks failed / "never checked"
 string solution_id                    # cache key of the solution this schedule comes from

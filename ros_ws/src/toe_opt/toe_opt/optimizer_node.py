@@ -37,6 +37,7 @@ from toe_msgs.msg import StiffnessSchedule, StiffnessSetpoint
 from toe_msgs.srv import GetStiffness, SetSubject
 
 from .anthropometry import MODELS, Anthropometry
+from .errors import ToeOptError
 from .reference import load_reference
 from .schedule import Schedule, build_schedule, default_springs_path, load_springs
 from .solution import StepSolution
@@ -191,6 +192,8 @@ class OptimizerNode(Node):
         return True
 
     def _adopt(self, sol: StepSolution, key: str, path: str) -> None:
+        if sol.verification is None:        # an entry saved without its check
+            sol.verify()
         sched = build_schedule(sol, Walker(sol.params), key, self._springs, self._damping)
         with self._lock:
             self._schedule, self._schedule_path = sched, path
@@ -238,7 +241,7 @@ class OptimizerNode(Node):
                     self.get_logger().info(
                         f'job {job_id}: converged in {summary["iterations"]} iterations, '
                         f'{summary["solve_time_s"]:.1f} s; schedule {state.job.key} published')
-                except (OSError, ValueError, KeyError) as exc:
+                except ToeOptError as exc:
                     kind, ev = 'error', ('error', job_id, f'cannot load result: {exc}')
             if kind in ('failed', 'cancelled', 'error'):
                 detail = {'failed': lambda: f'IPOPT {ev[2]}', 'cancelled': lambda: 'cancelled',
@@ -266,6 +269,7 @@ class OptimizerNode(Node):
         m.profile_phase = [float(v) for v in s.profile_phase]
         m.profile_stiffness = [float(v) for v in s.profile_stiffness]
         m.cost, m.solver_status, m.converged = s.cost, s.status, s.converged
+        m.verified, m.verification = s.verified, s.verification
         m.solution_id = s.solution_id
         return m
 
@@ -292,6 +296,9 @@ class OptimizerNode(Node):
         st = DiagnosticStatus(name='toe_optimizer: solver', hardware_id='toe_opt')
         if sched is None:
             st.level, st.message = DiagnosticStatus.ERROR, f'no schedule ({state})'
+        elif not sched.verified:
+            st.level = DiagnosticStatus.WARN
+            st.message = f'{state}; schedule from an unverified solution ({sched.verification})'
         elif state in ('solving', 'queued') or self._last_problem:
             st.level = DiagnosticStatus.WARN if self._last_problem else DiagnosticStatus.OK
             st.message = state + (f'; last problem: {self._last_problem}'
@@ -302,6 +309,7 @@ class OptimizerNode(Node):
         st.values = [KeyValue(key='state', value=state),
                      KeyValue(key='solution_id', value=sched.solution_id if sched else ''),
                      KeyValue(key='solver_status', value=sched.status if sched else ''),
+                     KeyValue(key='verification', value=sched.verification if sched else ''),
                      KeyValue(key='last_iteration', value=str(it[0])),
                      KeyValue(key='last_objective', value=f'{it[1]:.6g}'),
                      KeyValue(key='last_problem', value=self._last_problem)]

@@ -17,6 +17,7 @@ from functools import cached_property
 import numpy as np
 import yaml
 
+from .verify import verification_note
 from .solution import StepSolution
 from .stiffness import DEG, domain_stiffness, profile
 
@@ -72,6 +73,8 @@ class Schedule:
     converged: bool
     impedance: list[ImpedanceState] = field(default_factory=list)
     spring: Spring | None = None
+    verified: bool = False
+    verification: str = 'never checked'
 
     # ------------------------------------------------------------------ lookups
     def by_domain(self, index: int) -> Setpoint:
@@ -221,4 +224,4 @@ def build_schedule(sol: StepSolution, walker, solution_id: str, springs: list[Sp
                     k_po, phase, k_t, s['cost'], s['ipopt_status'], bool(s['converged']),
                     impedance_states(sol, [(sp.phase_start, sp.phase_end) for sp in setpoints],
                                      damping),
-                    recommend_spring(springs, k_po))
+                    recommend_spring(springs, k_po), *verification_note(sol.verification))

@@ -4,15 +4,25 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import dataclass
+import zipfile
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 from .anthropometry import Anthropometry
+from .errors import SolutionFileError
+from .gait_domains import domains_for
 from .hermite_simpson import simpson_weights
 from .stiffness import DomainStiffness, domain_stiffness, nm_per_rad_to_nm_per_deg
 from .transcription import StepProblem, Trajectory
 from .urdf import to_urdf
+from .verify import Limits, verify_solution
+
+UNITS = {'t': 's', 'q': 'm (x, z), rad (angles)', 'dq': 'm/s, rad/s', 'ddq': 'm/s^2, rad/s^2',
+         'u': 'N m (joint torques, joint order of coord_names[3:])',
+         'f': 'N (ground force on the contact point, world x forward / z up, rows as contacts)',
+         'impulse': 'N s (rows as the next domain\'s contacts)', 'durations': 's',
+         'stiffness': 'N m/rad (and Nm/deg for display)'}
 
 # Domain whose mean stiffness is the representative push-off value (paper: D5, RTJO -> RTO).
 PUSH_OFF_DOMAIN = 'RTJO_RTO'
@@ -27,11 +37,30 @@ class StepSolution:
     domain_names: list[str]
     coord_names: list[str]
     urdf: str
+    options: dict = field(default_factory=dict)     # SolveOptions the solution was made with
+    verification: dict | None = None                # verify.Verification.to_dict(), if run
 
     @classmethod
-    def from_problem(cls, pb: StepProblem, traj: Trajectory, stats: dict) -> 'StepSolution':
-        return cls(pb.p.model, pb.p, traj, stats, [d.name for d in pb.domains],
-                   list(pb.walker.coord_names), to_urdf(pb.walker))
+    def from_problem(cls, pb: StepProblem, traj: Trajectory, stats: dict,
+                     verify: bool = True) -> 'StepSolution':
+        """The solution of ``pb``; ``verify``: run the independent check (see verify.py)."""
+        sol = cls(pb.p.model, pb.p, traj, stats, [d.name for d in pb.domains],
+                  list(pb.walker.coord_names), to_urdf(pb.walker), asdict(pb.opt))
+        if verify:
+            sol.verify()
+        return sol
+
+    def verify(self):
+        """Run :func:`verify.verify_solution` (friction as solved), keep and return it."""
+        mu = self.options.get('friction', Limits.friction)
+        v = verify_solution(self, Limits(friction=mu))
+        self.verification = v.to_dict()
+        return v
+
+    @property
+    def verified(self) -> bool | None:
+        """True / False once checked, None if never checked."""
+        return None if self.verification is None else bool(self.verification['verified'])
 
     # ---------------------------------------------------------------- gait figures
     @property
@@ -69,9 +98,12 @@ class StepSolution:
         doms = []
         per_domain = self.toe_stiffness()
         stiff = {d.name: d for d in per_domain}
+        contacts = {d.name: [{'side': sd, 'point': pt, 'axis': ax} for sd, pt, ax in d.force_rows]
+                    for d in domains_for(self.model)}
         for k, name in enumerate(self.domain_names):
             s = stiff.get(name)
             doms.append({'name': name, 't_start_s': float(t_edges[k]),
+                         'contacts': contacts.get(name, []),
                          't_end_s': float(t_edges[k + 1]),
                          'phase_start': float(t_edges[k] / T), 'phase_end': float(t_edges[k + 1] / T),
                          'stiffness_nm_per_rad': None if s is None or not s.defined
@@ -85,7 +117,7 @@ class StepSolution:
             'iterations': self.stats['iterations'], 'solve_time_s': self.stats['solve_time_s'],
             'cost': self.stats['cost'],
             'max_constraint_violation': self.stats.get('max_constraint_violation'), 'step_length_m': L, 'step_time_s': T,
-            'speed_m_s': L / T, 'domains': doms,
+            'speed_m_s': L / T, 'domains': doms, 'verified': self.verified,
             'push_off_stiffness_nm_per_rad': None if math.isnan(k_po) else k_po,
             'push_off_stiffness_nm_per_deg': None if math.isnan(k_po)
             else nm_per_rad_to_nm_per_deg(k_po),
@@ -97,6 +129,10 @@ class StepSolution:
         """Write the JSON summary and ``<json_path>.npz`` with every array (atomically)."""
         os.makedirs(os.path.dirname(os.path.abspath(json_path)), exist_ok=True)
         doc = self.summary(walker)
+        doc['units'] = UNITS
+        doc['events'] = self.events()
+        doc['options'] = self.options
+        doc['verification'] = self.verification
         doc['params'] = self.params.to_dict()
         doc['urdf'] = self.urdf
         npz = os.path.splitext(json_path)[0] + '.npz'
@@ -106,6 +142,8 @@ class StepSolution:
             for key in ('t', 'q', 'dq', 'ddq', 'u', 'f'):
                 arrays[f'{k}_{key}'] = getattr(self.traj, key)[k]
         arrays['durations'] = self.traj.durations
+        for i, lam in enumerate(self.traj.impulses or []):
+            arrays[f'impulse_{i}'] = lam
         for key in ('x', 'lam_g'):                     # NLP vectors, for exact warm starts
             if getattr(self.traj, key) is not None:
                 arrays[key] = getattr(self.traj, key)
@@ -117,20 +155,50 @@ class StepSolution:
             json.dump(doc, f, indent=1)
         os.replace(tmp, json_path)
 
+    def events(self) -> list[dict]:
+        """Per event between domains: name, whether it is an impact, and for impacts the
+        impulse rows (the next domain's contacts) with the impulses [N s] if known."""
+        doms = domains_for(self.model)
+        imp = iter(self.traj.impulses or [])
+        out = []
+        for d, dom in enumerate(doms[:-1]):
+            e = {'name': dom.event, 'after_domain': dom.name, 'impact': dom.impact}
+            if dom.impact:
+                e['impulse_rows'] = [{'side': sd, 'point': pt, 'axis': ax}
+                                     for sd, pt, ax in doms[d + 1].force_rows]
+                lam = next(imp, None)
+                e['impulse_ns'] = None if lam is None else [float(v) for v in lam]
+            out.append(e)
+        return out
+
     @classmethod
     def load(cls, json_path: str) -> 'StepSolution':
+        """Read a saved solution; SolutionFileError if missing, unreadable or inconsistent."""
+        try:
+            return cls._load(json_path)
+        except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile) as exc:
+            raise SolutionFileError(f'{json_path}: cannot read solution '
+                                    f'({type(exc).__name__}: {exc})') from exc
+
+    @classmethod
+    def _load(cls, json_path: str) -> 'StepSolution':
         with open(json_path) as f:
             doc = json.load(f)
         data = np.load(os.path.join(os.path.dirname(os.path.abspath(json_path)), doc['arrays']))
         n = len(doc['domains'])
-        traj = Trajectory(**{key: [data[f'{k}_{key}'] for k in range(n)]
-                             for key in ('t', 'q', 'dq', 'ddq', 'u', 'f')},
-                          durations=data['durations'],
+        arrays = {key: [data[f'{k}_{key}'] for k in range(n)]
+                  for key in ('t', 'q', 'dq', 'ddq', 'u', 'f')}
+        n_imp = sum(1 for e in doc.get('events', []) if e.get('impact'))
+        impulses = [data[f'impulse_{i}'] for i in range(n_imp)] \
+            if n_imp and 'impulse_0' in data else None
+        traj = Trajectory(**arrays, durations=data['durations'],
                           x=data['x'] if 'x' in data else None,
-                          lam_g=data['lam_g'] if 'lam_g' in data else None)
+                          lam_g=data['lam_g'] if 'lam_g' in data else None,
+                          impulses=impulses)
         stats = {'success': doc['converged'], 'status': doc['ipopt_status'],
                  'iterations': doc['iterations'], 'solve_time_s': doc['solve_time_s'],
                  'cost': doc['cost'],
                  'max_constraint_violation': doc.get('max_constraint_violation')}
         return cls(doc['model'], Anthropometry(**doc['params']), traj, stats,
-                   [d['name'] for d in doc['domains']], doc['coord_names'], doc['urdf'])
+                   [d['name'] for d in doc['domains']], doc['coord_names'], doc['urdf'],
+                   doc.get('options') or {}, doc.get('verification'))

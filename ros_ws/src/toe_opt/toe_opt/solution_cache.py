@@ -11,11 +11,12 @@ import os
 from dataclasses import asdict
 
 from .anthropometry import Anthropometry
+from .errors import SolutionFileError
 from .solution import StepSolution
 from .transcription import SolveOptions
 
 # Bump when the transcription changes so that old cached answers are not served.
-FORMULATION_VERSION = 3
+FORMULATION_VERSION = 4
 
 # Options that change how IPOPT reports, not which optimum it returns.
 _NOT_IN_KEY = ('print_level', 'max_iter', 'expand')
@@ -47,8 +48,11 @@ class SolutionCache:
             return None
         try:
             return StepSolution.load(self.path(key))
-        except (OSError, ValueError, KeyError) as exc:
+        except SolutionFileError as exc:
             os.replace(self.path(key), self.path(key) + '.corrupt')
+            npz = self.path(key)[:-5] + '.npz'
+            if os.path.exists(npz):
+                os.replace(npz, npz + '.corrupt')
             raise CacheCorrupt(f'cache entry {key} unreadable ({exc}); moved aside') from exc
 
     def store(self, key: str, sol: StepSolution, walker) -> str:

@@ -1,8 +1,10 @@
 """``ros2 run toe_opt solve``: optimise one walking step and report the toe stiffness.
 
-Prints IPOPT progress, a summary like the paper's Table 3 and the per-domain stiffness;
-``--json PATH`` saves the solution (JSON + .npz arrays), ``--plot DIR`` writes the figures.
-Exit status 0 when IPOPT converged, 1 when it did not, 2 on bad arguments.
+Prints IPOPT progress, a summary like the paper's Table 3, the per-domain stiffness and the
+independent verification of the solution (toe_opt.verify); ``--json PATH`` saves the solution
+(JSON + .npz arrays), ``--plot DIR`` writes the figures.
+Exit status 0 when IPOPT converged and the solution is verified, 1 otherwise, 2 on bad
+arguments.
 """
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ from .anthropometry import Anthropometry
 from .reference import builtin_guess
 from .solution import StepSolution
 from .transcription import SolveOptions, StepProblem
+from .verify import Verification
 
 
 def main(argv=None) -> int:
@@ -67,6 +70,7 @@ def main(argv=None) -> int:
     if s['push_off_stiffness_nm_per_deg'] is not None:
         print(f'push-off stiffness: {s["push_off_stiffness_nm_per_deg"]:.3f} Nm/deg '
               f'({s["push_off_stiffness_nm_per_rad"]:.2f} N m/rad)')
+    print(Verification.from_dict(sol.verification).report())
     if args.json:
         sol.save(args.json, pb.walker)
         print(f'wrote {args.json}')
@@ -74,8 +78,5 @@ def main(argv=None) -> int:
         from .plots import plot_solution
         for path in plot_solution(sol, pb.walker, args.plot):
             print(f'wrote {path}')
-    return 0 if s['converged'] else 1
+    return 0 if s['converged'] and sol.verified else 1
 
-
-if __name__ == '__main__':
-    sys.exit(main())

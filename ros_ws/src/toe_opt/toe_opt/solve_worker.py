@@ -35,6 +35,7 @@ def _run(jobs, events, cancel_id, cache_dir: str):
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # imported here: the parent process need not load casadi
     from .anthropometry import Anthropometry
+    from .errors import ToeOptError
     from .reference import builtin_guess
     from .solution import StepSolution
     from .solution_cache import SolutionCache
@@ -64,7 +65,7 @@ def _run(jobs, events, cancel_id, cache_dir: str):
             if job.warm_from:
                 try:
                     warm = StepSolution.load(job.warm_from)
-                except (OSError, ValueError, KeyError):
+                except ToeOptError:
                     warm = None
             if warm is not None and warm.model == job.model and warm.stats['success']:
                 pb.warm_start(warm.traj, warm.params)

@@ -38,6 +38,8 @@ class PointResult:
     warm_from: tuple | None          # (height, mass) of the solution it started from
     role: str = 'sweep'              # 'nominal', 'height', 'mass', 'subject'
     label: str = ''
+    verified: bool = False           # passed toe_opt.verify (independent physics check)
+    verification: str = ''           # 'verified' or the failed checks
 
 
 def parse_range(spec: str) -> list[float]:
@@ -74,12 +76,14 @@ def solve_point(model: str, options: dict, height: float, mass: float, parent,
     else:
         builtin_guess(pb)
         warm_from = None
+    from .verify import verification_note
     traj, stats = pb.solve()
-    s = StepSolution.from_problem(pb, traj, stats).summary(pb.walker)
+    sol = StepSolution.from_problem(pb, traj, stats)
+    s = sol.summary(pb.walker)
     res = PointResult(height, mass, bool(stats['success']), stats['status'],
                       stats['iterations'], stats['solve_time_s'], s['cost'], s['step_length_m'],
                       s['speed_m_s'], s['step_time_s'], s['push_off_stiffness_nm_per_deg'],
-                      warm_from, role, label)
+                      warm_from, role, label, *verification_note(sol.verification))
     return res, ((traj, params) if stats['success'] else source)
 
 
@@ -156,10 +160,10 @@ def run_sweep(model: str, heights: list[float], masses: list[float], options: di
 
 def sensitivity(results: list[PointResult], axis: str) -> dict:
     """S = (dy/y0)/(dx/x0) per output, as the least-squares slope through the origin of
-    relative output change on relative parameter change over the converged points of one
-    axis (the paper's coefficients, Table 4)."""
-    nom = next((r for r in results if r.role == 'nominal' and r.converged), None)
-    pts = [r for r in results if r.role == axis and r.converged]
+    relative output change on relative parameter change over the converged and verified
+    points of one axis (the paper's coefficients, Table 4)."""
+    nom = next((r for r in results if r.role == 'nominal' and r.converged and r.verified), None)
+    pts = [r for r in results if r.role == axis and r.converged and r.verified]
     if nom is None or not pts:
         return {}
     x0 = nom.height_m if axis == 'height' else nom.mass_kg
@@ -182,6 +186,7 @@ def to_json(results: list[PointResult], model: str, options: dict, wall_s: float
         'model': model, 'options': options, 'wall_time_s': wall_s, 'workers': workers,
         'points': [asdict(r) for r in results],
         'n_points': len(results), 'n_converged': sum(r.converged for r in results),
+        'n_verified': sum(r.converged and r.verified for r in results),
         'sensitivity': {'height': sensitivity(results, 'height'),
                         'mass': sensitivity(results, 'mass')},
         'paper_sensitivity_height': {'cost': 0.36, 'step_length_m': 0.51, 'speed_m_s': 0.73},

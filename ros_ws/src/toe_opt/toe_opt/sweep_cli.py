@@ -7,7 +7,7 @@ Examples::
     sweep --scheduler tcp://lab-cluster:8786 ...      # an existing Dask cluster
 
 Without ``--scheduler`` a LocalCluster with one single-threaded worker process per core
-(``--workers``) runs the points. Exit status 0 when every point converged, 1 otherwise.
+(``--workers``) runs the points. Exit status 0 when every point converged and passed verification, 1 otherwise.
 """
 from __future__ import annotations
 
@@ -135,12 +135,12 @@ def main(argv=None) -> int:
     doc['subjects'] = {n: {'height_m': h, 'mass_kg': m, 'preference': sc}
                        for n, h, m, sc in subjects}
     print(f'\n{"height":>7}{"mass":>7}  {"status":<26}{"it":>5}{"time":>7}{"cost":>9}'
-          f'{"L [m]":>7}{"v [m/s]":>8}{"k_po [Nm/deg]":>14}  role')
+          f'{"L [m]":>7}{"v [m/s]":>8}{"k_po [Nm/deg]":>14}  verified  role')
     for r in results:
         k = '-' if r.push_off_nm_per_deg is None else f'{r.push_off_nm_per_deg:.3f}'
         print(f'{r.height_m:>7.3f}{r.mass_kg:>7.1f}  {r.status:<26}{r.iterations:>5}'
               f'{r.solve_time_s:>7.1f}{r.cost:>9.4f}{r.step_length_m:>7.3f}{r.speed_m_s:>8.3f}'
-              f'{k:>14}  {r.role} {r.label}')
+              f'{k:>14}  {"yes" if r.verified else "NO":<8}  {r.role} {r.label}')
     if subjects:
         from .schedule import default_springs_path, load_springs, recommend_spring
         from .stiffness import DEG
@@ -151,13 +151,15 @@ def main(argv=None) -> int:
                 continue
             info = doc['subjects'][r.label]
             sp = recommend_spring(springs, (r.push_off_nm_per_deg or float('nan')) / DEG) \
-                if r.converged else None
-            info['push_off_nm_per_deg'] = r.push_off_nm_per_deg if r.converged else None
+                if r.converged and r.verified else None
+            info['push_off_nm_per_deg'] = r.push_off_nm_per_deg \
+                if r.converged and r.verified else None
             info['recommended_spring'] = sp.name if sp else None
             pref = ' '.join(f'{c}:{v}' for c, v in info['preference'].items())
             k = '-' if info['push_off_nm_per_deg'] is None else f'{r.push_off_nm_per_deg:.3f}'
             print(f'{r.label:<8}{k:>14}  {info["recommended_spring"] or "-":<7}{pref}')
-    print(f'\n{doc["n_converged"]}/{doc["n_points"]} converged; wall time {wall:.1f} s')
+    print(f'\n{doc["n_converged"]}/{doc["n_points"]} converged, {doc["n_verified"]} of them '
+          f'verified; wall time {wall:.1f} s')
     for axis in ('height', 'mass'):
         s = doc['sensitivity'][axis]
         if s:
@@ -171,7 +173,7 @@ def main(argv=None) -> int:
     if args.plots:
         for p in _plots(doc, args.plots):
             print(f'wrote {p}')
-    return 0 if doc['n_converged'] == doc['n_points'] else 1
+    return 0 if doc['n_verified'] == doc['n_points'] else 1
 
 
 if __name__ == '__main__':

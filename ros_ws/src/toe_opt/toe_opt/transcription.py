@@ -5,9 +5,29 @@ the domain's contact constraints, the domain duration and the manifold correctio
 Hermite-Simpson defects; impulses at contact-creating events. Constraints: Hermite-Simpson
 defects (Eq. 4), constrained dynamics (Eq. 7), friction cone and unilateral normal forces
 (Eq. 8), impact maps at LHS and LTS (Eq. 9), periodicity under the leg swap R and a minimum COM
-travel (Eq. 10), non-penetration of every contact point that is not held, joint and torque
-bounds, and an upper bound on the step time.
-Cost: Simpson-weighted sum of squared joint torques over the step, divided by m g (Eqs. 5-6).
+travel (Eq. 10), non-penetration of every contact point that is not held, joint, acceleration
+and torque bounds, and an upper bound on the step time.
+Cost: Simpson-weighted sum of squared joint torques over the step, divided by m g (Eqs. 5-6),
+plus a penalty on the manifold corrections (reported separately; the "cost" is the effort).
+
+What holds where:
+
+- **Exactly at every collocation point** (to IPOPT's tolerance): the equations of motion
+  ``M q'' + h = B u + J^T F`` (so Newton's law for the whole body), the held contacts at
+  position, velocity and acceleration level, the friction cone and ``F_n >= 0``, ground
+  clearance of the free contact points, the joint and acceleration bounds.
+- **To O(h^4) between the points**: the state follows the Hermite-Simpson cubic; the
+  dynamics hold there only as well as the cubic approximates the true motion. Each defect
+  has a correction ``J^T gamma`` normal to the contact manifold (projected collocation, Posa,
+  Kuindersma & Tedrake 2016) because a cubic cannot follow a curved manifold exactly; the
+  corrections are the local integration error. They are bounded (``gamma_limit_*``: 1 mm,
+  1 mm/s) and charged in the cost: unbounded and free, they acted as impulses and the
+  optimiser used them to carry the body (unexplained 1.6 m/s of whole-body velocity in one
+  interval of the earlier formulation). Accelerations are bounded (300 rad/s^2, 30 m/s^2:
+  above walking's, below the whip of a 0.2 kg swing toe the mesh cannot resolve), and the free
+  contact points are kept above the ground at each interval's quarter points as well.
+- **Checked, not assumed**: :mod:`toe_opt.verify` re-simulates every interval and checks
+  momentum, energy and contacts between the points; a solution counts only if it passes.
 
 The subject's height and mass are NLP *parameters*: one IPOPT solver (whose set-up, the
 symbolic Hessian, is the expensive part) is built per model, mesh and options, cached in the
@@ -22,6 +42,7 @@ from dataclasses import asdict, dataclass, field
 import casadi as ca
 import numpy as np
 
+from . import nlp_store
 from .anthropometry import G, Anthropometry
 from .gait_domains import Domain, domains_for
 from .hermite_simpson import defects, interpolate, simpson_weights
@@ -139,6 +160,7 @@ class StepProblem:
         self._x0 = None
         self._lam0 = None
         self._warm = False
+        self.fix_gait()
         self._build()
 
     # ------------------------------------------------------------------ subject
@@ -161,6 +183,20 @@ class StepProblem:
     @property
     def subject_values(self) -> np.ndarray:
         return np.array([self.p.height_m, self.p.mass_kg])
+
+    @property
+    def parameter_values(self) -> np.ndarray:
+        """NLP parameters: [height m, mass kg, travel lo, travel hi m, step time lo, hi s]."""
+        return np.concatenate([self.subject_values, self._gait])
+
+    def fix_gait(self, travel_m: float | None = None, step_time_s: float | None = None):
+        """Hold the COM travel and / or the step time at a value (a cost-landscape point);
+        None restores the options' bounds (travel >= min_travel_m, time <= max_step_time_s).
+        Gait bounds are NLP parameters: no new solver is built."""
+        L_lo, L_hi = (self.opt.min_travel_m, 10.0) if travel_m is None else (travel_m,) * 2
+        T_lo, T_hi = (0.0, self.opt.max_step_time_s) if step_time_s is None \
+            else (step_time_s,) * 2
+        self._gait = np.array([L_lo, L_hi, T_lo, T_hi], float)
 
     # ------------------------------------------------------------------ helpers
     def _contact_terms(self, dom: Domain, q, dq):
@@ -256,7 +292,8 @@ class StepProblem:
         K = (M - 1) // 2
         ti = ca.Opti()
         self.opti = ti
-        S = ti.parameter(2)                                   # [height, mass]
+        P = ti.parameter(6)                     # [height, mass, travel lo, hi, step time lo, hi]
+        S = P[0:2]
         self._S = S
         mg = ca.Function('mg', [self._subject], [self._weight()])(S)
         weights = ca.DM(simpson_weights(M)).T
@@ -271,7 +308,7 @@ class StepProblem:
             V['u'], V['f'] = 0.1 * mg * V['u_s'], mg * V['f_s']
             self.vars.append(V)
             T = V['T']
-            ti.subject_to(ti.bounded(opt.min_domain_time_s, T, opt.max_step_time_s))
+            ti.subject_to(ti.bounded(opt.min_domain_time_s, T, P[5]))
             dt = T / K
             # every point at once: one SX function per domain mapped over the mesh, so CasADi
             # differentiates one point and one interval rather than the whole NLP
@@ -337,9 +374,10 @@ class StepProblem:
         ti.subject_to((R @ qe)[1:] == q0[1:])
         ti.subject_to(R @ dqe == dq0)
         ti.subject_to(q0[0] == 0)
-        ti.subject_to(sw.com(qe, S)[0] - sw.com(q0, S)[0] >= opt.min_travel_m)
+        self.travel = sw.com(qe, S)[0] - sw.com(q0, S)[0]
+        ti.subject_to(ti.bounded(P[2], self.travel, P[3]))
         self.step_time = sum(V['T'] for V in self.vars)
-        ti.subject_to(self.step_time <= opt.max_step_time_s)
+        ti.subject_to(ti.bounded(P[4], self.step_time, P[5]))
         self.cost = cost
         ti.minimize(cost + penalty)
         # numeric accessors, evaluated on (x, p)
@@ -353,6 +391,8 @@ class StepProblem:
     # ------------------------------------------------------------------ solver
     def _structure_key(self) -> tuple:
         o = asdict(self.opt)
+        for k in ('min_travel_m', 'max_step_time_s'):     # NLP parameters, not structure
+            o.pop(k)
         o['joint_bounds'] = tuple(sorted((k, tuple(v)) for k, v in o['joint_bounds'].items()))
         return (self.p.model, self._overrides(self.p), tuple(sorted(o.items())))
 
@@ -376,13 +416,21 @@ class StepProblem:
             opts = {'expand': expand, 'print_time': False, 'ipopt': ipopt,
                     'iteration_callback': cb}
             twin = _SOLVERS.get((key[0], not warm))
-            if twin is not None and twin[2] == expand:
+            stored = None
+            from_twin = twin is not None and twin[2] == expand
+            if from_twin:
                 # the same NLP with other IPOPT options: reuse its derivative functions (their
                 # symbolic construction is most of the set-up time)
-                for name, fn in (('hess_lag', 'nlp_hess_l'), ('jac_g', 'nlp_jac_g'),
-                                 ('grad_f', 'nlp_grad_f')):
+                for name, fn in nlp_store.FUNCTIONS:
                     opts[name] = twin[0].get_function(fn)
+            else:
+                disk_key = nlp_store.entry_key(key[0], ti.nx, ti.ng, expand)
+                stored = nlp_store.load(disk_key)
+                if stored is not None:
+                    opts.update(stored)
             solver = ca.nlpsol('toe_step', 'ipopt', nlp, opts)
+            if not from_twin and stored is None:
+                nlp_store.save(disk_key, solver)
             _SOLVERS[key] = (solver, cb, expand)
         return _SOLVERS[key][:2]
 
@@ -484,8 +532,9 @@ class StepProblem:
         t0 = time.perf_counter()
         solver, cb = self._solver(self._warm)
         setup = time.perf_counter() - t0
-        lbg, ubg = (np.array(b).ravel() for b in self._bounds(self.subject_values))
-        args = {'x0': self._x0, 'p': self.subject_values, 'lbg': lbg, 'ubg': ubg}
+        pv = self.parameter_values
+        lbg, ubg = (np.array(b).ravel() for b in self._bounds(pv))
+        args = {'x0': self._x0, 'p': pv, 'lbg': lbg, 'ubg': ubg}
         if self._warm and self._lam0 is not None:
             args['lam_g0'] = self._lam0
         cb.target, cb.iteration, cb.bounds = callback, -1, (lbg, ubg)
@@ -497,7 +546,7 @@ class StepProblem:
         wall = time.perf_counter() - t1
         stats = solver.stats()
         x = np.array(r['x']).ravel()
-        out = [np.array(v) for v in self._unpack(x, self.subject_values)]
+        out = [np.array(v) for v in self._unpack(x, pv)]
         nd = len(self.domains)
         per = [out[7 * d:7 * d + 7] for d in range(nd)]
         impulses = [o.ravel() for o in out[7 * nd:-2]]

@@ -97,6 +97,12 @@ class Verification:
     def check(self, name: str) -> Check:
         return next(c for c in self.checks if c.name == name)
 
+    @classmethod
+    def from_dict(cls, doc: dict) -> 'Verification':
+        """Inverse of :meth:`to_dict` (e.g. the ``verification`` of a solution file)."""
+        return cls([Check(c['name'], c['value'], c['limit'], c['unit'], c.get('where', ''))
+                    for c in doc['checks']], doc.get('details', {}))
+
     def to_dict(self) -> dict:
         return {'verified': self.verified,
                 'checks': [dict(asdict(c), passed=c.passed) for c in self.checks],
@@ -105,6 +111,16 @@ class Verification:
     def report(self) -> str:
         head = 'verified' if self.verified else 'NOT verified'
         return '\n'.join([f'verification: {head}'] + [c.line() for c in self.checks])
+
+
+def verification_note(doc: dict | None) -> tuple[bool, str]:
+    """(verified, one line) of a :meth:`Verification.to_dict` document: 'verified', the failed
+    checks, or 'never checked' for None."""
+    if doc is None:
+        return False, 'never checked'
+    if doc['verified']:
+        return True, 'verified'
+    return False, 'NOT verified: ' + ', '.join(c['name'] for c in doc['checks'] if not c['passed'])
 
 
 def _worst(values: dict) -> tuple[float, str]:
@@ -222,6 +238,15 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
     w = Walker(sol.params)
     if list(w.coord_names) != list(sol.coord_names):
         raise VerificationError('coordinate names do not match the model')
+    for d, dom in enumerate(doms):
+        M = tr.q[d].shape[1]
+        shapes = {'q': (w.nq, M), 'dq': (w.nq, M), 'ddq': (w.nq, M), 'u': (w.nu, M),
+                  'f': (dom.n_constraints, M)}
+        for key, want in shapes.items():
+            got = np.shape(getattr(tr, key)[d])
+            if got != want or M < 3 or M % 2 == 0:
+                raise VerificationError(f'{dom.name}: {key} has shape {got}, expected {want} '
+                                        f'with an odd number (>= 3) of points')
     m = sol.params.total_mass
     mg = m * G
     dyn = [_DomainDynamics(w, d) for d in doms]

@@ -1,0 +1,142 @@
+"""Independent verification of solved steps (toe_opt.verify and `toe_opt verify`).
+
+The fixture ``tests/fixtures/leaky_reference/9link.*`` is the 9-link reference the earlier
+transcription shipped: converged, but with free manifold corrections that put 1.6 m/s of
+whole-body velocity into one interval. Verification must reject it; the shipped references
+made by the fixed transcription must pass.
+"""
+import copy
+import json
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from toe_opt.errors import SolutionFileError
+from toe_opt.reference import load_reference
+from toe_opt.solution import StepSolution
+from toe_opt.verify import Limits, verify_solution
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+LEAKY = os.path.join(HERE, 'fixtures', 'leaky_reference', '9link.json')
+ROOT = os.path.dirname(HERE)
+
+
+@pytest.fixture(scope='module')
+def leaky():
+    sol = StepSolution.load(LEAKY)
+    return sol, verify_solution(sol)
+
+
+@pytest.fixture(scope='module', params=['7link', '9link'])
+def shipped(request):
+    sol = load_reference(request.param)
+    return sol, verify_solution(sol, Limits(friction=sol.options.get('friction', 0.8)))
+
+
+def test_the_earlier_reference_is_rejected_for_its_hidden_impulse(leaky):
+    sol, v = leaky
+    assert sol.stats['success']                       # IPOPT was happy with it
+    assert not v.verified
+    mom = v.check('momentum balance')
+    assert not mom.passed and mom.value > 1.0         # m/s of whole-body velocity
+    assert mom.where.startswith('RTJO_RTO')
+    assert not v.check('forward simulation: COM velocity').passed
+    assert not v.check('energy residual').passed
+    # the ground supplies ~0.89 of the weight over the step: the rest came from nowhere
+    assert v.details['vertical_support_fraction'] < 0.95
+
+
+def test_shipped_references_pass(shipped):
+    sol, v = shipped
+    assert v.verified, v.report()
+    assert v.check('momentum balance').value < 0.005
+    assert abs(v.details['vertical_support_fraction'] - 1.0) < 0.01
+    assert sol.verified                              # the check stored with the file agrees
+
+
+def test_an_injected_impulse_is_found_where_it_was_put(shipped):
+    """Add 0.05 m/s forward to the base velocity from one knot to the end of the step: the
+    interval that ends at that knot gains momentum no force explains."""
+    sol, _ = shipped
+    bad = copy.deepcopy(sol)
+    d = 0
+    j = 4                                             # knot 4 = end of interval 1
+    for dd in range(d, len(bad.traj.dq)):
+        bad.traj.dq[dd][0, (j if dd == d else 0):] += 0.05
+    v = verify_solution(bad)
+    assert not v.verified
+    mom = v.check('momentum balance')
+    assert mom.value == pytest.approx(0.05, rel=0.25)
+    assert mom.where == f'{sol.domain_names[d]} interval 1'
+
+
+def test_forward_simulation_catches_a_torque_that_does_not_fit():
+    sol = load_reference('7link')
+    bad = copy.deepcopy(sol)
+    bad.traj.u[0][:, 3] *= 2.0                        # interval 1's midpoint torques doubled
+    v = verify_solution(bad)
+    fw = v.check('forward simulation: COM velocity')
+    assert not fw.passed and fw.where == f'{sol.domain_names[0]} interval 1'
+
+
+def test_solution_file_describes_itself():
+    sol = load_reference('9link')
+    with open(os.path.join(ROOT, 'ros_ws', 'src', 'toe_opt', 'toe_opt', 'data', 'reference',
+                           '9link.json')) as f:
+        doc = json.load(f)
+    assert doc['units']['f'].startswith('N') and doc['units']['impulse'].startswith('N s')
+    for d, arr in zip(doc['domains'], sol.traj.f):
+        assert len(d['contacts']) == arr.shape[0]
+        assert all(c['axis'] in ('x', 'z') and c['side'] in ('r', 'l') for c in d['contacts'])
+    impacts = [e for e in doc['events'] if e['impact']]
+    assert [e['name'] for e in impacts] == ['LHS', 'LTS']
+    for e in impacts:
+        assert len(e['impulse_rows']) == len(e['impulse_ns'])
+        # normal impulses push, never pull
+        assert all(v >= -1e-6 for r, v in zip(e['impulse_rows'], e['impulse_ns'])
+                   if r['axis'] == 'z')
+    assert '<robot' in doc['urdf'] and doc['verification']['verified'] is True
+
+
+def _run_verify(*args):
+    exe = os.path.join(ROOT, 'scripts', 'run')
+    return subprocess.run([exe, 'toe_opt', 'verify', *args], capture_output=True, text=True,
+                          timeout=120)
+
+
+def test_verify_cli_exit_status_and_report(tmp_path):
+    ref = os.path.join(ROOT, 'ros_ws', 'src', 'toe_opt', 'toe_opt', 'data', 'reference',
+                       '7link.json')
+    r = _run_verify(ref, '--json', str(tmp_path / 'report.json'))
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert 'verification: verified' in r.stdout
+    with open(tmp_path / 'report.json') as f:
+        assert json.load(f)['verified'] is True
+    r = _run_verify(LEAKY)
+    assert r.returncode == 1 and 'NOT verified' in r.stdout and 'FAIL momentum balance' in r.stdout
+
+
+def test_verify_cli_damaged_files_one_line_error(tmp_path):
+    for name in ('9link.json', '9link.npz'):
+        shutil.copy(os.path.join(os.path.dirname(LEAKY), name), tmp_path / name)
+    npz = tmp_path / '9link.npz'
+    npz.write_bytes(npz.read_bytes()[: npz.stat().st_size // 2])
+    r = _run_verify(str(tmp_path / '9link.json'))
+    assert r.returncode == 2
+    assert r.stderr.strip().count('\n') == 0 and 'Traceback' not in r.stderr
+    assert 'verify: error:' in r.stderr
+    r = _run_verify(str(tmp_path / 'missing.json'))
+    assert r.returncode == 2 and 'Traceback' not in r.stderr
+    with pytest.raises(SolutionFileError):
+        StepSolution.load(str(tmp_path / '9link.json'))
+
+
+def test_non_finite_arrays_are_refused():
+    from toe_opt.errors import VerificationError
+    bad = copy.deepcopy(load_reference('7link'))
+    bad.traj.q[1][2, 3] = np.nan
+    with pytest.raises(VerificationError):
+        verify_solution(bad)
