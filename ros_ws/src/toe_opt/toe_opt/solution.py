@@ -91,6 +91,20 @@ class StepSolution:
                 return d.stiffness_nm_per_rad
         return math.nan
 
+    def active_bounds(self, walker, tol: float = 1e-4) -> list[str]:
+        """Gait bounds the solution sits on (min travel, max step time, min domain time)."""
+        o = self.options
+        out = []
+        if 'min_travel_m' in o and self.step_length_m(walker) <= o['min_travel_m'] + tol:
+            out.append(f'min travel {o["min_travel_m"]:g} m')
+        if 'max_step_time_s' in o and self.step_time_s >= o['max_step_time_s'] - tol:
+            out.append(f'max step time {o["max_step_time_s"]:g} s')
+        if 'min_domain_time_s' in o:
+            out += [f'min domain time {o["min_domain_time_s"]:g} s ({n})'
+                    for n, T in zip(self.domain_names, self.traj.durations)
+                    if T <= o['min_domain_time_s'] + tol]
+        return out
+
     def summary(self, walker) -> dict:
         T = self.step_time_s
         L = self.step_length_m(walker)
@@ -118,6 +132,7 @@ class StepSolution:
             'cost': self.stats['cost'],
             'max_constraint_violation': self.stats.get('max_constraint_violation'), 'step_length_m': L, 'step_time_s': T,
             'speed_m_s': L / T, 'domains': doms, 'verified': self.verified,
+            'active_bounds': self.active_bounds(walker),
             'push_off_stiffness_nm_per_rad': None if math.isnan(k_po) else k_po,
             'push_off_stiffness_nm_per_deg': None if math.isnan(k_po)
             else nm_per_rad_to_nm_per_deg(k_po),

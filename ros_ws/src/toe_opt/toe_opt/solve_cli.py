@@ -61,6 +61,7 @@ def main(argv=None) -> int:
           f'{"step time [s]":>15}')
     print(f'{args.model:<8}{s["cost"]:>12.4g}{s["step_length_m"]:>17.3f}{s["speed_m_s"]:>13.3f}'
           f'{s["step_time_s"]:>15.3f}')
+    print('bounds the optimum sits on: ' + (', '.join(s['active_bounds']) or 'none'))
     print(f'{"domain":<10}{"t [s]":>16}{"toe stiffness [Nm/deg]":>26}')
     for d in s['domains']:
         k = d['stiffness_nm_per_deg']
