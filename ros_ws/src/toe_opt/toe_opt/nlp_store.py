@@ -11,7 +11,9 @@ NLP's sizes, the CasADi version and the source of every module that shapes the N
 change to any of them gives a new entry and old ones are never used. Entries are written
 through a temporary file and a rename; an unreadable entry is ignored (and rebuilt).
 Location: ``$TOETUNE_NLP_CACHE``, else ``$XDG_CACHE_HOME/toetune/nlp``, else
-``~/.cache/toetune/nlp``; ``TOETUNE_NLP_CACHE=off`` disables the store.
+``~/.cache/toetune/nlp``; ``TOETUNE_NLP_CACHE=off`` disables the store. An entry is tens of
+MB (9-link, 11 points: ~80 MB); beyond ``MAX_BYTES`` in all, the least recently used entries
+are deleted.
 """
 from __future__ import annotations
 
@@ -26,6 +28,7 @@ FUNCTIONS = (('hess_lag', 'nlp_hess_l'), ('jac_g', 'nlp_jac_g'), ('grad_f', 'nlp
 _SOURCES = ('walker.py', 'transcription.py', 'gait_domains.py', 'hermite_simpson.py',
             'anthropometry.py')
 _HERE = os.path.dirname(os.path.abspath(__file__))
+MAX_BYTES = 2 * 1024 ** 3
 
 
 def store_directory() -> str | None:
@@ -79,5 +82,26 @@ def save(key: str, solver: ca.Function) -> None:
             with os.fdopen(fd, 'wb') as f:
                 f.write(blob)
             os.replace(tmp, path)
+        _prune(d)
     except (OSError, RuntimeError):
         pass
+
+
+def _prune(d: str) -> None:
+    """Delete the least recently used entries while the store exceeds MAX_BYTES."""
+    entries: dict[str, list] = {}
+    for name in os.listdir(d):
+        if name.endswith('.casadi.z'):
+            path = os.path.join(d, name)
+            st = os.stat(path)
+            e = entries.setdefault(name.split('.', 1)[0], [0, 0.0, []])
+            e[0] += st.st_size
+            e[1] = max(e[1], st.st_atime, st.st_mtime)
+            e[2].append(path)
+    total = sum(e[0] for e in entries.values())
+    for _, (size, _, paths) in sorted(entries.items(), key=lambda kv: kv[1][1]):
+        if total <= MAX_BYTES:
+            break
+        for path in paths:
+            os.remove(path)
+        total -= size
