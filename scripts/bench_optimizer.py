@@ -7,11 +7,10 @@
 - the generic interpolation guess,
 
 all at 11 points per domain, each result with its independent verification (toe_opt.verify).
-Solver set-up (symbolic derivatives) is timed three ways: built from nothing (the derivative
-store disabled), in this process (store as found), and in a second process that finds the
-store this one filled. Targets (issue #13, this 2-core machine): 9-link from the built-in
+Solver set-up (symbolic derivatives, SX-expanded NLP) is timed in this process (cold, and the
+warm twin that reuses the cold solver's derivative functions) and in a fresh process. Targets (issue #13, this 2-core machine): 9-link from the built-in
 guess for 1.70 m / 65 kg <= 5 s and <= 150 iterations; warm re-solve after a 5 % change <= 1 s;
-generic guess converges; set-up in a second process <= 5 s.
+generic guess converges; set-up in a second process <= 5 s (not met: see README).
 """
 from __future__ import annotations
 
@@ -63,17 +62,13 @@ def main() -> int:
         print(f'{model}: {pb.opti.nx} variables, {pb.opti.ng} constraints, '
               f'{len(pb.domains)} domains x {opts.nodes_per_domain} points; NLP graph {build:.1f} s',
               flush=True)
-        env = dict(os.environ, TOETUNE_NLP_CACHE='off')
         cmd = [sys.executable, __file__, '--setup-only', model,
                '--nodes-per-domain', str(opts.nodes_per_domain)]
-        fresh = subprocess.run(cmd, env=env, capture_output=True, text=True).stdout.split()
-        print(f'  solver set-up from nothing (store off, another process): graph {fresh[0]} s + '
-              f'solver {fresh[1]} s', flush=True)
         print(f'  solver set-up here: cold {pb.prepare(False):.1f} s, warm twin '
               f'{pb.prepare(True):.1f} s', flush=True)
-        second = subprocess.run(cmd, capture_output=True, text=True).stdout.split()
-        print(f'  solver set-up in a second process (store filled): graph {second[0]} s + '
-              f'solver {second[1]} s', flush=True)
+        fresh = subprocess.run(cmd, capture_output=True, text=True).stdout.split()
+        print(f'  solver set-up in a fresh process: NLP graph {fresh[0]} s + solver {fresh[1]} s',
+              flush=True)
         used = builtin_guess(pb)
         traj, st = pb.solve()
         row(f'built-in guess ({used}), 1.83/80', pb, traj, st)

@@ -25,7 +25,10 @@ What holds where:
   optimiser used them to carry the body (unexplained 1.6 m/s of whole-body velocity in one
   interval of the earlier formulation). Accelerations are bounded (300 rad/s^2, 30 m/s^2:
   above walking's, below the whip of a 0.2 kg swing toe the mesh cannot resolve), and the free
-  contact points are kept above the ground at each interval's quarter points as well.
+  contact points are kept above the ground at each interval's quarter points as well. The
+  swinging foot clears the floor by ``swing_clearance_m`` (1 cm) in the first domain from its
+  third point on; without that the optimum scuffed the toe back onto the floor after toe-off
+  and glided the heel along it before heel strike, which no foot can do without tripping.
 - **Checked, not assumed**: :mod:`toe_opt.verify` re-simulates every interval and checks
   momentum, energy and contacts between the points; a solution counts only if it passes.
 
@@ -42,7 +45,6 @@ from dataclasses import asdict, dataclass, field
 import casadi as ca
 import numpy as np
 
-from . import nlp_store
 from .anthropometry import G, Anthropometry
 from .gait_domains import Domain, domains_for
 from .hermite_simpson import defects, interpolate, simpson_weights
@@ -72,6 +74,9 @@ class SolveOptions:
     # accelerations the mesh resolves (a 0.2 kg swing toe otherwise whips between points)
     max_joint_accel_rad_s2: float = 300.0   # pitch and joint angles
     max_base_accel_m_s2: float = 30.0       # hip point x, z
+    # the swinging foot clears the floor in the first domain (from its third point on):
+    # without it the effort optimum drags the toe and glides the heel along z = 0 (a trip)
+    swing_clearance_m: float = 0.01
     # SX-expand the NLP: set-up of tens of seconds (symbolic Hessian of the whole NLP), but
     # iterations ~10x faster than the MX graph (measured, 9-link at 11 points: ~1 s per
     # MX iteration); 'auto' expands only for cold starts
@@ -300,7 +305,7 @@ class StepProblem:
         cost, penalty = 0, 0
         self.vars = []
         names = sw.coord_names
-        for dom in self.domains:
+        for d, dom in enumerate(self.domains):
             nc = dom.n_constraints
             V = {'q': ti.variable(nq, M), 'dq': ti.variable(nq, M), 'ddq': ti.variable(nq, M),
                  'u_s': ti.variable(nu, M), 'f_s': ti.variable(nc, M), 'T': ti.variable(),
@@ -321,6 +326,13 @@ class StepProblem:
             ti.subject_to(ca.vec(vel[:, 1:]) == 0)
             if ineq.shape[0]:
                 ti.subject_to(ca.vec(ineq) >= 0)
+            if d == 0 and opt.swing_clearance_m > 0:
+                swing = [sd for sd in SIDES if all(c.side != sd for c in dom.contacts)]
+                for sd in swing:
+                    for pt in CONTACT_POINTS:
+                        for j in range(2, M):
+                            z = sw.contact(sd, pt)(V['q'][:, j], V['dq'][:, j], S)[0][1]
+                            ti.subject_to(z >= opt.swing_clearance_m)
             ti.subject_to(ti.bounded(-opt.torque_limit_nm, ca.vec(V['u']), opt.torque_limit_nm))
             for i, n in enumerate(names[2:], start=2):
                 key = n.split('_', 1)[-1]
@@ -416,21 +428,13 @@ class StepProblem:
             opts = {'expand': expand, 'print_time': False, 'ipopt': ipopt,
                     'iteration_callback': cb}
             twin = _SOLVERS.get((key[0], not warm))
-            stored = None
-            from_twin = twin is not None and twin[2] == expand
-            if from_twin:
+            if twin is not None and twin[2] == expand:
                 # the same NLP with other IPOPT options: reuse its derivative functions (their
                 # symbolic construction is most of the set-up time)
-                for name, fn in nlp_store.FUNCTIONS:
+                for name, fn in (('hess_lag', 'nlp_hess_l'), ('jac_g', 'nlp_jac_g'),
+                                 ('grad_f', 'nlp_grad_f')):
                     opts[name] = twin[0].get_function(fn)
-            else:
-                disk_key = nlp_store.entry_key(key[0], ti.nx, ti.ng, expand)
-                stored = nlp_store.load(disk_key)
-                if stored is not None:
-                    opts.update(stored)
             solver = ca.nlpsol('toe_step', 'ipopt', nlp, opts)
-            if not from_twin and stored is None:
-                nlp_store.save(disk_key, solver)
             _SOLVERS[key] = (solver, cb, expand)
         return _SOLVERS[key][:2]
 
