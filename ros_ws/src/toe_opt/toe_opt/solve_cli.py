@@ -81,3 +81,7 @@ def main(argv=None) -> int:
             print(f'wrote {path}')
     return 0 if s['converged'] and sol.verified else 1
 
+
+
+if __name__ == '__main__':
+    sys.exit(main())
