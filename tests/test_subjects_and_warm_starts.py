@@ -43,7 +43,7 @@ def test_nine_link_converges_from_the_builtin_guess(nine_link):
     pb, used, traj, stats = nine_link
     assert used == 'reference'
     assert stats['success'], stats
-    assert stats['max_constraint_violation'] < 1e-6
+    assert stats['max_constraint_violation'] < 1e-5      # IPOPT tol 1e-6 on the scaled NLP
     sol = StepSolution.from_problem(pb, traj, stats)
     assert sol.verified, sol.verification
     s = sol.summary(pb.walker)

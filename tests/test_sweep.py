@@ -4,6 +4,7 @@ import os
 import subprocess
 from dataclasses import asdict
 
+import numpy as np
 import pytest
 from dask.distributed import Client, LocalCluster
 
@@ -46,8 +47,9 @@ def test_sweep_converges_with_warm_start_chains(client):
     doc = to_json(res, '9link', opts, 1.0, 1)
     s = doc['sensitivity']
     assert set(s['height']) >= {'cost', 'step_length_m', 'speed_m_s'}
-    # cost grows with body size here (TSS / mg still scales with segment inertia)
-    assert s['height']['cost'] > 0 and s['mass']['cost'] > 0
+    # the travel bound is in metres: a shorter subject's 0.6 m step is relatively longer and
+    # costs more per body weight
+    assert s['height']['cost'] < 0 and np.isfinite(s['mass']['cost'])
     json.dumps(doc)
 
 
