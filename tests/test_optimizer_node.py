@@ -1,7 +1,7 @@
 """The installed `toe_opt optimizer` executable (node toe_optimizer), over ROS.
 
-One node per module (9-link, 5 points per domain, a fresh cache directory): the first solve
-runs in the node's worker process at start-up.
+One node per module (9-link, 11 points per domain, a subject other than the reference's, a
+fresh cache directory): the first solve runs in the node's worker process at start-up.
 """
 import math
 import threading
@@ -233,3 +233,30 @@ def test_invalid_start_parameters_exit_with_a_message(tmp_path):
                  '-p', f'cache_dir:={tmp_path}', log_path=str(tmp_path / 'bad.log'))
     assert wait_for(lambda: not n.alive(), timeout=30)
     assert n.proc.returncode == 2 and "unknown model '11link'" in n.output()
+
+
+def test_a_schedule_from_an_unverified_solution_says_so(client, tmp_path):
+    """5 points per domain converge but do not resolve the motion: the node still publishes
+    the schedule, flagged unverified, and /diagnostics warns with the failed checks."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    diag = Latest(client, DiagnosticArray, '/diagnostics', 10)
+    n = Launched('toe_opt', 'optimizer', '--ros-args', '-p', 'model:=7link',
+                 '-p', 'nodes_per_domain:=5', '-p', f'cache_dir:={tmp_path}',
+                 log_path=str(tmp_path / 'coarse.log'))
+    try:
+        sub = Latest(client, StiffnessSchedule, f'{NODE}/stiffness_schedule')
+        assert wait_for(lambda: sub.last is not None, timeout=240), n.output()
+        s = sub.last
+        assert s.converged and not s.verified
+        assert s.verification.startswith('NOT verified: ') and 'momentum' in s.verification
+
+        def warned():
+            for arr in diag.msgs[-5:]:
+                for st in arr.status:
+                    if st.name.startswith('toe_optimizer') and \
+                            st.level == DiagnosticStatus.WARN and 'unverified' in st.message:
+                        return True
+            return False
+        assert wait_for(warned, timeout=10), [st.message for a in diag.msgs for st in a.status]
+    finally:
+        n.stop()

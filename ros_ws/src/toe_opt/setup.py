@@ -27,7 +27,7 @@ setup(
             'solve = toe_opt.solve_cli:main',
             'optimizer = toe_opt.optimizer_node:main',
             'sweep = toe_opt.sweep_cli:main',
-            'verify = toe_opt.verify_cli:main',
+            'verify = toe_opt.verify_cli:entry',
         ],
     },
 )

@@ -43,5 +43,14 @@ def main(argv=None) -> int:
     return 0 if v.verified else 1
 
 
+def entry() -> int:
+    """Console entry point: a closed pipe (``| head``) ends the output quietly."""
+    try:
+        return main()
+    except BrokenPipeError:
+        sys.stderr.close()
+        return 1
+
+
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(entry())
