@@ -29,27 +29,45 @@ def main() -> int:
     ap.add_argument('--lengths', nargs='+', type=float, default=[0.6, 0.7])
     ap.add_argument('--times', nargs='+', type=float, default=[0.5, 0.6, 0.7])
     ap.add_argument('--max-iter', type=int, default=1000)
+    ap.add_argument('--fine-mesh', type=int, default=0, metavar='N',
+                    help='also solve each generic guess on N points per domain first and '
+                    'carry that solution to the 11-point mesh (a finer mesh can reach a basin '
+                    'the coarse one misses: 9-link, N = 21)')
     args = ap.parse_args()
     for model in args.models:
         pb = StepProblem(Anthropometry.from_subject(1.83, 80.0, model),
                          SolveOptions(nodes_per_domain=11, max_iter=args.max_iter))
         print(f'{model}: solver set-up {pb.prepare(False):.1f} s', flush=True)
+        fine = StepProblem(pb.p, SolveOptions(nodes_per_domain=args.fine_mesh,
+                                              max_iter=args.max_iter)) if args.fine_mesh else None
         best = None
-        for L in args.lengths:
-            for T in args.times:
+        starts = [(L, T, False) for L in args.lengths for T in args.times]
+        if fine is not None:
+            starts += [(L, T, True) for L in args.lengths for T in args.times]
+        for L, T, via_fine in starts:
+            t0 = time.perf_counter()
+            if via_fine:
+                fine.interpolation_guess(L, T)
+                ftraj, fst = fine.solve()
+                print(f'  guess L={L} T={T} on {args.fine_mesh} points: {fst["status"]} '
+                      f'{fst["iterations"]} it cost {fst["cost"]:.4f}', flush=True)
+                if not fst['success']:
+                    continue
+                pb.warm_start(ftraj, fine.p)
+            else:
                 pb.interpolation_guess(L, T)
-                t0 = time.perf_counter()
-                traj, st = pb.solve()
-                sol = StepSolution.from_problem(pb, traj, st)
-                s = sol.summary(pb.walker)
-                durs = ' '.join(f'{d["t_end_s"] - d["t_start_s"]:.3f}' for d in s['domains'])
-                print(f'  guess L={L} T={T}: {st["status"]} {st["iterations"]} it '
-                      f'{time.perf_counter() - t0:.1f} s cost {st["cost"]:.4f} '
-                      f'verified {sol.verified} step {s["step_length_m"]:.3f} m '
-                      f'{s["step_time_s"]:.3f} s domains [{durs}] s', flush=True)
-                if st['success'] and sol.verified and \
-                        (best is None or st['cost'] < best.stats['cost']):
-                    best = sol
+            traj, st = pb.solve()
+            sol = StepSolution.from_problem(pb, traj, st)
+            s = sol.summary(pb.walker)
+            durs = ' '.join(f'{d["t_end_s"] - d["t_start_s"]:.3f}' for d in s['domains'])
+            print(f'  guess L={L} T={T}{" via the fine mesh" if via_fine else ""}: '
+                  f'{st["status"]} {st["iterations"]} it '
+                  f'{time.perf_counter() - t0:.1f} s cost {st["cost"]:.4f} '
+                  f'verified {sol.verified} step {s["step_length_m"]:.3f} m '
+                  f'{s["step_time_s"]:.3f} s domains [{durs}] s', flush=True)
+            if st['success'] and sol.verified and \
+                    (best is None or st['cost'] < best.stats['cost']):
+                best = sol
         if best is None:
             print(f'{model}: no start converged and verified; reference left unchanged', file=sys.stderr)
             continue
