@@ -176,10 +176,10 @@ def test_synthetic_force_plate_events_within_2ms(synth):
 
 
 SLOW_LIFT = pytest.mark.xfail(strict=True, reason=(
-    'the verified 9-link optimum lifts the trailing foot slowly: the toe hovers at the 1 cm '
-    'swing clearance for ~80 ms before it rises (toe-off 74-81 ms late, heel-off 5-59 ms), '
-    'and the lift detector extrapolates from the later, faster rise; a lift detector that '
-    'holds across foot trajectories is issue #15'))
+    'on the verified 9-link gait (slow lift from the 1 cm swing clearance) the marker toe-off '
+    'is not found (0 of 7) and heel-off comes 4-15 ms late (median 11.8 ms); the lift rules '
+    'were tuned to the earlier reference\'s foot; a detector that holds across foot '
+    'trajectories is issue #15'))
 
 
 @SLOW_LIFT
@@ -192,7 +192,7 @@ def test_synthetic_kinematic_toe_off_within_a_frame(synth):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    'on the verified 9-link gait the marker heel strike comes 7-36 ms late (median ~14 ms, '
+    'on the verified 9-link gait the marker heel strike comes 8-29 ms late (median 15.3 ms, '
     '8 steps): the heel lands from the 1 cm swing clearance at low vertical speed, where the '
     'touch-down rules were tuned to a faster landing; an unbiased heel strike is issue #15'))
 def test_synthetic_kinematic_strike_within_a_frame(synth):

@@ -47,9 +47,9 @@ def test_sweep_converges_with_warm_start_chains(client):
     doc = to_json(res, '9link', opts, 1.0, 1)
     s = doc['sensitivity']
     assert set(s['height']) >= {'cost', 'step_length_m', 'speed_m_s'}
-    # the travel bound is in metres: a shorter subject's 0.6 m step is relatively longer and
-    # costs more per body weight
-    assert s['height']['cost'] < 0 and np.isfinite(s['mass']['cost'])
+    # effort per body weight grows with mass (torques scale with it, the cost divides by it
+    # once); its sign against height depends on whether the optimum sits on the travel bound
+    assert s['mass']['cost'] > 0 and np.isfinite(s['height']['cost'])
     json.dumps(doc)
 
 
