@@ -193,7 +193,7 @@ def test_optimize_action_feedback_and_cancel(node, client):
                                   warm_start=False)
     done = threading.Event()
     fut = ac.send_goal_async(goal, feedback_callback=lambda fb: feedback.append(fb.feedback))
-    assert wait_for(fut.done, timeout=10)
+    assert wait_for(fut.done, timeout=30)            # 10 s was once too short on a loaded VM
     gh = fut.result()
     assert gh.accepted
     assert wait_for(lambda: len(feedback) >= 3, timeout=120)
