@@ -37,6 +37,14 @@ class Domain:
         world-frame components [N] of the ground's force on the point."""
         return tuple((c.side, c.point, a) for c in self.contacts for a in c.axes)
 
+    def force_layout(self) -> dict[str, dict[str, list[int]]]:
+        """Per side ('r', 'l'): indices into :attr:`force_rows` of the horizontal ('x') and
+        the normal ('z') force components."""
+        lay = {s: {'x': [], 'z': []} for s in ('r', 'l')}
+        for k, (side, _, axis) in enumerate(self.force_rows):
+            lay[side][axis].append(k)
+        return lay
+
 
 def _c(spec: str) -> tuple[Constraint, ...]:
     out = []

@@ -215,16 +215,6 @@ class StepProblem:
                 phis.append(phi[r]); Js.append(J[r, :]); jds.append(jd[r])
         return ca.vertcat(*phis), ca.vertcat(*Js), ca.vertcat(*jds)
 
-    def _force_layout(self, dom: Domain):
-        """Per side: indices of horizontal and of normal force components."""
-        lay = {s: {'x': [], 'z': []} for s in SIDES}
-        k = 0
-        for c in dom.contacts:
-            if c.axes == 'xz':
-                lay[c.side]['x'].append(k); k += 1
-            lay[c.side]['z'].append(k); k += 1
-        return lay
-
     def _weight(self):
         """Symbolic m g [N] of the walker (SX of the subject)."""
         return self.sym_walker.p.total_mass * G
@@ -246,7 +236,7 @@ class StepProblem:
         phi, J, jd = self._contact_terms(dom, q, dq)
         dyn = (w.mass_matrix(q, s) @ ddq + w.bias(q, dq, s) - w.B @ u - J.T @ f) / mg
         ineq = []
-        for idx in self._force_layout(dom).values():
+        for idx in dom.force_layout().values():
             if idx['z']:
                 fz = sum(fs[k] for k in idx['z'])
                 ineq += [fs[k] for k in idx['z']]
@@ -374,7 +364,7 @@ class StepProblem:
                 ti.subject_to((sw.mass_matrix(q_minus, S) @ (Bv['dq'][:, 0] - dq_minus)
                                - Jn.T @ lam) / mtot == 0)
                 ti.subject_to(Jn @ Bv['dq'][:, 0] == 0)
-                for idx in self._force_layout(nxt).values():
+                for idx in nxt.force_layout().values():
                     for k in idx['z']:
                         ti.subject_to(lam_s[k] >= 0)
             else:
@@ -386,8 +376,8 @@ class StepProblem:
         ti.subject_to((R @ qe)[1:] == q0[1:])
         ti.subject_to(R @ dqe == dq0)
         ti.subject_to(q0[0] == 0)
-        self.travel = sw.com(qe, S)[0] - sw.com(q0, S)[0]
-        ti.subject_to(ti.bounded(P[2], self.travel, P[3]))
+        travel = sw.com(qe, S)[0] - sw.com(q0, S)[0]
+        ti.subject_to(ti.bounded(P[2], travel, P[3]))
         self.step_time = sum(V['T'] for V in self.vars)
         ti.subject_to(ti.bounded(P[4], self.step_time, P[5]))
         self.cost = cost
@@ -476,7 +466,7 @@ class StepProblem:
             self.opti.set_initial(V['ddq'], 0)
             self.opti.set_initial(V['u_s'], 0)
             self.opti.set_initial(V['gamma'], 0)
-            normal = [k for idx in self._force_layout(self.domains[d]).values() for k in idx['z']]
+            normal = [k for idx in self.domains[d].force_layout().values() for k in idx['z']]
             f0 = np.zeros(self.domains[d].n_constraints)
             f0[normal] = 1.0 / max(1, len(normal))          # weight shared evenly [m g]
             self.opti.set_initial(V['f_s'], np.repeat(f0[:, None], M, 1))

@@ -20,9 +20,9 @@ walker's mass distribution, its equations of motion and the stored arrays):
     through knot, midpoint, knot), from every knot's state to the next knot: the COM position
     and velocity gaps there are the transcription's local error. Open loop over a whole
     domain the same simulation is judged only where the domain is short against its fastest
-    unstable mode: the walkers' linearised constrained dynamics have modes growing at 20-35 /s
+    unstable mode: the walkers' linearised constrained dynamics have modes growing at 15-45 /s
     (a loaded foot balanced on a contact point, a loaded bent knee), so over a 0.3 s domain
-    any local error, however small, grows 1e3-1e5 fold. Those domains get the growth rate and
+    any local error, however small, grows 200-1e4 fold. Those domains get the growth rate and
     their open-loop end error reported (``details.forward_simulation``), not judged.
 (d) **Contacts between the points.** The state resampled with the Hermite-Simpson cubic
     (``samples_per_interval`` per interval): held points must not move, free points must not
@@ -42,7 +42,7 @@ from scipy.integrate import solve_ivp
 from .anthropometry import G
 from .errors import VerificationError
 from .gait_domains import Domain, domains_for
-from .hermite_simpson import simpson_weights
+from .hermite_simpson import interpolate, simpson_weights
 from .walker import SIDES, CONTACT_POINTS, Walker
 
 
@@ -170,15 +170,6 @@ def _quadratic(ya, ym, yb, s):
     return np.outer(ya, la) + np.outer(ym, lm) + np.outer(yb, lb)
 
 
-def _hermite_simpson(xa, fa, fm, fb, h, s):
-    """State between the points as Hermite-Simpson assumes: x(t) with x' quadratic through
-    f_a, f_m, f_b (t = s h)."""
-    s = np.asarray(s)
-    t = s * h
-    return (xa[:, None] + np.outer(fa, t) + np.outer(-3 * fa + 4 * fm - fb, t ** 2 / (2 * h))
-            + np.outer(2 * fa - 4 * fm + 2 * fb, t ** 3 / (3 * h * h)))
-
-
 def _shoot(w, dd, u, h, K, k, q, dq, com, vcom):
     """COM (position, velocity) error [m, m/s] of a forward simulation from knot ``k`` to knot
     ``k + 1`` (``k = None``: from the domain's start to its end), torques quadratic per
@@ -267,6 +258,7 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
         K = (M - 1) // 2
         h = T / K
         rows = dom.force_rows
+        layout = dom.force_layout()
         ix = [i for i, r in enumerate(rows) if r[2] == 'x']
         iz = [i for i, r in enumerate(rows) if r[2] == 'z']
         Fx, Fz = f[ix].sum(axis=0), f[iz].sum(axis=0)
@@ -311,7 +303,8 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
         worst_held = worst_pen = worst_cone = 0.0
         for k in range(K):
             a, mid, b = 2 * k, 2 * k + 1, 2 * k + 2
-            qs = _hermite_simpson(q[:, a], dq[:, a], dq[:, mid], dq[:, b], h, s)
+            qs = interpolate(q[:, a, None], dq[:, a, None], dq[:, mid, None], dq[:, b, None],
+                             h, s[None, :])
             fs = _quadratic(f[:, a], f[:, mid], f[:, b], s)
             for j in range(qs.shape[1]):
                 qj = qs[:, j]
@@ -323,8 +316,7 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
                             z = float(np.array(w.contact(sd, pt)(qj, 0 * qj)[0])[1, 0])
                             worst_pen = max(worst_pen, -z)
                 for sd in SIDES:
-                    zi = [i for i, r in enumerate(rows) if r[0] == sd and r[2] == 'z']
-                    xi = [i for i, r in enumerate(rows) if r[0] == sd and r[2] == 'x']
+                    zi, xi = layout[sd]['z'], layout[sd]['x']
                     if not zi:
                         continue
                     fz = float(np.sum(fs[zi, j]))
@@ -333,6 +325,7 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
                     worst_cone = max(worst_cone, viol / mg)
         held[dom.name], pen[dom.name], cone[dom.name] = worst_held, max(worst_pen, 0.0), worst_cone
     # impacts and other events
+    impact_loss = 0.0
     for d, dom in enumerate(doms[:-1]):
         qm, dqm = tr.q[d][:, -1], tr.dq[d][:, -1]
         dqp = tr.dq[d + 1][:, 0]
@@ -352,15 +345,14 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
         mom_detail.append({'event': dom.event, 'impulse_ns': lam.tolist(),
                            'unexplained_m_s': err.tolist(),
                            'generalised_residual': float(np.max(np.abs(gen)))})
-        energy_res[key] = 0.0 if dom.impact else (
-            energy(qm, dqp) - energy(qm, dqm))
+        jump = energy(qm, dqp) - energy(qm, dqm)
+        if dom.impact:
+            impact_loss += jump
+        energy_res[key] = 0.0 if dom.impact else jump
     # periodicity closes the cycle: the step's end state is the start state relabelled
     R = w.relabel()
     q0, dq0 = tr.q[0][:, 0], tr.dq[0][:, 0]
     qe, dqe = tr.q[-1][:, -1], tr.dq[-1][:, -1]
-    impact_loss = sum(energy(tr.q[d][:, -1], tr.dq[d + 1][:, 0])
-                      - energy(tr.q[d][:, -1], tr.dq[d][:, -1])
-                      for d, dom in enumerate(doms[:-1]) if dom.impact)
     cycle = energy(qe, dqe) - energy(q0, dq0)
     e_res = sum(abs(v) for v in energy_res.values())
     periodic = float(max(np.max(np.abs((R @ qe)[1:] - q0[1:])), np.max(np.abs(R @ dqe - dq0))))
