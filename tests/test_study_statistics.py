@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from gait_analysis import statistics as st
-from gait_analysis.study_data import (GROUP_SHORT, GROUP_TALL, StudyDataError, load_preferences,
+from toe_study.study_data import (GROUP_SHORT, GROUP_TALL, StudyDataError, load_preferences,
                                       load_spatiotemporal, load_study)
 
 HERE = os.path.dirname(__file__)
@@ -34,7 +34,9 @@ def _group(df, g):
 
 def test_fixture_copies_equal_shared_originals(shared_dir):
     src = os.path.join(shared_dir, 'data', 'toe_experiment')
-    for name in ('01. Preference.xlsx', '02. Time_data_summary.xlsx'):
+    toe = [os.path.join('Toe', n) for n in sorted(os.listdir(os.path.join(DATA, 'Toe')))]
+    assert len(toe) == 4
+    for name in ('01. Preference.xlsx', '02. Time_data_summary.xlsx', *toe):
         assert filecmp.cmp(os.path.join(src, name), os.path.join(DATA, name), shallow=False)
 
 

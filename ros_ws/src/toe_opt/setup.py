@@ -28,6 +28,7 @@ setup(
             'optimizer = toe_opt.optimizer_node:main',
             'sweep = toe_opt.sweep_cli:main',
             'verify = toe_opt.verify_cli:entry',
+            'spring_curve = toe_opt.spring_curve_cli:main',
         ],
     },
 )

@@ -21,7 +21,7 @@ from toe_msgs.msg import StrideTiming
 from toe_msgs.srv import GetStatistics, RecordPreference
 
 from . import statistics as st
-from .conditions import CONDITIONS, canonical
+from toe_study.conditions import CONDITIONS, canonical
 from .json_safe import json_safe
 from .msg_convert import event_from_msg, stride_to_msg
 from .preferences import PreferenceError, PreferenceStore, complete_subjects
@@ -86,7 +86,7 @@ class AnalysisNode(Node):
         return SetParametersResult(successful=True)
 
     def _import_survey(self, path: str) -> None:
-        from .study_data import StudyDataError, load_preferences
+        from toe_study.study_data import StudyDataError, load_preferences
         try:
             _, prefs = load_preferences(path)
             n = self._store.import_table(prefs.assign(subject=prefs.subject.map(lambda s: f'S{s}')))

@@ -16,9 +16,9 @@ import sys
 import pandas as pd
 
 from . import statistics as st
-from .conditions import CONDITIONS, display
+from toe_study.conditions import CONDITIONS, display
 from .json_safe import write_json
-from .study_data import GROUP_SHORT, GROUP_TALL, StudyData, StudyDataError, load_study
+from toe_study.study_data import GROUP_SHORT, GROUP_TALL, StudyData, StudyDataError, load_study
 
 GROUPS = ('total', GROUP_TALL, GROUP_SHORT)
 GROUP_TITLES = {'total': 'Total', GROUP_TALL: 'Group 1 (taller half)',

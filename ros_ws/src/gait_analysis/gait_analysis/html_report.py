@@ -1,11 +1,12 @@
-"""``ros2 run gait_analysis report --out DIR [--solution J] [--sweep J] [--experiment DIR]
-[--bag BAG]``: one static HTML page (index.html + PNG figures) gathering a solve, a sweep, the
-study's experiment analysis and a bag's gait events, to look at rather than read JSON."""
+"""``ros2 run gait_analysis report --out DIR [--solution J] [--spring-curve J] [--sweep J]
+[--experiment DIR] [--bag BAG]``: one static HTML page (index.html + PNG figures) gathering a
+solve, the spring curve (which spring, and the five-spring predictions against the
+experiment), a sweep, the study's statistics and a bag's gait events, to look at rather than
+read JSON."""
 from __future__ import annotations
 
 import argparse
 import html
-import io
 import json
 import os
 import sys
@@ -59,9 +60,9 @@ def section_solution(path: str, out: str) -> str:
 
 
 def section_sweep(path: str, out: str) -> str:
-    from toe_opt.sweep_cli import _plots
+    from toe_opt.plots import plot_sweep
     doc = json.load(open(path))
-    figs = _plots(doc, out)
+    figs = plot_sweep(doc, out)
     rows = [[p['role'], _fmt(p['height_m'], 2), _fmt(p['mass_kg'], 1), p['status'],
              p['iterations'], _fmt(p['cost'], 4), _fmt(p['speed_m_s']),
              _fmt(p['push_off_nm_per_deg'])] for p in doc['points']]
@@ -81,16 +82,119 @@ def section_sweep(path: str, out: str) -> str:
                             'k push-off']) + '</details>')
 
 
+def _rho(v):
+    return '–' if v is None else f'{v:+.2f}'
+
+
+def section_spring_curve(path: str, out: str) -> str:
+    """J(k), k*, the recommended spring and the predictions for the tested springs."""
+    from toe_opt.plots import plot_spring_curve
+    from toe_opt.spring_curve import predictions
+    doc = json.load(open(path))
+    fig = plot_spring_curve(doc, out)
+    o = doc['optimum']
+    head = (f'<h2>Which toe spring: {html.escape(doc["model"])}, {doc["height_m"]:.2f} m / '
+            f'{doc["mass_kg"]:.0f} kg (passive spring, J(k))</h2>'
+            f'<p>Free-k optimum k* = <b>{_fmt(o["k_nm_per_deg"])} Nm/deg</b> '
+            f'({_fmt(o["k_nm_per_rad"], 1)} N&middot;m/rad), cost {_fmt(o["cost"], 4)}, '
+            f'{"verified" if o["verified"] else "NOT verified"}; {html.escape(o["note"])}. '
+            f'Nearest tested spring: <b>{html.escape(str(doc.get("nearest_tested_spring_nm_per_deg")))}'
+            f' Nm/deg</b>. Wall time {doc.get("wall_time_s", 0):.0f} s.</p>')
+    cols = ['k_nm_per_deg', 'cost', 'heel_off_pct_gait_cycle', 'stance_pct_gait_cycle',
+            'stance_time_s', 'step_length_m', 'speed_m_s', 'peak_toe_angle_deg',
+            'peak_toe_torque_nm', 'toe_work_j']
+    names = ['k [Nm/deg]', 'J', 'heel-off [% GC]', 'stance [% GC]', 'stance [s]',
+             'step [m]', 'speed [m/s]', 'toe peak [deg]', 'toe torque peak [N m]',
+             'toe work [J/cycle]']
+    row = lambda q: [q['k_nm_per_deg']] + [_fmt(q[c], 3) for c in cols[1:]]  # noqa: E731
+    pred = _table([row(q) for q in predictions(doc)], names)
+    allp = _table([row(q) + [f'{q["agreeing_starts"]}/{q["starts"]}',
+                             'verified' if q['verified'] else 'NOT verified']
+                   for q in doc['points']], names + ['starts at best', 'check'])
+    parts = [head, _img(fig, out), '<h3>Predictions for the five tested springs</h3>', pred]
+    comp = doc.get('experiment_comparison') or []
+    if comp:
+        parts += ['<h3>Model trends against the experiment (Spearman rho across the '
+                  'conditions 0 &lt; 0.56 &lt; 0.98 &lt; 1.4 &lt; &infin;)</h3>',
+                  _table([[r['quantity'], r['group'], _rho(r['model_rho']),
+                           _rho(r['experiment_rho']), 'yes' if r['agree'] else 'no', r['note']]
+                          for r in comp],
+                         ['quantity', 'group', 'model rho', 'experiment rho', 'agree', 'note']),
+                  _img(plot_comparison(comp, out), out)]
+    parts += ['<details><summary>every grid point</summary>', allp, '</details>']
+    return ''.join(parts)
+
+
+def plot_comparison(rows: list[dict], out: str) -> str:
+    """Model and experiment (Total) per quantity across the conditions, each scaled to its
+    own range, so that trends can be compared by eye."""
+    total = [r for r in rows if r['group'] == 'Total' and r['experiment'] is not None]
+    fig, axes = plt.subplots(1, len(total), figsize=(3.0 * len(total), 3.0), squeeze=False)
+    for ax, r in zip(axes[0], total):
+        x = np.arange(len(r['conditions']))
+        for key, style, label in (('model', 'ko-', 'model'), ('experiment', 'bs--',
+                                                               'experiment (mean)')):
+            y = np.array([np.nan if v is None else v for v in r[key]], float)
+            if np.isfinite(y).sum() >= 2 and np.nanmax(y) > np.nanmin(y):
+                y = (y - np.nanmin(y)) / (np.nanmax(y) - np.nanmin(y))
+            else:
+                y = np.full_like(y, 0.5)
+            ax.plot(x, y, style, ms=4, label=label)
+        ax.set_xticks(x, r['conditions'], fontsize=7)
+        ax.set_title(f'{r["quantity"]}\nrho model {_rho(r["model_rho"])}, exp '
+                     f'{_rho(r["experiment_rho"])}', fontsize=8)
+        ax.set_yticks([])
+    axes[0][0].legend(fontsize=7)
+    axes[0][0].set_ylabel('scaled to own range')
+    fig.tight_layout()
+    path = os.path.join(out, 'model_vs_experiment.png')
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def section_experiment(data_dir: str, out: str) -> str:
-    from .experiment_report import analyse, plot, print_summary
-    from .study_data import load_study
+    from .experiment_report import GROUP_TITLES, GROUPS, PARAMETERS, analyse, plot
+    from . import statistics as st
+    from toe_study.conditions import CONDITIONS
+    from toe_study.study_data import load_study
     study = load_study(data_dir)
     result = analyse(study)
     figs = plot(study, result, os.path.join(out, 'experiment'))
-    buf = io.StringIO()
-    print_summary(result, buf)
-    return ('<h2>Human experiment (published per-subject data)</h2><pre>'
-            + html.escape(buf.getvalue()) + '</pre>' + ''.join(_img(f, out) for f in figs))
+    parts = ['<h2>Human experiment (published per-subject data)</h2>']
+    rows = []
+    for col, (title, unit, scale) in PARAMETERS.items():
+        for g in GROUPS:
+            r = result['spatiotemporal'][col][g]
+            d = r['describe']
+            rows.append([f'{title} [{unit}]', GROUP_TITLES[g]]
+                        + [f'{d[c]["mean"] * scale:.3f} ± {d[c]["sd"] * scale:.3f}'
+                           for c in CONDITIONS]
+                        + [f'{r[st.PAPER_BETWEEN]["p_value"]:.4f}',
+                           f'{r[st.WITHIN_RM]["p_value"]:.4f}'])
+    parts += ['<h3>Spatiotemporal parameters, mean ± SD per condition [Nm/deg]</h3>',
+              _table(rows, ['parameter', 'group', *CONDITIONS, 'ANOVA p (paper)',
+                            'RM-ANOVA p'])]
+    pairs = []
+    for col, (title, _, _) in PARAMETERS.items():
+        for g in GROUPS:
+            for p in result['spatiotemporal'][col][g][st.PAPER_BETWEEN]['pairwise']:
+                if p['p_value'] < 0.05:
+                    pairs.append([title, GROUP_TITLES[g], f'{p["a"]} vs {p["b"]}',
+                                  f'{p["p_value"]:.4f}'])
+    parts += ['<h3>Significant pairs, Tukey HSD (paper method, p &lt; 0.05)</h3>',
+              _table(pairs, ['parameter', 'group', 'pair', 'p'])]
+    prows = []
+    for g in GROUPS:
+        d = result['preference'][g]
+        sig = [f'{p["a"]} vs {p["b"]} (p = {p["p_value"]:.4f})'
+               for p in d[st.PAPER_NONPARAMETRIC]['pairwise'] if p['p_value'] < 0.05]
+        prows.append([GROUP_TITLES[g]] + [f'{d["describe"][c]["mean"]:.2f} ± '
+                                          f'{d["describe"][c]["sd"]:.2f}' for c in CONDITIONS]
+                     + [f'{d[st.PAPER_NONPARAMETRIC]["p_value"]:.4f}', '; '.join(sig) or '–'])
+    parts += ['<h3>Preference (1–5), mean ± SD; Friedman + Wilcoxon/Bonferroni</h3>',
+              _table(prows, ['group', *CONDITIONS, 'Friedman p', 'significant pairs'])]
+    return ''.join(parts) + ''.join(_img(f, out) for f in figs)
 
 
 def section_bag(bag: str, out: str) -> str:
@@ -133,13 +237,15 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog='report', description=__doc__.splitlines()[0])
     ap.add_argument('--out', required=True)
     ap.add_argument('--solution')
+    ap.add_argument('--spring-curve', help='spring_curve JSON (toe_opt spring_curve --json)')
     ap.add_argument('--sweep')
     ap.add_argument('--experiment', help='study data directory (xlsx files)')
     ap.add_argument('--bag')
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     parts = []
-    for arg, fn in ((args.solution, section_solution), (args.sweep, section_sweep),
+    for arg, fn in ((args.solution, section_solution),
+                    (args.spring_curve, section_spring_curve), (args.sweep, section_sweep),
                     (args.experiment, section_experiment), (args.bag, section_bag)):
         if not arg:
             continue

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from .conditions import CONDITIONS, canonical
+from toe_study.conditions import CONDITIONS, canonical
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS preference (

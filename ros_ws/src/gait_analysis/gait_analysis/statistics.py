@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from .conditions import CONDITIONS
+from toe_study.conditions import CONDITIONS
 
 PAPER_BETWEEN = 'paper_between_anova_tukey'
 PAPER_NONPARAMETRIC = 'paper_friedman_wilcoxon_bonferroni'

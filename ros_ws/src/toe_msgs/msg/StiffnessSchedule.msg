@@ -4,9 +4,15 @@
 std_msgs/Header header
 Subject subject
 string model                          # "7link" (rigid feet) or "9link" (toe joints)
+string toe_model                      # "per-domain" (k_n >= 0 optimised per domain),
+                                      # "passive" (one spring) or "actuated" (the paper's way)
 StiffnessSetpoint[] setpoints         # one per gait domain, in time order
-float64 push_off_stiffness            # representative push-off stiffness [N*m/rad]
-DeviceSpring recommended_spring       # nearest buildable spring to push_off_stiffness
+float64 push_off_stiffness            # stiffness of the push-off domain (RTJO_RTO) [N*m/rad]
+float64 passive_stiffness             # k*: optimal single passive spring [N*m/rad]; NaN if
+                                      # not solved (7-link model) or not verified
+bool passive_verified                 # the k* solution passed the physics check
+DeviceSpring recommended_spring       # nearest buildable spring to passive_stiffness (to
+                                      # push_off_stiffness when k* is not available)
 float64[] profile_phase               # gait-cycle fraction of each profile sample
 float64[] profile_stiffness           # time-varying stiffness [N*m/rad]; NaN where undefined
 float64 cost                          # optimal cost (sum of squared torques / (m g)) [N*m^2*s/N]

@@ -37,6 +37,11 @@ class Domain:
         world-frame components [N] of the ground's force on the point."""
         return tuple((c.side, c.point, a) for c in self.contacts for a in c.axes)
 
+    def flat_feet(self) -> set[str]:
+        """Sides whose heel, toe joint and toe tip are all held (foot and toe flat)."""
+        return {s for s in ('r', 'l')
+                if {'heel', 'mtp', 'toe'} <= {c.point for c in self.contacts if c.side == s}}
+
     def force_layout(self) -> dict[str, dict[str, list[int]]]:
         """Per side ('r', 'l'): indices into :attr:`force_rows` of the horizontal ('x') and
         the normal ('z') force components."""

@@ -12,6 +12,12 @@ collocation options) or solves in a worker process, then publishes:
 Services ``~/get_stiffness`` (by domain, phase or event) and ``~/set_subject`` (answers at
 once, re-optimises warm-started in the worker, publishes when done); action ``~/optimize``
 (feedback per IPOPT iteration, cancellable). All stiffness values are N m/rad.
+
+Toe model (parameter ``toe_model``, a ``set_subject`` / goal option): ``per-domain`` (default;
+one optimised k_n >= 0 per domain, for a variable-stiffness device), ``passive`` (one spring)
+or ``actuated`` (the paper's free toe torque). For the 9-link walker every job also solves the
+free-k passive spring; its k* chooses the recommended spring. The 7-link walker has no toe
+joint and always uses ``actuated`` (its setpoints are 0, marked undefined).
 """
 from __future__ import annotations
 
@@ -43,6 +49,7 @@ from .schedule import Schedule, build_schedule, default_springs_path, load_sprin
 from .solution import StepSolution
 from .solution_cache import CacheCorrupt, SolutionCache, solution_key
 from .solve_worker import SolveJob, SolveWorker, job_options
+from .toe_models import TOE_MODELS
 from .transcription import SolveOptions
 from .walker import Walker
 
@@ -70,6 +77,12 @@ class Request:
     def key(self) -> str:
         return solution_key(self.params(), self.options)
 
+    def passive_key(self) -> str | None:
+        """Cache key of the free-k passive spring solve that goes with this request."""
+        if self.model != '9link' or self.options.toe == 'passive':
+            return None
+        return solution_key(self.params(), replace(self.options, toe='passive'))
+
 
 @dataclass
 class JobState:
@@ -84,6 +97,7 @@ class OptimizerNode(Node):
     def __init__(self):
         super().__init__('toe_optimizer')
         self.declare_parameter('model', '9link')
+        self.declare_parameter('toe_model', 'per-domain')
         self.declare_parameter('height_m', 1.83)
         self.declare_parameter('mass_kg', 80.0)
         self.declare_parameter('nodes_per_domain', 11)
@@ -103,11 +117,13 @@ class OptimizerNode(Node):
         self._ids = itertools.count(1)
         self._damping = float(gp('damping_nm_s_per_rad'))
 
+        model = str(gp('model'))
         opts = SolveOptions(nodes_per_domain=int(gp('nodes_per_domain')),
-                            max_iter=int(gp('max_iter')))
-        self._request = Request(str(gp('model')), float(gp('height_m')), float(gp('mass_kg')),
-                                opts)
+                            max_iter=int(gp('max_iter')),
+                            toe=self._toe_for(model, str(gp('toe_model'))))
+        self._request = Request(model, float(gp('height_m')), float(gp('mass_kg')), opts)
         self._validate(self._request)                      # raises ValueError: exit 2
+        self._toe_default = str(gp('toe_model'))
         self._cache = SolutionCache(gp('cache_dir') or _default_cache())
         self._springs = load_springs(gp('spring_catalogue') or default_springs_path())
         self.add_on_set_parameters_callback(self._on_params)
@@ -144,6 +160,13 @@ class OptimizerNode(Node):
 
     # ------------------------------------------------------------------ validation
     @staticmethod
+    def _toe_for(model: str, toe: str) -> str:
+        """The toe model a request uses (the 7-link walker has no toe joint: actuated)."""
+        if toe not in TOE_MODELS:
+            raise ValueError(f'unknown toe model {toe!r}; expected one of {TOE_MODELS}')
+        return 'actuated' if model == '7link' else toe
+
+    @staticmethod
     def _validate(req: Request) -> None:
         if req.model not in MODELS:
             raise ValueError(f'unknown model {req.model!r}; expected one of {MODELS}')
@@ -153,8 +176,8 @@ class OptimizerNode(Node):
             raise ValueError(f'nodes_per_domain must be odd, 3..51 (got {n})')
 
     def _on_params(self, params) -> SetParametersResult:
-        fixed = {'model', 'height_m', 'mass_kg', 'nodes_per_domain', 'max_iter', 'cache_dir',
-                 'spring_catalogue', 'events_topic'}
+        fixed = {'model', 'toe_model', 'height_m', 'mass_kg', 'nodes_per_domain', 'max_iter',
+                 'cache_dir', 'spring_catalogue', 'events_topic'}
         for p in params:
             if p.name in fixed:
                 return SetParametersResult(
@@ -168,33 +191,43 @@ class OptimizerNode(Node):
         return SetParametersResult(successful=True)
 
     # ------------------------------------------------------------------ solutions
-    def _adopt_cached(self, req: Request) -> bool:
-        key = req.key()
+    def _cached(self, key: str, model: str, toe: str) -> StepSolution | None:
+        """A cached solution, or the shipped reference when it answers exactly this key."""
         try:
             sol = self._cache.load(key)
         except CacheCorrupt as exc:
             self.get_logger().error(str(exc))
             sol = None
-        if sol is None:
-            # the shipped reference is the cached answer of exactly one request
-            ref = load_reference(req.model)
-            if ref is None:
-                return False
-            # the reference answers the request solved with default options on its own mesh
-            ref_opts = SolveOptions(nodes_per_domain=ref.traj.q[0].shape[1])
-            if solution_key(ref.params, ref_opts) != key:
-                return False
-            self._cache.store(key, ref, Walker(ref.params))
-            sol = self._cache.load(key)
-            self.get_logger().info('seeded the cache with the shipped reference solution')
-        self._adopt(sol, key, self._cache.path(key))
+        if sol is not None:
+            return sol
+        ref = load_reference(model, toe)
+        if ref is None:
+            return None
+        # the reference answers the request solved with default options on its own mesh
+        ref_opts = SolveOptions(nodes_per_domain=ref.traj.q[0].shape[1], toe=toe)
+        if solution_key(ref.params, ref_opts) != key:
+            return None
+        self._cache.store(key, ref, Walker(ref.params))
+        self.get_logger().info(f'seeded the cache with the shipped {toe} reference solution')
+        return self._cache.load(key)
+
+    def _adopt_cached(self, req: Request) -> bool:
+        key, pkey = req.key(), req.passive_key()
+        sol = self._cached(key, req.model, req.options.toe)
+        passive = self._cached(pkey, req.model, 'passive') if pkey else None
+        if sol is None or (pkey and passive is None):
+            return False
+        self._adopt(sol, key, self._cache.path(key), passive)
         self.get_logger().info(f'loaded cached solution {key}')
         return True
 
-    def _adopt(self, sol: StepSolution, key: str, path: str) -> None:
-        if sol.verification is None:        # an entry saved without its check
-            sol.verify()
-        sched = build_schedule(sol, Walker(sol.params), key, self._springs, self._damping)
+    def _adopt(self, sol: StepSolution, key: str, path: str,
+               passive: StepSolution | None = None) -> None:
+        for s in (sol, passive):
+            if s is not None and s.verification is None:    # an entry saved without its check
+                s.verify()
+        sched = build_schedule(sol, Walker(sol.params), key, self._springs, self._damping,
+                               passive)
         with self._lock:
             self._schedule, self._schedule_path = sched, path
             self._state = 'idle'
@@ -202,7 +235,7 @@ class OptimizerNode(Node):
 
     def _start_job(self, req: Request, warm_from: str | None) -> JobState:
         job = SolveJob(next(self._ids), req.key(), req.model, req.height_m, req.mass_kg,
-                       job_options(req.options), warm_from)
+                       job_options(req.options), warm_from, passive_key=req.passive_key())
         state = JobState(job)
         with self._lock:
             self._jobs[job.job_id] = state
@@ -235,9 +268,14 @@ class OptimizerNode(Node):
             if state is None:
                 continue
             if kind == 'done':
-                path, summary = ev[2], ev[3]
+                path, summary, ppath = ev[2], ev[3], ev[4]
                 try:
-                    self._adopt(StepSolution.load(path), state.job.key, path)
+                    passive = StepSolution.load(ppath) if ppath else None
+                    if state.job.passive_key and passive is None:
+                        self.get_logger().warning(f'job {job_id}: no verified passive-spring '
+                                                  'optimum; spring chosen from the push-off '
+                                                  'setpoint')
+                    self._adopt(StepSolution.load(path), state.job.key, path, passive)
                     self.get_logger().info(
                         f'job {job_id}: converged in {summary["iterations"]} iterations, '
                         f'{summary["solve_time_s"]:.1f} s; schedule {state.job.key} published')
@@ -259,9 +297,10 @@ class OptimizerNode(Node):
         m.header.stamp = self.get_clock().now().to_msg()
         m.header.frame_id = 'toe_joint'
         m.subject.height_m, m.subject.mass_kg = s.height_m, s.mass_kg
-        m.model = s.model
+        m.model, m.toe_model = s.model, s.toe_model
         m.setpoints = [self._setpoint_msg(sp) for sp in s.setpoints]
         m.push_off_stiffness = s.push_off_nm_per_rad
+        m.passive_stiffness, m.passive_verified = s.passive_nm_per_rad, s.passive_verified
         if s.spring is not None:
             m.recommended_spring = DeviceSpring(name=s.spring.name,
                                                 thickness_m=s.spring.thickness_m,
@@ -278,7 +317,8 @@ class OptimizerNode(Node):
                                  phase_start=sp.phase_start, phase_end=sp.phase_end,
                                  stiffness=sp.stiffness_nm_per_rad,
                                  equilibrium_angle=sp.equilibrium_angle_rad,
-                                 damping=self._damping, defined=sp.defined)
+                                 damping=self._damping, defined=sp.defined,
+                                 held_flat=sp.held_flat)
 
     def _publish_schedule(self, s: Schedule) -> None:
         self._pub_schedule.publish(self._schedule_msg(s))
@@ -349,17 +389,19 @@ class OptimizerNode(Node):
             return res
         res.success = True
         res.message = '' if sp.defined else (
-            f'stiffness undefined in {sp.name} (toe angle ~ 0 or no toe joint)')
+            f'stiffness not identified in {sp.name} (toe angle ~ 0, a negative -tau/theta or '
+            f'no toe joint): sent the nearest defined domain\'s value')
         res.stiffness, res.equilibrium_angle = sp.stiffness_nm_per_rad, sp.equilibrium_angle_rad
         res.damping = self._damping
         res.setpoint = self._setpoint_msg(sp)
         res.solution_id = sched.solution_id
         return res
 
-    def _request_from(self, height, mass, model, nodes=0) -> Request:
+    def _request_from(self, height, mass, model, nodes=0, toe='') -> Request:
         cur = self._request
         model = model or cur.model
         opts = cur.options if not nodes else replace(cur.options, nodes_per_domain=int(nodes))
+        opts = replace(opts, toe=self._toe_for(model, toe or self._toe_default))
         req = Request(model, float(height), float(mass), opts)
         self._validate(req)
         return req
@@ -371,7 +413,8 @@ class OptimizerNode(Node):
 
     def _on_set_subject(self, req: SetSubject.Request, res: SetSubject.Response):
         try:
-            r = self._request_from(req.subject.height_m, req.subject.mass_kg, req.model)
+            r = self._request_from(req.subject.height_m, req.subject.mass_kg, req.model,
+                                   toe=req.toe_model)
         except ValueError as exc:
             res.success, res.message = False, str(exc)
             return res
@@ -388,7 +431,7 @@ class OptimizerNode(Node):
     def _on_goal(self, goal) -> GoalResponse:
         try:
             self._request_from(goal.subject.height_m, goal.subject.mass_kg, goal.model,
-                               goal.nodes_per_domain)
+                               goal.nodes_per_domain, goal.toe_model)
         except ValueError as exc:
             self.get_logger().warning(f'optimize goal rejected: {exc}')
             return GoalResponse.REJECT
@@ -407,7 +450,8 @@ class OptimizerNode(Node):
     async def _execute(self, goal_handle):
         g = goal_handle.request
         result = OptimizeStiffness.Result()
-        r = self._request_from(g.subject.height_m, g.subject.mass_kg, g.model, g.nodes_per_domain)
+        r = self._request_from(g.subject.height_m, g.subject.mass_kg, g.model, g.nodes_per_domain,
+                               g.toe_model)
         self._request = r
         state = self._start_job(r, self._warm_path(r) if g.warm_start else None)
         sent = 0

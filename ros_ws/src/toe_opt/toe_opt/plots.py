@@ -1,5 +1,6 @@
 """Figures of a solved step: toe angle / torque / stiffness over the gait cycle (the paper's
-Fig. 4) and a stick-figure sequence of the step. Matplotlib, Agg backend, PNG files."""
+Fig. 4), a stick-figure sequence of the step, sweep and spring-curve figures. Matplotlib, Agg
+backend, PNG files."""
 from __future__ import annotations
 
 import os
@@ -102,3 +103,94 @@ def plot_solution(sol: StepSolution, walker, out_dir: str) -> list[str]:
     if 'r_mtp' in sol.coord_names:
         out.append(plot_toe_stiffness(sol, os.path.join(out_dir, f'{stem}_toe_stiffness.png')))
     return out
+
+
+def plot_sweep(doc: dict, out_dir: str) -> list[str]:
+    """Figures of a sweep document (toe_opt.sweep.to_json): cost, gait and push-off k
+    against height and mass, and the per-subject push-off k with the preferred spring."""
+    os.makedirs(out_dir, exist_ok=True)
+    pts = doc['points']
+    paths = []
+    keys = [('cost', 'cost [-]'), ('step_length_m', 'step length [m]'),
+            ('speed_m_s', 'speed [m/s]'), ('push_off_nm_per_deg', 'push-off k [Nm/deg]')]
+    for axis, xkey, unit in (('height', 'height_m', 'height [m]'), ('mass', 'mass_kg', 'mass [kg]')):
+        rows = sorted([p for p in pts if p['role'] in (axis, 'nominal')], key=lambda p: p[xkey])
+        if len(rows) < 2:
+            continue
+        fig, axes = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.4))
+        for ax, (k, label) in zip(axes, keys):
+            ok = [p for p in rows if p['converged'] and p[k] is not None]
+            bad = [p for p in rows if not p['converged']]
+            ax.plot([p[xkey] for p in ok], [p[k] for p in ok], 'ko-', ms=4)
+            for p in bad:
+                ax.axvline(p[xkey], color='r', lw=0.8, ls=':')
+            ax.set_xlabel(unit)
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+        s = doc['sensitivity'].get(axis, {})
+        fig.suptitle(f'{doc["model"]}: sweep over {axis} (red: not converged); S = ' + ', '.join(
+            f'{k} {v:.2f}' for k, v in s.items() if v is not None), fontsize=9)
+        fig.tight_layout()
+        path = os.path.join(out_dir, f'sweep_{axis}.png')
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    subj = [p for p in pts if p['role'] == 'subject' and p['converged']
+            and p['push_off_nm_per_deg'] is not None]
+    if subj and doc.get('subjects'):
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for p in subj:
+            info = doc['subjects'][p['label']]
+            best = max(info['preference'], key=info['preference'].get) if info['preference'] \
+                else None
+            ax.scatter(p['height_m'], p['push_off_nm_per_deg'], c='k', s=14)
+            if best:
+                ax.annotate(f'{p["label"]} likes {best}', (p['height_m'], p['push_off_nm_per_deg']),
+                            fontsize=6)
+        ax.set_xlabel('height [m]')
+        ax.set_ylabel('optimal push-off stiffness [Nm/deg]')
+        ax.set_title('per-subject push-off stiffness and the preferred condition', fontsize=9)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        path = os.path.join(out_dir, 'subjects.png')
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def plot_spring_curve(doc: dict, out_dir: str) -> str:
+    """J(k) of a spring-curve document (toe_opt.spring_curve.curve_json) with the tested
+    springs marked, and heel-off / stance against k (PNG)."""
+    import math
+    from .spring_curve import TESTED_NM_PER_DEG
+    os.makedirs(out_dir, exist_ok=True)
+    pts = [q for q in doc['points'] if q['cost'] is not None]
+    finite = [q for q in pts if q['k_nm_per_deg'] != 'inf']
+    locked = [q for q in pts if q['k_nm_per_deg'] == 'inf']
+    x_inf = 1.15 * max([q['k_nm_per_deg'] for q in finite] + [1.0])
+    xs = lambda rows: [x_inf if q['k_nm_per_deg'] == 'inf' else q['k_nm_per_deg']  # noqa: E731
+                       for q in rows]
+    fig, axes = plt.subplots(1, 3, figsize=(14, 3.8))
+    for ax, key, label in ((axes[0], 'cost', 'J (sum of squared torques / m g)'),
+                           (axes[1], 'heel_off_pct_gait_cycle', 'heel-off [% gait cycle]'),
+                           (axes[2], 'stance_pct_gait_cycle', 'stance [% gait cycle]')):
+        ax.plot(xs(finite), [q[key] for q in finite], 'ko-', ms=4, label='passive spring')
+        if locked:
+            ax.plot(xs(locked), [q[key] for q in locked], 'ks', ms=6, label='locked (inf)')
+        for k in TESTED_NM_PER_DEG:
+            ax.axvline(x_inf if math.isinf(k) else k, color='tab:blue', lw=0.8, ls=':')
+        ax.set_xlabel('toe stiffness k [Nm/deg] (dotted: tested springs)')
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    o = doc['optimum']
+    if o['k_nm_per_deg'] is not None and o['cost'] is not None:
+        axes[0].plot([o['k_nm_per_deg']], [o['cost']], 'r*', ms=12, label='free-k optimum k*')
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f'{doc["model"]} {doc["height_m"]:.2f} m / {doc["mass_kg"]:.0f} kg: '
+                 f'optimal effort against a passive toe spring')
+    fig.tight_layout()
+    path = os.path.join(out_dir, 'spring_curve.png')
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -16,18 +16,22 @@ from .transcription import StepProblem
 REFERENCE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'data', 'reference')
 
 
-def reference_path(model: str) -> str:
-    return os.path.join(REFERENCE_DIR, f'{model}.json')
+def reference_path(model: str, toe: str = 'actuated') -> str:
+    """``<model>.json`` for the actuated toe (the paper's formulation), ``<model>-<toe>.json``
+    for the spring toe models."""
+    name = model if toe == 'actuated' else f'{model}-{toe}'
+    return os.path.join(REFERENCE_DIR, f'{name}.json')
 
 
-def load_reference(model: str) -> StepSolution | None:
-    path = reference_path(model)
+def load_reference(model: str, toe: str = 'actuated') -> StepSolution | None:
+    path = reference_path(model, toe)
     return StepSolution.load(path) if os.path.exists(path) else None
 
 
 def builtin_guess(pb: StepProblem) -> str:
-    """Set the built-in initial guess on ``pb``; returns which one was used."""
-    ref = load_reference(pb.p.model)
+    """Set the built-in initial guess on ``pb``: the reference of its toe model, else the
+    actuated-toe reference (resampled), else the interpolation guess; returns which."""
+    ref = load_reference(pb.p.model, pb.opt.toe) or load_reference(pb.p.model)
     if ref is None or ref.coord_names != list(pb.walker.coord_names):
         pb.interpolation_guess()
         return 'interpolation'

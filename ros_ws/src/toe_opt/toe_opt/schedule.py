@@ -4,8 +4,15 @@ the four-state impedance mapping, and the device-spring recommendation. ROS-free
 The step runs from left toe-off (LTO) to right toe-off (RTO), phase in [0, 1). The walk is
 periodic under the leg swap, so the next step is the mirror image: an event of either side
 opens the same domain (LTO and RTO open domain 0, RHO and LHO domain 1, ...). Stiffness is in
-N m/rad; the equilibrium angle is 0 rad (the per-domain value is a least-squares slope through
-the origin, torque = -k (angle - 0)).
+N m/rad; the equilibrium angle is 0 rad (torque = -k (angle - 0)).
+
+Setpoints come from the solution's toe model: the optimised k_n (``per-domain``), the one
+spring (``passive``), or for the ``actuated`` toe the least-squares slope of -tau on theta per
+domain. A controller is never sent a negative or NaN stiffness: an actuated domain whose slope
+is undefined (toe angle ~ 0) or negative (the optimal torque pushes *with* the deflection,
+which no spring can) is marked ``defined = False`` and sent the nearest defined domain's value
+(0 if there is none). ``held_flat`` marks domains where the stance toe is held flat on the
+ground (heel, toe joint and tip in contact), so only the swinging toe feels the setpoint.
 """
 from __future__ import annotations
 
@@ -18,7 +25,7 @@ import numpy as np
 import yaml
 
 from .verify import verification_note
-from .solution import StepSolution
+from .solution import PUSH_OFF_DOMAIN, StepSolution
 from .stiffness import DEG, domain_stiffness, profile
 
 # GaitEvent.type codes (toe_msgs/GaitEvent) -> event suffix used in the domain names
@@ -37,6 +44,7 @@ class Setpoint:
     defined: bool
     equilibrium_angle_rad: float = 0.0
     damping_nm_s_per_rad: float = 0.0
+    held_flat: bool = False
 
 
 @dataclass(frozen=True)
@@ -75,6 +83,9 @@ class Schedule:
     spring: Spring | None = None
     verified: bool = False
     verification: str = 'never checked'
+    toe_model: str = 'actuated'
+    passive_nm_per_rad: float = math.nan      # k* of the passive-spring solve (NaN: none)
+    passive_verified: bool = False
 
     # ------------------------------------------------------------------ lookups
     def by_domain(self, index: int) -> Setpoint:
@@ -170,6 +181,11 @@ def recommend_spring(springs: list[Spring], k_nm_per_rad: float) -> Spring | Non
     return min(springs, key=lambda s: abs(s.stiffness_nm_per_rad - k_nm_per_rad))
 
 
+def _safe(k: float, fallback: float) -> float:
+    """A stiffness a controller may receive: finite and >= 0, else the fallback."""
+    return k if math.isfinite(k) and k >= 0 else fallback
+
+
 def _pooled(sol: StepSolution, side: str, names: list[str], label: str) -> float:
     i = sol.coord_names.index(f'{side}_mtp')
     theta = np.concatenate([sol.traj.q[sol.domain_names.index(n)][i] for n in names])
@@ -177,7 +193,7 @@ def _pooled(sol: StepSolution, side: str, names: list[str], label: str) -> float
     return domain_stiffness(label, theta, tau).stiffness_nm_per_rad
 
 
-def impedance_states(sol: StepSolution, phases: list[tuple[float, float]],
+def impedance_states(sol: StepSolution, setpoints: list[Setpoint],
                      damping: float = 0.0) -> list[ImpedanceState]:
     """Four-state impedance controller mapping (early/late stance, early/late swing).
 
@@ -185,43 +201,86 @@ def impedance_states(sol: StepSolution, phases: list[tuple[float, float]],
     (LTO -> RHO), late stance everything from heel-off to toe-off (pooled least squares).
     Swing states use the swinging (left) toe over the same step: early swing LTO -> RHO,
     late swing RHO -> LHS (by symmetry this is the right toe one step later). Phases are
-    step-phase ranges of the source domains. NaN stiffness for the 7-link model.
+    step-phase ranges of the source domains. A pooled value that is undefined or negative is
+    replaced by the first source domain's setpoint (0 for the 7-link model).
     """
     names = sol.domain_names
+    phases = [(sp.phase_start, sp.phase_end) for sp in setpoints]
     if 'r_mtp' not in sol.coord_names:
-        return [ImpedanceState(n, math.nan, 0.0, damping, 0.0, 1.0)
+        return [ImpedanceState(n, 0.0, 0.0, damping, 0.0, 1.0)
                 for n in ('early_stance', 'late_stance', 'early_swing', 'late_swing')]
-    rows = [('early_stance', 'r', names[:1], phases[0]),
-            ('late_stance', 'r', names[1:], (phases[1][0], phases[-1][1])),
-            ('early_swing', 'l', names[:1], phases[0]),
-            ('late_swing', 'l', names[1:2], phases[1])]
-    return [ImpedanceState(label, _pooled(sol, side, dn, label), 0.0, damping, ph[0], ph[1])
-            for label, side, dn, ph in rows]
+    rows = [('early_stance', 'r', 0, 1, phases[0]),
+            ('late_stance', 'r', 1, len(names), (phases[1][0], phases[-1][1])),
+            ('early_swing', 'l', 0, 1, phases[0]),
+            ('late_swing', 'l', 1, 2, phases[1])]
+    return [ImpedanceState(label, _safe(_pooled(sol, side, names[a:b], label),
+                                        setpoints[a].stiffness_nm_per_rad),
+                           0.0, damping, ph[0], ph[1])
+            for label, side, a, b, ph in rows]
+
+
+def _held_flat(model: str) -> list[bool]:
+    from .gait_domains import domains_for
+    return [model == '9link' and 'r' in dom.flat_feet() for dom in domains_for(model)]
+
+
+def _raw_stiffness(sol: StepSolution, summary: dict) -> list[float]:
+    """Per-domain stiffness [N m/rad] as the toe model gives it (NaN where undefined)."""
+    n = len(sol.domain_names)
+    k = sol.traj.stiffness
+    if k is not None and len(k):
+        return [float(k[0 if len(k) == 1 else d]) for d in range(n)]
+    return [math.nan if d['stiffness_nm_per_rad'] is None else d['stiffness_nm_per_rad']
+            for d in summary['domains']]
+
+
+def _fill_undefined(values: list[float]) -> tuple[list[float], list[bool]]:
+    """Replace undefined / negative values by the nearest defined one (earlier wins a tie)."""
+    ok = [math.isfinite(v) and v >= 0 for v in values]
+    out = []
+    for i, v in enumerate(values):
+        if ok[i]:
+            out.append(max(0.0, v))
+            continue
+        near = sorted((abs(j - i), j) for j in range(len(values)) if ok[j])
+        out.append(values[near[0][1]] if near else 0.0)
+    return out, ok
 
 
 def build_schedule(sol: StepSolution, walker, solution_id: str, springs: list[Spring],
-                   damping: float = 0.0) -> Schedule:
-    """Schedule of a solution (per-domain setpoints, profile, impedance, spring)."""
+                   damping: float = 0.0, passive: StepSolution | None = None) -> Schedule:
+    """Schedule of a solution (per-domain setpoints, profile, impedance, spring).
+
+    ``passive``: the free-k passive-spring solution of the same subject, if solved; its k*
+    (when verified) chooses the recommended spring, else the push-off setpoint does."""
     s = sol.summary(walker)
-    setpoints = []
-    for k, d in enumerate(s['domains']):
-        kd = d['stiffness_nm_per_rad']
-        setpoints.append(Setpoint(k, d['name'], d['phase_start'], d['phase_end'],
-                                  math.nan if kd is None else kd, kd is not None,
-                                  0.0, damping))
+    values, defined = _fill_undefined(_raw_stiffness(sol, s))
+    flat = _held_flat(sol.model)
+    setpoints = [Setpoint(k, d['name'], d['phase_start'], d['phase_end'], values[k],
+                          defined[k], 0.0, damping, flat[k])
+                 for k, d in enumerate(s['domains'])]
     T = sol.step_time_s
-    if 'r_mtp' in sol.coord_names:
+    per_sample = np.concatenate([np.full(q.shape[1], sp.stiffness_nm_per_rad)
+                                 for q, sp in zip(sol.traj.q, setpoints)])
+    if 'r_mtp' in sol.coord_names and sol.traj.stiffness is None:
         i = sol.coord_names.index('r_mtp')
         theta = np.concatenate([q[i] for q in sol.traj.q])
         tau = np.concatenate([u[i - 3] for u in sol.traj.u])
         k_t = profile(theta, tau)
+        k_t = np.where(np.isfinite(k_t) & (k_t >= 0), k_t, per_sample)
     else:
-        k_t = np.full(sum(q.shape[1] for q in sol.traj.q), np.nan)
+        k_t = per_sample
     phase = np.concatenate(sol.traj.t) / T
-    k_po = s['push_off_stiffness_nm_per_rad']
-    k_po = math.nan if k_po is None else k_po
+    po = [sp for sp in setpoints if sp.name == PUSH_OFF_DOMAIN]
+    k_po = po[0].stiffness_nm_per_rad if po else math.nan
+    k_star, p_ok = math.nan, False
+    if passive is not None and passive.traj.stiffness is not None and passive.verified \
+            and passive.stats['success']:
+        k_star, p_ok = float(passive.traj.stiffness[0]), True
+    spring = recommend_spring(springs, k_star if p_ok else k_po)
     return Schedule(solution_id, sol.model, sol.params.height_m, sol.params.mass_kg, setpoints,
                     k_po, phase, k_t, s['cost'], s['ipopt_status'], bool(s['converged']),
-                    impedance_states(sol, [(sp.phase_start, sp.phase_end) for sp in setpoints],
-                                     damping),
-                    recommend_spring(springs, k_po), *verification_note(sol.verification))
+                    impedance_states(sol, setpoints, damping), spring,
+                    *verification_note(sol.verification),
+                    toe_model=sol.options.get('toe', 'actuated'), passive_nm_per_rad=k_star,
+                    passive_verified=p_ok)

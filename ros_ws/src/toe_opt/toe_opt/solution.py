@@ -78,10 +78,19 @@ class StepSolution:
             return []
         i = self.coord_names.index('r_mtp')
         iu = i - 3
+        k = self.traj.stiffness
         out = []
-        for name, q, u in zip(self.domain_names, self.traj.q, self.traj.u):
-            out.append(domain_stiffness(name, q[i], u[iu], simpson_weights(q.shape[1])))
+        for d, (name, q, u) in enumerate(zip(self.domain_names, self.traj.q, self.traj.u)):
+            if k is not None and len(k):        # spring toe models: k is a decision variable
+                kd = float(k[0 if len(k) == 1 else d])
+                out.append(DomainStiffness(name, kd, float(np.max(np.abs(q[i]))), True))
+            else:
+                out.append(domain_stiffness(name, q[i], u[iu], simpson_weights(q.shape[1])))
         return out
+
+    @property
+    def toe_model(self) -> str:
+        return self.options.get('toe', 'actuated')
 
     def push_off_stiffness_nm_per_rad(self, stiffness: list[DomainStiffness] | None = None) -> float:
         """Stiffness of the push-off domain [N m/rad]; NaN if absent or undefined.
@@ -137,6 +146,9 @@ class StepSolution:
             'push_off_stiffness_nm_per_deg': None if math.isnan(k_po)
             else nm_per_rad_to_nm_per_deg(k_po),
             'coord_names': self.coord_names,
+            'toe_model': self.toe_model,
+            'toe_stiffness_nm_per_rad': None if self.traj.stiffness is None
+            else [float(v) for v in self.traj.stiffness],
         }
 
     # ---------------------------------------------------------------- storage
@@ -157,6 +169,8 @@ class StepSolution:
             for key in ('t', 'q', 'dq', 'ddq', 'u', 'f'):
                 arrays[f'{k}_{key}'] = getattr(self.traj, key)[k]
         arrays['durations'] = self.traj.durations
+        if self.traj.stiffness is not None:
+            arrays['toe_stiffness'] = self.traj.stiffness
         for i, lam in enumerate(self.traj.impulses or []):
             arrays[f'impulse_{i}'] = lam
         for key in ('x', 'lam_g'):                     # NLP vectors, for exact warm starts
@@ -209,7 +223,8 @@ class StepSolution:
         traj = Trajectory(**arrays, durations=data['durations'],
                           x=data['x'] if 'x' in data else None,
                           lam_g=data['lam_g'] if 'lam_g' in data else None,
-                          impulses=impulses)
+                          impulses=impulses,
+                          stiffness=data['toe_stiffness'] if 'toe_stiffness' in data else None)
         stats = {'success': doc['converged'], 'status': doc['ipopt_status'],
                  'iterations': doc['iterations'], 'solve_time_s': doc['solve_time_s'],
                  'cost': doc['cost'],

@@ -16,7 +16,7 @@ from .solution import StepSolution
 from .transcription import SolveOptions
 
 # Bump when the transcription changes so that old cached answers are not served.
-FORMULATION_VERSION = 4
+FORMULATION_VERSION = 5
 
 # Options that change how IPOPT reports, not which optimum it returns.
 _NOT_IN_KEY = ('print_level', 'max_iter', 'expand')

@@ -5,7 +5,8 @@ services keep answering during a solve. The process keeps its StepProblems (and 
 cached IPOPT solvers) between jobs: only the first job of a model/mesh pays the set-up.
 
 Messages from the worker (tuples on ``events``): ``('started', job_id)``, ``('progress',
-job_id, iteration, cost, infeasibility)``, ``('done', job_id, json_path, summary)``,
+job_id, iteration, cost, infeasibility)``, ``('done', job_id, json_path, summary,
+passive_json_path or None)``,
 ``('failed', job_id, status, summary)``, ``('cancelled', job_id)``, ``('error', job_id, text)``.
 """
 from __future__ import annotations
@@ -14,7 +15,7 @@ import multiprocessing as mp
 import queue
 import signal
 import traceback
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 
 @dataclass
@@ -27,6 +28,7 @@ class SolveJob:
     options: dict = field(default_factory=dict)      # SolveOptions fields
     warm_from: str | None = None  # JSON path of a solution to warm-start from
     prepare_only: bool = False    # just build the solvers (pre-warm)
+    passive_key: str | None = None  # also solve the free-k passive spring (k*), cache it here
 
 
 def _run(jobs, events, cancel_id, cache_dir: str):
@@ -36,13 +38,39 @@ def _run(jobs, events, cancel_id, cache_dir: str):
     # imported here: the parent process need not load casadi
     from .anthropometry import Anthropometry
     from .errors import ToeOptError
-    from .reference import builtin_guess
+    from .reference import builtin_guess, load_reference
     from .solution import StepSolution
     from .solution_cache import SolutionCache
     from .transcription import SolveOptions, StepProblem
 
     cache = SolutionCache(cache_dir)
     problems: dict = {}
+
+    def problem(params, opts):
+        pkey = (params.model, repr(opts))
+        pb = problems.get(pkey)
+        if pb is None:
+            pb = problems[pkey] = StepProblem(params, opts)
+        pb.set_subject(params)
+        return pb
+
+    def passive_optimum(job, params, opts, seed, progress):
+        """Free-k passive spring, warm from the job's solution and from the shipped passive
+        reference; the lowest verified cost is cached under job.passive_key."""
+        pb = problem(params, replace(opts, toe='passive'))
+        pb.fix_stiffness(None)
+        best = None
+        seeds = [seed] + [r for r in [load_reference(params.model, 'passive')] if r is not None]
+        for src in seeds:
+            pb.warm_start(src.traj, src.params)
+            traj, stats = pb.solve(progress)
+            if cancel_id.value == job.job_id:
+                return None
+            sol = StepSolution.from_problem(pb, traj, stats)
+            if stats['success'] and sol.verified and \
+                    (best is None or stats['cost'] < best.stats['cost']):
+                best = sol
+        return None if best is None else cache.store(job.passive_key, best, pb.walker)
     while True:
         job = jobs.get()
         if job is None:
@@ -50,11 +78,7 @@ def _run(jobs, events, cancel_id, cache_dir: str):
         try:
             params = Anthropometry.from_subject(job.height_m, job.mass_kg, job.model)
             opts = SolveOptions(**job.options)
-            pkey = (job.model, repr(opts))
-            pb = problems.get(pkey)
-            if pb is None:
-                pb = problems[pkey] = StepProblem(params, opts)
-            pb.set_subject(params)
+            pb = problem(params, opts)
             if job.prepare_only:
                 pb.prepare(False)
                 pb.prepare(True)
@@ -83,7 +107,14 @@ def _run(jobs, events, cancel_id, cache_dir: str):
             sol = StepSolution.from_problem(pb, traj, stats)
             summary = sol.summary(pb.walker)
             if stats['success']:
-                events.put(('done', job.job_id, cache.store(job.key, sol, pb.walker), summary))
+                path = cache.store(job.key, sol, pb.walker)
+                passive = None
+                if job.passive_key:
+                    passive = passive_optimum(job, params, opts, sol, progress)
+                    if cancel_id.value == job.job_id:
+                        events.put(('cancelled', job.job_id))
+                        continue
+                events.put(('done', job.job_id, path, summary, passive))
             else:
                 events.put(('failed', job.job_id, stats['status'], summary))
         except Exception:                                    # noqa: BLE001 - report, go on

@@ -17,13 +17,14 @@ import sys
 import time
 from dataclasses import asdict
 
-from .sweep import NOMINAL, parse_range, run_sweep, to_json
+from .plots import plot_sweep
+from .sweep import parse_range, run_sweep, to_json
 from .transcription import SolveOptions
 
 
 def _subjects(path: str):
     """(label, height, mass, preference scores by condition) of the study's subjects."""
-    from gait_analysis.study_data import load_preferences   # same workspace, not a dependency
+    from toe_study.study_data import load_preferences
     subj, pref = load_preferences(path)
     out = []
     for _, r in subj.iterrows():
@@ -31,61 +32,6 @@ def _subjects(path: str):
                   pref[pref['subject'] == r['subject']][['condition', 'score']].values}
         out.append((f'S{int(r["subject"])}', float(r['height_m']), float(r['mass_kg']), scores))
     return out
-
-
-def _plots(doc: dict, out_dir: str) -> list[str]:
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    os.makedirs(out_dir, exist_ok=True)
-    pts = doc['points']
-    paths = []
-    keys = [('cost', 'cost [-]'), ('step_length_m', 'step length [m]'),
-            ('speed_m_s', 'speed [m/s]'), ('push_off_nm_per_deg', 'push-off k [Nm/deg]')]
-    for axis, xkey, unit in (('height', 'height_m', 'height [m]'), ('mass', 'mass_kg', 'mass [kg]')):
-        rows = sorted([p for p in pts if p['role'] in (axis, 'nominal')], key=lambda p: p[xkey])
-        if len(rows) < 2:
-            continue
-        fig, axes = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.4))
-        for ax, (k, label) in zip(axes, keys):
-            ok = [p for p in rows if p['converged'] and p[k] is not None]
-            bad = [p for p in rows if not p['converged']]
-            ax.plot([p[xkey] for p in ok], [p[k] for p in ok], 'ko-', ms=4)
-            for p in bad:
-                ax.axvline(p[xkey], color='r', lw=0.8, ls=':')
-            ax.set_xlabel(unit)
-            ax.set_ylabel(label)
-            ax.grid(alpha=0.3)
-        s = doc['sensitivity'].get(axis, {})
-        fig.suptitle(f'{doc["model"]}: sweep over {axis} (red: not converged); S = ' + ', '.join(
-            f'{k} {v:.2f}' for k, v in s.items() if v is not None), fontsize=9)
-        fig.tight_layout()
-        path = os.path.join(out_dir, f'sweep_{axis}.png')
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
-    subj = [p for p in pts if p['role'] == 'subject' and p['converged']
-            and p['push_off_nm_per_deg'] is not None]
-    if subj and doc.get('subjects'):
-        fig, ax = plt.subplots(figsize=(6, 4))
-        for p in subj:
-            info = doc['subjects'][p['label']]
-            best = max(info['preference'], key=info['preference'].get) if info['preference'] \
-                else None
-            ax.scatter(p['height_m'], p['push_off_nm_per_deg'], c='k', s=14)
-            if best:
-                ax.annotate(f'{p["label"]} likes {best}', (p['height_m'], p['push_off_nm_per_deg']),
-                            fontsize=6)
-        ax.set_xlabel('height [m]')
-        ax.set_ylabel('optimal push-off stiffness [Nm/deg]')
-        ax.set_title('per-subject push-off stiffness and the preferred condition', fontsize=9)
-        ax.grid(alpha=0.3)
-        fig.tight_layout()
-        path = os.path.join(out_dir, 'subjects.png')
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
-    return paths
 
 
 def main(argv=None) -> int:
@@ -171,7 +117,7 @@ def main(argv=None) -> int:
         write_json_atomic(args.json, doc)
         print(f'wrote {args.json}')
     if args.plots:
-        for p in _plots(doc, args.plots):
+        for p in plot_sweep(doc, args.plots):
             print(f'wrote {p}')
     return 0 if doc['n_verified'] == doc['n_points'] else 1
 

@@ -48,6 +48,7 @@ import numpy as np
 from .anthropometry import G, Anthropometry
 from .gait_domains import Domain, domains_for
 from .hermite_simpson import defects, interpolate, simpson_weights
+from .toe_models import SpringSetting, ToeJoint
 from .walker import CONTACT_POINTS, SIDES, Walker
 
 
@@ -65,6 +66,7 @@ class SolveOptions:
     tol: float = 1e-6
     print_level: int = 0                # IPOPT print level (progress comes via callback)
     toe_stiffness_lock: bool = False    # 9-link: hold the toe joints at 0 (continuation)
+    toe: str = 'actuated'               # toe model: actuated / passive / per-domain
     # manifold corrections gamma (see _interval_function): bounded by what Hermite-Simpson
     # integration error can be, and charged in the cost so that the optimiser gains nothing
     # from them (unbounded, they acted as free impulses)
@@ -101,6 +103,7 @@ class Trajectory:
     lam_g: np.ndarray | None = None    # constraint multipliers at the solution
     gamma: list[np.ndarray] | None = None      # manifold corrections per domain (4 nc x K)
     impulses: list[np.ndarray] | None = None   # per impact event, rows of the next domain [N s]
+    stiffness: np.ndarray | None = None   # spring toe models: k [N m/rad] (1 or per domain)
 
 
 class _Progress(ca.Callback):
@@ -166,6 +169,7 @@ class StepProblem:
         self._lam0 = None
         self._warm = False
         self.fix_gait()
+        self.fix_stiffness()
         self._build()
 
     # ------------------------------------------------------------------ subject
@@ -191,8 +195,16 @@ class StepProblem:
 
     @property
     def parameter_values(self) -> np.ndarray:
-        """NLP parameters: [height m, mass kg, travel lo, travel hi m, step time lo, hi s]."""
-        return np.concatenate([self.subject_values, self._gait])
+        """NLP parameters: [height m, mass kg, travel lo, travel hi m, step time lo, hi s,
+        then the toe model's 5 (toe_models.ToeJoint)]."""
+        return np.concatenate([self.subject_values, self._gait, self._toe])
+
+    def fix_stiffness(self, k_nm_per_rad: float | None = None) -> None:
+        """Spring toe models: hold k at a value [N m/rad] (``inf``: the locked toe), or None
+        for k free in [0, K_MAX]. An NLP parameter: no new solver is built."""
+        self.spring = SpringSetting.at(k_nm_per_rad)
+        self._toe = ToeJoint.parameter_values(self.spring, self.opt.joint_bounds['mtp'],
+                                              self.opt.torque_limit_nm)
 
     def fix_gait(self, travel_m: float | None = None, step_time_s: float | None = None):
         """Hold the COM travel and / or the step time at a value (a cost-landscape point);
@@ -287,10 +299,13 @@ class StepProblem:
         K = (M - 1) // 2
         ti = ca.Opti()
         self.opti = ti
-        P = ti.parameter(6)                     # [height, mass, travel lo, hi, step time lo, hi]
+        # [height, mass, travel lo, hi, step time lo, hi, toe model's]
+        P = ti.parameter(6 + ToeJoint.N_PARAMS)
         S = P[0:2]
         self._S = S
         mg = ca.Function('mg', [self._subject], [self._weight()])(S)
+        self.toe = toe = ToeJoint(opt.toe, sw.coord_names, len(self.domains), ti, P[6:], mg)
+        charged = toe.charged(nu)
         weights = ca.DM(simpson_weights(M)).T
         cost, penalty = 0, 0
         self.vars = []
@@ -326,12 +341,13 @@ class StepProblem:
             ti.subject_to(ti.bounded(-opt.torque_limit_nm, ca.vec(V['u']), opt.torque_limit_nm))
             for i, n in enumerate(names[2:], start=2):
                 key = n.split('_', 1)[-1]
-                if key in opt.joint_bounds:
+                if key in opt.joint_bounds and not (toe.spring and key == 'mtp'):
                     lo, hi = opt.joint_bounds[key]
                     ti.subject_to(ti.bounded(lo, V['q'][i, :].T, hi))
                 if opt.toe_stiffness_lock and key == 'mtp':
                     ti.subject_to(V['q'][i, :].T == 0)
-            cost += dt * ca.sum2(ca.sum1(V['u'] ** 2) * weights) / mg
+            toe.constrain(ti, d, V['u_s'], V['q'], dom.flat_feet())
+            cost += dt * ca.sum2(ca.sum1(V['u'][charged, :] ** 2) * weights) / mg
             a_lim = np.r_[[opt.max_base_accel_m_s2] * 2, [opt.max_joint_accel_rad_s2] * (nq - 2)]
             ti.subject_to(ti.bounded(-ca.repmat(a_lim, 1, M), V['ddq'], ca.repmat(a_lim, 1, M)))
             g_lim = np.r_[[opt.gamma_limit_m] * nc, [opt.gamma_limit_m_s] * nc,
@@ -371,6 +387,7 @@ class StepProblem:
                 ti.subject_to(Bv['dq'][:, 0] == dq_minus)
         # periodicity under leg swap, travel, step time
         R = sw.relabel()
+        toe.no_energy_injection(ti, [V['q'][:, -1] for V in self.vars], R)
         q0, dq0 = self.vars[0]['q'][:, 0], self.vars[0]['dq'][:, 0]
         qe, dqe = self.vars[-1]['q'][:, -1], self.vars[-1]['dq'][:, -1]
         ti.subject_to((R @ qe)[1:] == q0[1:])
@@ -387,7 +404,7 @@ class StepProblem:
         for V in self.vars:
             outs += [V['q'], V['dq'], V['ddq'], V['u'], V['f'], V['T'], V['gamma']]
         outs += [mtot * lam for lam in self.impulses]
-        self._unpack = ca.Function('unpack', [ti.x, ti.p], outs + [cost, penalty])
+        self._unpack = ca.Function('unpack', [ti.x, ti.p], outs + [toe.stiffness(), cost, penalty])
         self._bounds = ca.Function('bounds', [ti.p], [ti.lbg, ti.ubg])
 
     # ------------------------------------------------------------------ solver
@@ -475,7 +492,8 @@ class StepProblem:
             self.opti.set_initial(lam, 0)
         self._x0 = self._initial_x()
 
-    def warm_start(self, traj: Trajectory, source: Anthropometry | None = None):
+    def warm_start(self, traj: Trajectory, source: Anthropometry | None = None,
+                   dual: bool = True):
         """Initial guess from an earlier solution of the same model.
 
         On the same mesh the whole decision vector and the constraint multipliers are reused
@@ -483,11 +501,12 @@ class StepProblem:
         ``traj`` was solved for) or the mesh differs, the trajectory is resampled onto this
         mesh in normalised time and scaled to this subject: lengths with height, time and
         velocities with sqrt(height) (dynamic similarity); forces and torques are already
-        stored per body weight.
+        stored per body weight. ``dual=False``: the primal guess only, with the cold solver
+        (for a start far from this problem's optimum, e.g. a different toe spring).
         """
         src = source or self.p
         same_mesh = traj.x is not None and traj.x.size == self.opti.nx
-        self._warm = same_mesh
+        self._warm = same_mesh and dual
         self._lam0 = traj.lam_g if same_mesh and traj.lam_g is not None \
             and traj.lam_g.size == self.opti.ng else None
         if same_mesh and (src.height_m, src.mass_kg) == (self.p.height_m, self.p.mass_kg):
@@ -511,6 +530,12 @@ class StepProblem:
             self.opti.set_initial(V['u_s'], res(traj.u[d]) / (0.1 * src_mg))
             self.opti.set_initial(V['f_s'], res(traj.f[d]) / src_mg)
             self.opti.set_initial(V['T'], traj.durations[d] * tr)
+        if self.toe.spring and traj.stiffness is not None and len(traj.stiffness):
+            # k [N m/rad] scales with m g L; one value per k variable (mean if counts differ)
+            k = np.asarray(traj.stiffness, float) * (self.u_scale / (0.1 * src_mg)) * lr
+            n = self.toe.k_s.shape[0]
+            self.opti.set_initial(self.toe.k_s, (k if k.size == n else np.full(n, k.mean()))
+                                  / self.u_scale)
         self._x0 = self._initial_x()
 
     # ------------------------------------------------------------------ solve
@@ -527,6 +552,11 @@ class StepProblem:
         solver, cb = self._solver(self._warm)
         setup = time.perf_counter() - t0
         pv = self.parameter_values
+        if self.toe.spring and self.spring.fixed and not self.spring.locked:
+            # start at the fixed spring (the rest of the guess as it is)
+            self.opti.set_initial(self.opti.x, self._x0)
+            self.opti.set_initial(self.toe.k_s, self.spring.k_lo / self.u_scale)
+            self._x0 = self._initial_x()
         lbg, ubg = (np.array(b).ravel() for b in self._bounds(pv))
         args = {'x0': self._x0, 'p': pv, 'lbg': lbg, 'ubg': ubg}
         if self._warm and self._lam0 is not None:
@@ -543,7 +573,7 @@ class StepProblem:
         out = [np.array(v) for v in self._unpack(x, pv)]
         nd = len(self.domains)
         per = [out[7 * d:7 * d + 7] for d in range(nd)]
-        impulses = [o.ravel() for o in out[7 * nd:-2]]
+        impulses = [o.ravel() for o in out[7 * nd:-3]]
         durations = np.array([float(np.ravel(p[5])[0]) for p in per])
         M = self.opt.nodes_per_domain
         t_start = np.concatenate([[0], np.cumsum(durations)[:-1]])
@@ -552,7 +582,7 @@ class StepProblem:
             q=[p[0] for p in per], dq=[p[1] for p in per], ddq=[p[2] for p in per],
             u=[p[3] for p in per], f=[p[4] for p in per], durations=durations,
             x=x, lam_g=np.array(r['lam_g']).ravel(), gamma=[p[6] for p in per],
-            impulses=impulses)
+            impulses=impulses, stiffness=out[-3].ravel() if self.toe.spring else None)
         g = np.array(r['g']).ravel()
         viol = float(np.max(np.concatenate([[0.0], lbg - g, g - ubg])))
         return traj, {

@@ -1,0 +1,284 @@
+"""J(k): the optimal effort of a step as a function of a passive toe spring, and k*.
+
+For each stiffness k of a grid (N m/rad; ``inf`` is the locked toe) the passive-toe NLP
+(:mod:`toe_opt.toe_models`) is solved from several starts, because the landscape has several
+local optima:
+
+1. continuation upward in k (each k warm from the previous k's solution; the first from the
+   shipped reference solution),
+2. continuation downward from the locked toe,
+3. the shipped reference solution of the model (itself made from the generic guess),
+4. the generic interpolation guess (cold; slow on the 9-link walker).
+
+``starts = n`` uses the first n. A point keeps the lowest cost among its converged *and
+verified* starts (toe_opt.verify) and counts the starts that reached it within
+``AGREE_TOL``. The free-k optimum k* is then solved with k a decision variable, warm from the
+best grid points, and checked against the curve: it must not cost more than the curve's
+minimum and must lie next to the curve's argmin; otherwise the result says so.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from .anthropometry import Anthropometry
+from .gait_metrics import finite_or_none, gait_metrics
+from .reference import load_reference
+from .solution import StepSolution
+from .stiffness import DEG
+from .transcription import SolveOptions, StepProblem
+from .verify import verification_note
+
+DEFAULT_GRID_NM_PER_DEG = (0.0, 0.1, 0.25, 0.56, 0.75, 0.98, 1.25, 1.4, 2.0, 3.0, 5.0, math.inf)
+TESTED_NM_PER_DEG = (0.0, 0.56, 0.98, 1.4, math.inf)     # the study's five conditions
+START_KINDS = ('continuation-up', 'continuation-down', 'reference', 'interpolation')
+AGREE_TOL = 1e-3
+
+
+def nm_per_deg_label(k: float):
+    """A stiffness in Nm/deg for JSON: a number, or the string 'inf'."""
+    return 'inf' if math.isinf(k) else round(float(k), 6)
+
+
+@dataclass
+class Start:
+    kind: str
+    cost: float
+    converged: bool
+    verified: bool
+    iterations: int
+    solve_time_s: float
+
+
+@dataclass
+class CurvePoint:
+    """One stiffness of the curve: its starts and the best verified solution."""
+
+    k_nm_per_rad: float                      # inf: locked toe
+    starts: list[Start] = field(default_factory=list)
+    best: StepSolution | None = None
+
+    @property
+    def k_nm_per_deg(self) -> float:
+        return self.k_nm_per_rad * DEG
+
+    @property
+    def cost(self) -> float:
+        return self.best.stats['cost'] if self.best is not None else math.nan
+
+    @property
+    def agreeing_starts(self) -> int:
+        if self.best is None:
+            return 0
+        return sum(1 for s in self.starts if s.converged and s.verified
+                   and s.cost <= self.cost + AGREE_TOL)
+
+    def consider(self, start: Start, sol: StepSolution) -> None:
+        self.starts.append(start)
+        if start.converged and start.verified and (self.best is None or start.cost < self.cost):
+            self.best = sol
+
+    def to_dict(self, walker) -> dict:
+        m = gait_metrics(self.best, walker) if self.best is not None else {}
+        d = {'k_nm_per_deg': nm_per_deg_label(self.k_nm_per_deg),
+             'k_nm_per_rad': nm_per_deg_label(self.k_nm_per_rad),
+             'cost': finite_or_none(self.cost),
+             'converged': self.best is not None or any(s.converged for s in self.starts),
+             'verified': self.best is not None,
+             'starts': len(self.starts), 'agreeing_starts': self.agreeing_starts,
+             'start_costs': {s.kind: finite_or_none(s.cost) if s.converged and s.verified
+                             else None for s in self.starts}}
+        for key in ('heel_off_pct_gait_cycle', 'stance_pct_gait_cycle', 'stance_time_s',
+                    'step_length_m', 'speed_m_s', 'peak_toe_angle_deg', 'peak_toe_torque_nm',
+                    'toe_work_j'):
+            d[key] = finite_or_none(m.get(key))
+        return d
+
+
+@dataclass
+class Optimum:
+    """The free-k optimum and how it compares with the curve."""
+
+    k_nm_per_rad: float
+    cost: float
+    verified: bool
+    agrees: bool
+    note: str
+    solution: StepSolution | None = None
+
+    def to_dict(self) -> dict:
+        return {'k_nm_per_deg': finite_or_none(self.k_nm_per_rad * DEG),
+                'k_nm_per_rad': finite_or_none(self.k_nm_per_rad),
+                'cost': finite_or_none(self.cost), 'verified': self.verified,
+                'agrees_with_curve': self.agrees, 'note': self.note}
+
+
+@dataclass
+class SpringCurve:
+    params: Anthropometry
+    points: list[CurvePoint]
+    optimum: Optimum
+    wall_time_s: float = 0.0
+
+    def point(self, k_nm_per_deg: float) -> CurvePoint:
+        for p in self.points:
+            if math.isclose(p.k_nm_per_deg, k_nm_per_deg, abs_tol=1e-9) or \
+                    (math.isinf(p.k_nm_per_deg) and math.isinf(k_nm_per_deg)):
+                return p
+        raise KeyError(k_nm_per_deg)
+
+    def argmin(self) -> CurvePoint | None:
+        ok = [p for p in self.points if p.best is not None]
+        return min(ok, key=lambda p: p.cost) if ok else None
+
+
+Log = Callable[[str], None]
+
+
+class _Runner:
+    """One passive-toe StepProblem and the solves of the curve."""
+
+    def __init__(self, params: Anthropometry, options: SolveOptions, log: Log):
+        self.pb = StepProblem(params, options)
+        self.params, self.log = params, log
+        self.ref = load_reference(params.model)
+
+    def solve(self, k: float | None, kind: str, seed: StepSolution | None):
+        """k [N m/rad] (None: free); seed: warm start (None: interpolation guess)."""
+        pb = self.pb
+        # a primal-dual warm start only between nearby finite springs: into or out of the
+        # locked toe the seed is far from the optimum and the small-barrier solver crawls
+        near = seed is not None and seed.toe_model == 'passive' and not _locked(seed) \
+            and (k is None or math.isfinite(k))
+        pb.fix_stiffness(k)
+        if seed is None:
+            pb.interpolation_guess()
+        else:
+            pb.warm_start(seed.traj, seed.params, dual=near)
+        traj, stats = pb.solve()
+        sol = StepSolution.from_problem(pb, traj, stats)
+        st = Start(kind, stats['cost'], stats['success'], bool(sol.verified),
+                   stats['iterations'], stats['solve_time_s'])
+        ks = 'free' if k is None else f'{nm_per_deg_label(k * DEG)} Nm/deg'
+        kk = '' if k is not None or traj.stiffness is None else \
+            f' -> k {traj.stiffness[0] * DEG:.3f} Nm/deg'
+        self.log(f'  k {ks:<14} {kind:<18} {stats["status"]:<26} {stats["iterations"]:4d} it '
+                 f'{stats["solve_time_s"]:6.1f} s  cost {stats["cost"]:.4f}{kk}  '
+                 f'{verification_note(sol.verification)[1]}')
+        return st, sol
+
+
+def _locked(sol: StepSolution) -> bool:
+    """True for a solution whose toes never leave 0 (the locked toe)."""
+    toes = [i for i, n in enumerate(sol.coord_names) if n.endswith('_mtp')]
+    return all(np.max(np.abs(q[toes])) <= 1e-6 for q in sol.traj.q)
+
+
+def _grid_rad(grid_nm_per_deg) -> list[float]:
+    ks = sorted({float(k) for k in grid_nm_per_deg} | set(TESTED_NM_PER_DEG))
+    if any(not (k >= 0) for k in ks):
+        raise ValueError('stiffness grid values must be >= 0 (or inf)')
+    return [k / DEG for k in ks]
+
+
+def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG,
+                  starts: int = 3, options: SolveOptions | None = None,
+                  log: Log = print) -> SpringCurve:
+    """J(k) over the grid (always including the five tested springs) and k*."""
+    import time
+    t0 = time.perf_counter()
+    if not 1 <= starts <= len(START_KINDS):
+        raise ValueError(f'starts must be 1..{len(START_KINDS)}')
+    opt = options or SolveOptions()
+    opt.toe = 'passive'
+    run = _Runner(params, opt, log)
+    ks = _grid_rad(grid_nm_per_deg)
+    points = {k: CurvePoint(k) for k in ks}
+    chains = [('continuation-up', ks), ('continuation-down', ks[::-1])]
+    for kind, order in chains[:starts]:
+        seed = run.ref
+        for k in order:
+            st, sol = run.solve(k, kind, seed)
+            points[k].consider(st, sol)
+            if st.converged and st.verified:
+                seed = sol
+    for kind in START_KINDS[2:starts]:
+        for k in ks:
+            st, sol = run.solve(k, kind, run.ref if kind == 'reference' else None)
+            points[k].consider(st, sol)
+    curve = SpringCurve(params, [points[k] for k in ks], None)
+    curve.optimum = _free_optimum(run, curve)
+    curve.wall_time_s = time.perf_counter() - t0
+    return curve
+
+
+def _free_optimum(run: _Runner, curve: SpringCurve) -> Optimum:
+    """k free, warm from the two best finite-k points; checked against the curve."""
+    finite = sorted([p for p in curve.points if p.best is not None
+                     and math.isfinite(p.k_nm_per_rad)], key=lambda p: p.cost)
+    best = None
+    for p in finite[:2]:
+        st, sol = run.solve(None, f'free from {nm_per_deg_label(p.k_nm_per_deg)}', p.best)
+        if st.converged and st.verified and (best is None or st.cost < best.stats['cost']):
+            best = sol
+    arg = curve.argmin()
+    if best is None:
+        k_arg = math.nan if arg is None else arg.k_nm_per_rad
+        return Optimum(k_arg, math.nan if arg is None else arg.cost, False, False,
+                       'no verified free-k solve; the curve argmin is reported instead')
+    k_star, J_star = float(best.traj.stiffness[0]), best.stats['cost']
+    if arg is None:
+        return Optimum(k_star, J_star, True, False, 'no verified grid point to compare with',
+                       best)
+    ks = [p.k_nm_per_rad for p in curve.points]
+    i = ks.index(arg.k_nm_per_rad)
+    lo, hi = ks[max(i - 1, 0)], ks[min(i + 1, len(ks) - 1)]
+    if J_star > arg.cost + AGREE_TOL:
+        return Optimum(k_star, J_star, True, False,
+                       f'free-k solve stopped in a worse basin (cost {J_star:.4f} at '
+                       f'{k_star * DEG:.3f} Nm/deg); the curve minimum is {arg.cost:.4f} at '
+                       f'{nm_per_deg_label(arg.k_nm_per_deg)} Nm/deg', best)
+    if not lo - 1e-9 <= k_star <= hi + 1e-9:
+        return Optimum(k_star, J_star, True, False,
+                       f'k* = {k_star * DEG:.3f} Nm/deg is not next to the curve argmin '
+                       f'{nm_per_deg_label(arg.k_nm_per_deg)} Nm/deg', best)
+    return Optimum(k_star, J_star, True, True,
+                   f'k* lies between the grid neighbours of the curve argmin '
+                   f'({nm_per_deg_label(lo * DEG)}..{nm_per_deg_label(hi * DEG)} Nm/deg) and '
+                   f'costs no more than it', best)
+
+
+def nearest_tested(k_nm_per_rad: float) -> float:
+    """The tested condition (Nm/deg; inf) nearest to k, compared in Nm/deg; the locked toe is
+    only nearest to an infinite k."""
+    if math.isinf(k_nm_per_rad):
+        return math.inf
+    k = k_nm_per_rad * DEG
+    return min((c for c in TESTED_NM_PER_DEG if math.isfinite(c)), key=lambda c: abs(c - k))
+
+
+def curve_json(curve: SpringCurve, walker) -> dict:
+    return {'model': curve.params.model, 'height_m': curve.params.height_m,
+            'mass_kg': curve.params.mass_kg, 'toe_model': 'passive',
+            'points': [p.to_dict(walker) for p in curve.points],
+            'optimum': curve.optimum.to_dict(),
+            'nearest_tested_spring_nm_per_deg': nm_per_deg_label(
+                nearest_tested(curve.optimum.k_nm_per_rad))
+            if math.isfinite(curve.optimum.k_nm_per_rad) else None,
+            'wall_time_s': curve.wall_time_s,
+            'units': {'k': 'N m/rad (k_nm_per_deg for display)', 'cost': 'N m^2 s / N',
+                      'toe_work_j': 'J per gait cycle, both toes over one step'}}
+
+
+def predictions(doc: dict) -> list[dict]:
+    """The curve's points at the five tested springs (from a curve_json document)."""
+    want = [nm_per_deg_label(k) for k in TESTED_NM_PER_DEG]
+    by_k = {p['k_nm_per_deg']: p for p in doc['points']}
+    return [by_k[k] for k in want if k in by_k]
+
+
+def finite_costs(doc: dict) -> np.ndarray:
+    return np.array([p['cost'] for p in doc['points'] if p['cost'] is not None])

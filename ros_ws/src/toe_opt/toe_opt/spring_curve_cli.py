@@ -1,0 +1,128 @@
+"""``ros2 run toe_opt spring_curve``: which passive toe spring, and how much it matters.
+
+Computes J(k), the optimal effort of a step with a passive toe spring of stiffness k, on a
+grid (default 0 ... 5 Nm/deg and the locked toe; the study's five springs always included),
+each point from several starts (see toe_opt.spring_curve), then the free-k optimum k*, the
+nearest tested spring and the model's predictions for the five tested springs. With
+``--study DIR`` (the study's published data) the predicted trends are compared with the
+experiment (Spearman rho per quantity and group).
+
+Exit status: 0 when every point and k* are converged and verified and k* agrees with the
+curve; 1 otherwise (the JSON says what failed); 2 on bad arguments or unreadable data.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from .anthropometry import Anthropometry
+from .errors import ToeOptError
+from .plots import plot_spring_curve
+from .solution_cache import write_json_atomic
+from .spring_curve import (DEFAULT_GRID_NM_PER_DEG, TESTED_NM_PER_DEG, compute_curve,
+                           curve_json, predictions)
+from .transcription import SolveOptions
+from .walker import Walker
+
+
+def _grid(text: str) -> list[float]:
+    out = []
+    for tok in text.replace(',', ' ').split():
+        v = math.inf if tok.lower() in ('inf', 'locked') else float(tok)
+        if not (v >= 0):
+            raise argparse.ArgumentTypeError(f'stiffness {tok!r} must be >= 0 or inf')
+        out.append(v)
+    if not out:
+        raise argparse.ArgumentTypeError('empty stiffness list')
+    return out
+
+
+def add_comparison(doc: dict, study_dir: str) -> None:
+    """Fill ``doc['experiment_comparison']`` from the study's data directory."""
+    from toe_study.model_comparison import compare
+    from toe_study.study_data import load_study
+    study = load_study(study_dir)
+    doc['experiment_comparison'] = compare(predictions(doc), study, study_dir)
+
+
+def print_report(doc: dict, file=sys.stdout) -> None:
+    p = lambda *a: print(*a, file=file)   # noqa: E731
+    p(f'{"k [Nm/deg]":>10} {"cost":>8} {"starts":>7} {"heel-off %":>10} {"stance %":>9} '
+      f'{"stance s":>8} {"L [m]":>6} {"v [m/s]":>7} {"toe peak deg":>12}  status')
+    f = lambda v, nd=3: '-' if v is None else f'{v:.{nd}f}'   # noqa: E731
+    for q in doc['points']:
+        st = 'verified' if q['verified'] else ('NOT verified' if q['converged'] else 'failed')
+        p(f'{q["k_nm_per_deg"]!s:>10} {f(q["cost"], 4):>8} {q["agreeing_starts"]:>3}/'
+          f'{q["starts"]:<3} {f(q["heel_off_pct_gait_cycle"], 1):>10} '
+          f'{f(q["stance_pct_gait_cycle"], 1):>9} {f(q["stance_time_s"]):>8} '
+          f'{f(q["step_length_m"]):>6} {f(q["speed_m_s"]):>7} {f(q["peak_toe_angle_deg"], 1):>12}'
+          f'  {st}')
+    o = doc['optimum']
+    p(f'k* = {f(o["k_nm_per_deg"])} Nm/deg ({f(o["k_nm_per_rad"], 1)} N m/rad), cost '
+      f'{f(o["cost"], 4)}, {"verified" if o["verified"] else "NOT verified"}; {o["note"]}')
+    if doc.get('nearest_tested_spring_nm_per_deg') is not None:
+        p(f'nearest tested spring: {doc["nearest_tested_spring_nm_per_deg"]} Nm/deg')
+    for r in doc.get('experiment_comparison') or []:
+        mr, er = r['model_rho'], r['experiment_rho']
+        p(f'  {r["quantity"]:<24} {r["group"]:<8} model rho {f(mr, 2):>5}  experiment rho '
+          f'{f(er, 2):>5}  {"agree" if r["agree"] else "differ"}  {r["note"]}')
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='spring_curve', description=__doc__.splitlines()[0])
+    ap.add_argument('--model', choices=('9link',), default='9link',
+                    help='walker model (the toe spring needs toe joints)')
+    ap.add_argument('--height', type=float, default=1.83, help='body height [m]')
+    ap.add_argument('--mass', type=float, default=80.0, help='body mass [kg]')
+    ap.add_argument('--stiffness', type=_grid, metavar='LIST',
+                    default=list(DEFAULT_GRID_NM_PER_DEG),
+                    help='grid in Nm/deg, e.g. "0,0.56,0.98,1.4,inf" (the five tested springs '
+                    'are always added)')
+    ap.add_argument('--starts', type=int, default=3,
+                    help='starts per point: 1 continuation up, 2 + continuation down, '
+                    '3 + shipped reference, 4 + generic interpolation guess (slow)')
+    ap.add_argument('--nodes-per-domain', type=int, default=11)
+    ap.add_argument('--study', metavar='DIR', help='study data directory: compare the '
+                    'predicted trends with the experiment')
+    ap.add_argument('--json', metavar='OUT', help='write the curve here')
+    ap.add_argument('--plot', metavar='DIR', help='write spring_curve.png here')
+    args = ap.parse_args(argv)
+    try:
+        params = Anthropometry.from_subject(args.height, args.mass, args.model)
+        opts = SolveOptions(nodes_per_domain=args.nodes_per_domain, toe='passive')
+        if not 1 <= args.starts <= 4:
+            raise ValueError('--starts must be 1..4')
+        print(f'spring curve {args.model} {args.height:.2f} m / {args.mass:.1f} kg: '
+              f'{len(set(args.stiffness) | set(TESTED_NM_PER_DEG))} stiffnesses x '
+              f'{args.starts} starts', flush=True)
+        curve = compute_curve(params, args.stiffness, args.starts, opts,
+                              log=lambda s: print(s, flush=True))
+        doc = curve_json(curve, Walker(params))
+        doc['experiment_comparison'] = None
+        if args.study:
+            add_comparison(doc, args.study)
+    except (ValueError, OSError, ToeOptError) as exc:
+        print(f'spring_curve: error: {exc}', file=sys.stderr)
+        return 2
+    print_report(doc)
+    print(f'wall time {doc["wall_time_s"]:.1f} s')
+    try:
+        if args.json:
+            write_json_atomic(args.json, doc)
+            print(f'wrote {args.json}')
+        if args.plot:
+            print(f'wrote {plot_spring_curve(doc, args.plot)}')
+    except OSError as exc:
+        print(f'spring_curve: error: {exc}', file=sys.stderr)
+        return 2
+    ok = all(q['verified'] for q in doc['points']) and doc['optimum']['verified'] \
+        and doc['optimum']['agrees_with_curve']
+    if not ok:
+        print('spring_curve: not every point converged and verified, or k* disagrees with '
+              'the curve (see above)', file=sys.stderr)
+    return 0 if ok else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

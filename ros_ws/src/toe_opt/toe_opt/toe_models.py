@@ -1,0 +1,136 @@
+"""How the toe (metatarsophalangeal) joint makes its torque, inside the step NLP.
+
+Three models (``SolveOptions.toe``), 9-link walker only:
+
+- ``actuated`` (the paper): the toe torque is free and charged in the effort cost like every
+  other joint; a stiffness is identified afterwards as ``k = -tau / theta``.
+- ``passive``: a linear spring, ``tau = -k (theta - theta0)`` with ``theta0 = 0`` (the toe is
+  straight when unloaded, as in the tested carbon-fibre springs), one ``k >= 0`` for both feet.
+  The spring torque is not charged in the cost (a spring needs no effort).
+- ``per-domain``: a variable-stiffness device, one ``k_n >= 0`` per gait domain acting on both
+  toes while the walker is in domain n (by the leg-swap symmetry of the step, a device on one
+  foot passes through every domain once as trailing and once as leading foot). The device
+  changes stiffness without adding energy: at every domain change (and at the step's end,
+  into the next step's first domain) ``(k_next - k_now) theta^2 <= 0`` for each toe. Raising
+  k on a deflected spring would create stored energy from nothing; unconstrained, the optimum
+  let the toe bend freely to its stop and then switched a stiff spring on (about 20 J per
+  gait cycle for free).
+
+For the spring models the stiffness bounds are NLP *parameters* ``[k_lo, k_hi]`` [N m/rad], so
+``k_lo = k_hi`` gives J(k) at a fixed spring and ``[0, k_max]`` the free optimum without a
+new solver. The locked toe (k = infinity) is the same NLP with the toe angle bounds set to
+``[0, 0]`` and a free, uncharged holding torque (``lock_torque`` parameter, the constraint
+reaction of a locked joint): ``-lock <= tau + k theta <= lock``, ``lock = 0`` for a spring.
+Where a foot is flat with its toe (heel, toe joint and tip held on the ground) the contacts
+already hold theta = 0, so there the toe obeys the spring law exactly and has no angle bound:
+a second holding torque and bound would make the locked toe statically indeterminate (its
+contact forces and holding torque not unique) and the NLP degenerate.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+TOE_MODELS = ('actuated', 'passive', 'per-domain')
+K_MAX_NM_PER_RAD = 20.0 * 180.0 / math.pi      # upper bound of a free spring: 20 Nm/deg
+
+
+@dataclass(frozen=True)
+class SpringSetting:
+    """Parameter values of the spring models: stiffness range [N m/rad], locked or not."""
+
+    k_lo: float = 0.0
+    k_hi: float = K_MAX_NM_PER_RAD
+    locked: bool = False
+
+    @classmethod
+    def at(cls, k_nm_per_rad: float | None) -> 'SpringSetting':
+        """None: k free in [0, K_MAX]; a number: k fixed there; inf: the locked toe."""
+        if k_nm_per_rad is None:
+            return cls()
+        k = float(k_nm_per_rad)
+        if math.isinf(k) and k > 0:
+            return cls(0.0, 0.0, True)
+        if not (math.isfinite(k) and k >= 0):
+            raise ValueError(f'toe stiffness must be >= 0 or inf, got {k_nm_per_rad!r}')
+        return cls(k, k, False)
+
+    @property
+    def fixed(self) -> bool:
+        return self.locked or self.k_lo == self.k_hi
+
+
+def toe_rows(coord_names) -> dict[str, int]:
+    """Side ('r' / 'l') -> index of its toe joint in the actuated torque vector (the
+    coordinates from index 3)."""
+    return {n[0]: i - 3 for i, n in enumerate(coord_names) if n.endswith('_mtp')}
+
+
+class ToeJoint:
+    """The toe model's variables and constraints in one :class:`casadi.Opti` problem.
+
+    ``P``: the 5 toe parameters ``[k_lo, k_hi, lock_torque, mtp_lo, mtp_hi]`` (N m/rad, N m,
+    rad); ``mg``: body weight [N] (symbolic), the torque scale is ``0.1 m g``.
+    """
+
+    N_PARAMS = 5
+
+    def __init__(self, kind: str, coord_names, n_domains: int, opti: ca.Opti, P, mg):
+        if kind not in TOE_MODELS:
+            raise ValueError(f'unknown toe model {kind!r}; expected one of {TOE_MODELS}')
+        self.kind = kind
+        self.rows = toe_rows(coord_names)
+        if kind != 'actuated' and not self.rows:
+            raise ValueError(f'toe model {kind!r} needs the 9-link walker (toe joints)')
+        self.P, self.scale = P, 0.1 * mg
+        self.k_s = None
+        if kind != 'actuated':
+            self.k_s = opti.variable(1 if kind == 'passive' else n_domains)
+            opti.subject_to(opti.bounded(P[0] / self.scale, self.k_s, P[1] / self.scale))
+
+    @property
+    def spring(self) -> bool:
+        return self.k_s is not None
+
+    def charged(self, nu: int) -> list[int]:
+        """Torque rows in the effort cost: all for the actuated toe, none of the toes else."""
+        return [r for r in range(nu) if not (self.spring and r in self.rows.values())]
+
+    def constrain(self, opti: ca.Opti, d: int, u_s, q, flat_sides=()) -> None:
+        """The spring law and toe angle bounds in domain ``d`` (u_s in units of 0.1 m g);
+        ``flat_sides``: sides whose foot and toe the domain's contacts hold flat."""
+        if not self.spring:
+            return
+        k_s = self.k_s[0 if self.kind == 'passive' else d]
+        lock = self.P[2] / self.scale
+        for side, r in self.rows.items():
+            if side in flat_sides:
+                opti.subject_to(u_s[r, :] + k_s * q[r + 3, :] == 0)
+                continue
+            opti.subject_to(opti.bounded(-lock, u_s[r, :] + k_s * q[r + 3, :], lock))
+            opti.subject_to(opti.bounded(self.P[3], q[r + 3, :], self.P[4]))
+
+    def no_energy_injection(self, opti: ca.Opti, q_ends, R) -> None:
+        """Per-domain device: stiffness may only rise where the toe is straight.
+        ``q_ends``: q at the end of each domain (list); ``R``: the leg-swap relabelling."""
+        if self.kind != 'per-domain':
+            return
+        n = len(q_ends)
+        for d in range(n):
+            q = q_ends[d] if d < n - 1 else R @ q_ends[d]     # last: into the next step
+            dk = self.k_s[(d + 1) % n] - self.k_s[d]
+            for r in self.rows.values():
+                opti.subject_to(dk * q[r + 3] ** 2 <= 0)
+
+    def stiffness(self):
+        """Symbolic k [N m/rad] (empty for the actuated toe)."""
+        return self.scale * self.k_s if self.spring else ca.MX(0, 1)
+
+    @staticmethod
+    def parameter_values(setting: SpringSetting, mtp_bounds, torque_limit: float) -> np.ndarray:
+        if setting.locked:
+            return np.array([0.0, 0.0, torque_limit, 0.0, 0.0])
+        return np.array([setting.k_lo, setting.k_hi, 0.0, *mtp_bounds], float)
