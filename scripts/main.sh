@@ -1,10 +1,27 @@
 #!/usr/bin/env bash
-# Set up (scripts/setup.sh, idempotent) and run the main job: the 9-link step optimisation
-# for the nominal subject (1.83 m, 80 kg) from the built-in guess, printing the Table 3-like
-# summary and the per-domain toe stiffness, with the solution and figures in out/.
-set -euo pipefail
+# Set up (scripts/setup.sh, idempotent) and run the main job, the toe tuning for the nominal
+# subject (1.83 m, 80 kg):
+#   1. the verified 9-link step with a variable-stiffness toe (k_n >= 0 per gait domain),
+#      solved from the actuated-toe reference (not from its own cached answer);
+#   2. J(k), the optimal effort against a passive toe spring, with the free-k optimum k*,
+#      the recommended spring and the model's predictions for the study's five springs,
+#      compared with the experiment;
+#   3. the HTML report of both and of the study's statistics: out/report/index.html.
+# Exit status: 0 when every solution is converged and verified, else the first failure's.
+set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-bash "$ROOT/scripts/setup.sh"
-mkdir -p "$ROOT/out"
-exec "$ROOT/scripts/run" toe_opt solve --model 9link --height 1.83 --mass 80 \
-    --json "$ROOT/out/step_9link.json" --plot "$ROOT/out" --quiet "$@"
+bash "$ROOT/scripts/setup.sh" || exit $?
+OUT="$ROOT/out"
+mkdir -p "$OUT"
+STUDY="$ROOT/../shared/data/toe_experiment"
+[ -d "$STUDY" ] || STUDY="$ROOT/tests/fixtures/toe_experiment"   # the clone's own copy
+status=0
+"$ROOT/scripts/run" toe_opt solve --model 9link --toe per-domain --height 1.83 --mass 80 \
+    --guess actuated-reference --json "$OUT/step_9link.json" --plot "$OUT" --quiet "$@" ||
+  status=$?
+"$ROOT/scripts/run" toe_opt spring_curve --height 1.83 --mass 80 --study "$STUDY" \
+    --json "$OUT/spring_curve.json" --plot "$OUT" || { s=$?; [ $status = 0 ] && status=$s; }
+"$ROOT/scripts/run" gait_analysis report --out "$OUT/report" --solution "$OUT/step_9link.json" \
+    --spring-curve "$OUT/spring_curve.json" --experiment "$STUDY" ||
+  { s=$?; [ $status = 0 ] && status=$s; }
+exit $status

@@ -6,6 +6,11 @@ The step NLP has several local optima (the walker may spend the step mostly in s
 mostly in double support), so every model is solved from a small grid of generic guesses
 (step length x step time) and the lowest-cost solution that converged *and* passed the
 independent verification (toe_opt.verify) is kept. Prints one line per start. Run: ``scripts/env.sh``-sourced python, or ``scripts/make_reference.py``.
+
+``--toe passive`` / ``--toe per-domain`` make the spring-toe references (9-link) from the
+actuated one: the passive spring fixed at each of ``--springs`` (Nm/deg), then k freed from
+every verified one; the per-domain device warm from the passive reference and from the
+actuated one. The lowest verified cost is kept in either case.
 """
 from __future__ import annotations
 
@@ -18,7 +23,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, '..', 'ros_ws', 'src', 'toe_opt'))
 
 from toe_opt.anthropometry import Anthropometry  # noqa: E402
-from toe_opt.reference import reference_path  # noqa: E402
+from toe_opt.reference import load_reference, reference_path  # noqa: E402
+from toe_opt.stiffness import DEG  # noqa: E402
 from toe_opt.solution import StepSolution  # noqa: E402
 from toe_opt.transcription import SolveOptions, StepProblem  # noqa: E402
 
@@ -33,7 +39,12 @@ def main() -> int:
                     help='also solve each generic guess on N points per domain first and '
                     'carry that solution to the 11-point mesh (a finer mesh can reach a basin '
                     'the coarse one misses: 9-link, N = 21)')
+    ap.add_argument('--toe', choices=('actuated', 'passive', 'per-domain'), default='actuated')
+    ap.add_argument('--springs', nargs='+', type=float, default=[0.56, 0.98, 1.4],
+                    help='--toe passive: fixed springs [Nm/deg] to start from')
     args = ap.parse_args()
+    if args.toe != 'actuated':
+        return spring_reference(args)
     for model in args.models:
         pb = StepProblem(Anthropometry.from_subject(1.83, 80.0, model),
                          SolveOptions(nodes_per_domain=11, max_iter=args.max_iter))
@@ -73,6 +84,50 @@ def main() -> int:
             continue
         best.save(reference_path(model), pb.walker)
         print(f'{model}: kept cost {best.stats["cost"]:.4f} -> {reference_path(model)}')
+    return 0
+
+
+def spring_reference(args) -> int:
+    """The passive or per-domain 9-link reference, from the shipped references."""
+    params = Anthropometry.from_subject(1.83, 80.0, '9link')
+    pb = StepProblem(params, SolveOptions(nodes_per_domain=11, max_iter=args.max_iter,
+                                          toe=args.toe))
+    actuated = load_reference('9link')
+    best = None
+
+    def run(k, seed, label):
+        nonlocal best
+        t0 = time.perf_counter()
+        pb.fix_stiffness(k)
+        # primal-dual warm start only from a solution of this same NLP (a spring's)
+        pb.warm_start(seed.traj, seed.params, dual=seed.toe_model == args.toe)
+        traj, st = pb.solve()
+        sol = StepSolution.from_problem(pb, traj, st)
+        ks = ' '.join(f'{v * DEG:.3f}' for v in traj.stiffness)
+        print(f'  {label}: {st["status"]} {st["iterations"]} it {time.perf_counter() - t0:.1f} s '
+              f'cost {st["cost"]:.4f} k [{ks}] Nm/deg verified {sol.verified}', flush=True)
+        ok = st['success'] and sol.verified
+        if ok and k is None and (best is None or st['cost'] < best.stats['cost']):
+            best = sol
+        return sol if ok else None
+
+    if args.toe == 'passive':
+        for k in args.springs:
+            fixed = run(k / DEG, actuated, f'k = {k} Nm/deg from the actuated reference')
+            if fixed is not None:
+                run(None, fixed, f'k free from {k} Nm/deg')
+    else:
+        for name, seed in (('passive', load_reference('9link', 'passive')),
+                           ('actuated', actuated)):
+            if seed is not None:
+                run(None, seed, f'k_n free from the {name} reference')
+    if best is None:
+        print(f'9link {args.toe}: no start converged and verified; reference left unchanged',
+              file=sys.stderr)
+        return 1
+    path = reference_path('9link', args.toe)
+    best.save(path, pb.walker)
+    print(f'9link {args.toe}: kept cost {best.stats["cost"]:.4f} -> {path}')
     return 0
 
 

@@ -71,6 +71,22 @@ else
   log "venv up to date ($MODE)"
 fi
 
+# ---------------------------------------------------------------- headless browser
+# The HTML report is checked as a person sees it: Debian's chromium takes a headless
+# screenshot in tests/test_report_page.py. Installed once with apt when we may.
+if ! command -v chromium >/dev/null 2>&1; then
+  if command -v apt-get >/dev/null 2>&1 && { [[ $(id -u) == 0 ]] || sudo -n true 2>/dev/null; }; then
+    log "installing chromium (apt) for the report screenshot test ..."
+    SUDO=""; [[ $(id -u) == 0 ]] || SUDO="sudo -n"
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q chromium >/dev/null 2>&1 ||
+      { DEBIAN_FRONTEND=noninteractive $SUDO apt-get update -q >/dev/null 2>&1 &&
+        DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q chromium >/dev/null 2>&1; } ||
+      log "warning: could not install chromium; the report screenshot test will fail"
+  else
+    log "warning: no chromium and no apt/root to install it; the report screenshot test will fail"
+  fi
+fi
+
 # ---------------------------------------------------------------- colcon build
 # shellcheck source=/dev/null
 source "$ROOT/scripts/env.sh" --no-workspace

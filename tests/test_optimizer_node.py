@@ -74,13 +74,20 @@ def test_late_subscriber_gets_the_schedule(node, client):
     ph = [(p.phase_start, p.phase_end) for p in s.setpoints]
     assert ph[0][0] == 0.0 and abs(ph[-1][1] - 1.0) < 1e-9
     assert all(a[1] == pytest.approx(b[0]) for a, b in zip(ph, ph[1:]))
-    # push-off value is the last domain's, and the recommended spring is the nearest one
+    # the variable-stiffness schedule: k_n >= 0 everywhere, D1 marked as held flat
+    assert s.toe_model == 'per-domain'
+    assert all(math.isfinite(p.stiffness) and p.stiffness >= 0 and p.defined
+               for p in s.setpoints)
+    assert [p.held_flat for p in s.setpoints] == [True, False, False, False, False]
+    assert all(math.isfinite(k) and k >= 0 for k in s.profile_stiffness)
+    # push-off value is the last domain's; the spring is the one nearest to the passive k*
     assert s.push_off_stiffness == pytest.approx(s.setpoints[-1].stiffness)
+    assert s.passive_verified and math.isfinite(s.passive_stiffness)
+    assert s.passive_stiffness >= 0
     catalogue = {'2T': 0.56 / DEG, '3.5T': 0.98 / DEG, '5T': 1.4 / DEG}
-    if math.isfinite(s.push_off_stiffness):
-        best = min(catalogue, key=lambda k: abs(catalogue[k] - s.push_off_stiffness))
-        assert s.recommended_spring.name == best
-        assert s.recommended_spring.stiffness == pytest.approx(catalogue[best])
+    best = min(catalogue, key=lambda k: abs(catalogue[k] - s.passive_stiffness))
+    assert s.recommended_spring.name == best
+    assert s.recommended_spring.stiffness == pytest.approx(catalogue[best])
     imp = Latest(client, ImpedanceSchedule, f'{NODE}/impedance_states')
     assert wait_for(lambda: imp.last is not None, timeout=10)
     assert [st.name for st in imp.last.states] == [
@@ -102,10 +109,8 @@ def test_get_stiffness_by_domain_phase_and_event(node, client):
         r = _get(client, selector=GetStiffness.Request.BY_DOMAIN, domain_index=k)
         assert r.success and r.setpoint.domain_index == k
         assert r.solution_id == s.solution_id
-        if sp.defined:
-            assert r.stiffness == pytest.approx(sp.stiffness)
-        else:
-            assert math.isnan(r.stiffness) and 'undefined' in r.message
+        assert r.stiffness == pytest.approx(sp.stiffness) and r.stiffness >= 0
+        assert sp.defined and r.message == ''
         mid = 0.5 * (sp.phase_start + sp.phase_end)
         r = _get(client, selector=GetStiffness.Request.BY_PHASE, phase=mid)
         assert r.success and r.setpoint.domain_name == sp.domain_name
@@ -133,6 +138,9 @@ def test_bad_requests_get_clear_errors(node, client):
     bad = client.call(SetSubject, f'{NODE}/set_subject', SetSubject.Request(
         subject=_subject(1.8, 80.0), model='11link'))
     assert not bad.success and 'model' in bad.message
+    bad = client.call(SetSubject, f'{NODE}/set_subject', SetSubject.Request(
+        subject=_subject(1.8, 80.0), toe_model='springy'))
+    assert not bad.success and 'toe model' in bad.message
     assert n.alive()
 
 

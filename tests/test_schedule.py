@@ -57,14 +57,19 @@ def sched():
 def test_setpoints_per_domain_and_push_off(sched):
     s, k_r, _ = sched
     assert [sp.name for sp in s.setpoints] == [d.name for d in NINE_LINK]
-    assert not s.setpoints[0].defined and math.isnan(s.setpoints[0].stiffness_nm_per_rad)
+    # D1: the stance toe is held flat, its -tau/theta undefined: the neighbour's value is sent
+    assert not s.setpoints[0].defined and s.setpoints[0].held_flat
+    assert s.setpoints[0].stiffness_nm_per_rad == pytest.approx(k_r[1])
+    assert not any(sp.held_flat for sp in s.setpoints[1:])
     for sp, k in zip(s.setpoints[1:], k_r[1:]):
         assert sp.defined and sp.stiffness_nm_per_rad == pytest.approx(k)
     assert s.push_off_nm_per_rad == pytest.approx(1.04 / DEG)
     assert s.spring.name == '3.5T'                    # the paper: 0.98 chosen for 1.04
     assert s.setpoints[0].phase_start == 0 and s.setpoints[-1].phase_end == pytest.approx(1)
     assert s.setpoints[1].phase_start == pytest.approx(0.2 / 0.7)
-    assert np.isnan(s.profile_stiffness[:5]).all()     # D1: toe angle 0 -> undefined
+    # never NaN or negative: D1 (toe angle 0) carries its setpoint
+    assert np.isfinite(s.profile_stiffness).all() and (s.profile_stiffness >= 0).all()
+    assert s.profile_stiffness[:5] == pytest.approx([k_r[1]] * 5)
     assert s.profile_stiffness[6] == pytest.approx(k_r[1])
 
 
@@ -95,7 +100,8 @@ def test_impedance_states_pool_the_right_domains(sched):
     s, k_r, k_l = sched
     imp = {st.name: st for st in s.impedance}
     assert list(imp) == ['early_stance', 'late_stance', 'early_swing', 'late_swing']
-    assert math.isnan(imp['early_stance'].stiffness_nm_per_rad)      # toe flat in D1
+    # toe flat in D1: pooled slope undefined, the D1 setpoint is sent
+    assert imp['early_stance'].stiffness_nm_per_rad == pytest.approx(k_r[1])
     # late stance pools D2..D5 by least squares: lies within the domain values
     ks = imp['late_stance'].stiffness_nm_per_rad
     assert min(k_r[1:]) < ks < max(k_r[1:])
@@ -129,3 +135,42 @@ def test_a_schedule_says_whether_its_solution_was_verified():
     assert 'momentum balance' in s.verification
     sol.verification = dict(sol.verification, verified=True)
     assert build_schedule(sol, w, 'abc', springs).verification == 'verified'
+
+
+def test_negative_identified_stiffness_is_never_sent():
+    """An actuated toe whose torque pushes with the deflection (-tau/theta < 0) in a domain:
+    that domain is marked undefined and sent its nearest defined neighbour's value."""
+    k_r = [10.0, 20.0, -5.0, 30.0, 40.0]
+    sol, w = _synthetic(k_r, [1.0] * 5)
+    s = build_schedule(sol, w, 'abc', load_springs(SPRINGS))
+    sp = s.setpoints[2]
+    assert not sp.defined and sp.stiffness_nm_per_rad == pytest.approx(20.0)   # earlier wins
+    assert all(math.isfinite(p.stiffness_nm_per_rad) and p.stiffness_nm_per_rad >= 0
+               for p in s.setpoints)
+    assert (s.profile_stiffness >= 0).all() and np.isfinite(s.profile_stiffness).all()
+    assert all(st.stiffness_nm_per_rad >= 0 for st in s.impedance)
+
+
+def test_spring_model_setpoints_are_the_optimised_k():
+    """Per-domain toe model: the setpoints are the decision variables k_n, all defined (the
+    flat D1 too: there k_1 acts on the swinging toe)."""
+    k = [3.0, 0.0, 0.0, 2.0, 50.0]
+    sol, w = _synthetic(k, k)
+    sol.traj.stiffness = np.array(k)
+    sol.options = {'toe': 'per-domain'}
+    s = build_schedule(sol, w, 'abc', load_springs(SPRINGS))
+    assert [sp.stiffness_nm_per_rad for sp in s.setpoints] == k
+    assert all(sp.defined for sp in s.setpoints) and s.setpoints[0].held_flat
+    assert s.toe_model == 'per-domain'
+    # a verified passive k* picks the spring; without one the push-off value does
+    passive, _ = _synthetic([1.0 / DEG] * 5, [1.0 / DEG] * 5)
+    passive.traj.stiffness = np.array([1.45 / DEG])
+    passive.options = {'toe': 'passive'}
+    passive.verification = {'verified': True, 'checks': [], 'details': {}}
+    s2 = build_schedule(sol, w, 'abc', load_springs(SPRINGS), passive=passive)
+    assert s2.passive_verified and s2.passive_nm_per_rad == pytest.approx(1.45 / DEG)
+    assert s2.spring.name == '5T'
+    passive.verification = {'verified': False, 'checks': [], 'details': {}}
+    s3 = build_schedule(sol, w, 'abc', load_springs(SPRINGS), passive=passive)
+    assert not s3.passive_verified and math.isnan(s3.passive_nm_per_rad)
+    assert s3.spring.name == '3.5T'          # push-off k = 50 N m/rad = 0.87 Nm/deg

@@ -12,8 +12,10 @@ import argparse
 import sys
 
 from .anthropometry import Anthropometry
-from .reference import builtin_guess
+from .reference import builtin_guess, load_reference
+from .toe_models import TOE_MODELS
 from .solution import StepSolution
+from .stiffness import DEG
 from .transcription import SolveOptions, StepProblem
 from .verify import Verification
 
@@ -27,9 +29,14 @@ def main(argv=None) -> int:
     ap.add_argument('--min-travel', type=float, default=0.6, help='minimum COM travel [m]')
     ap.add_argument('--max-step-time', type=float, default=0.7, help='[s]')
     ap.add_argument('--max-iter', type=int, default=3000)
-    ap.add_argument('--guess', choices=('builtin', 'interpolation'), default='builtin',
-                    help='builtin: the shipped reference solution of the model (made from '
-                    'the interpolation guess), scaled to the subject')
+    ap.add_argument('--toe', choices=TOE_MODELS, default='actuated',
+                    help='9-link toe model: actuated (free toe torque, the paper), passive '
+                    '(one spring k, optimised), per-domain (k_n >= 0 per gait domain)')
+    ap.add_argument('--guess', choices=('builtin', 'actuated-reference', 'interpolation'),
+                    default='builtin',
+                    help='builtin: the shipped reference solution of the model and toe model '
+                    '(else the actuated one; all made from the interpolation guess), scaled '
+                    'to the subject; actuated-reference: the actuated-toe reference')
     ap.add_argument('--json', help='save the solution here (and PATH.npz)')
     ap.add_argument('--plot', metavar='DIR', help='write PNG figures here')
     ap.add_argument('--quiet', action='store_true', help='no per-iteration progress')
@@ -39,13 +46,21 @@ def main(argv=None) -> int:
         pb = StepProblem(params, SolveOptions(nodes_per_domain=args.nodes_per_domain,
                                               min_travel_m=args.min_travel,
                                               max_step_time_s=args.max_step_time,
-                                              max_iter=args.max_iter))
+                                              max_iter=args.max_iter, toe=args.toe))
     except ValueError as exc:
         print(f'solve: error: {exc}', file=sys.stderr)
         return 2
-    guess = builtin_guess(pb) if args.guess == 'builtin' else (pb.interpolation_guess()
-                                                               or 'interpolation')
-    print(f'{args.model}: initial guess {guess}; building the IPOPT solver ...', flush=True)
+    if args.guess == 'builtin':
+        guess = builtin_guess(pb)
+    elif args.guess == 'actuated-reference' and load_reference(args.model) is not None:
+        ref = load_reference(args.model)
+        pb.warm_start(ref.traj, ref.params, dual=False)
+        guess = 'actuated-toe reference'
+    else:
+        pb.interpolation_guess()
+        guess = 'interpolation'
+    print(f'{args.model} ({args.toe} toe): initial guess {guess}; building the IPOPT '
+          f'solver ...', flush=True)
     print(f'  solver ready in {pb.prepare():.1f} s', flush=True)
 
     def progress(it, cost, inf):
@@ -67,7 +82,12 @@ def main(argv=None) -> int:
         k = d['stiffness_nm_per_deg']
         ks = 'n/a (no toe joint)' if args.model == '7link' else (
             'undefined (angle ~ 0)' if k is None else f'{k:.3f}')
+        if args.toe != 'actuated':
+            ks += ' (optimised)'
         print(f'{d["name"]:<10}{d["t_start_s"]:>7.3f} - {d["t_end_s"]:<6.3f}{ks:>26}')
+    if s['toe_stiffness_nm_per_rad'] is not None and args.toe == 'passive':
+        print(f'optimal passive spring k* = {s["toe_stiffness_nm_per_rad"][0] * DEG:.3f} '
+              f'Nm/deg')
     if s['push_off_stiffness_nm_per_deg'] is not None:
         print(f'push-off stiffness: {s["push_off_stiffness_nm_per_deg"]:.3f} Nm/deg '
               f'({s["push_off_stiffness_nm_per_rad"]:.2f} N m/rad)')

@@ -1,16 +1,22 @@
 """J(k): the optimal effort of a step as a function of a passive toe spring, and k*.
 
-For each stiffness k of a grid (N m/rad; ``inf`` is the locked toe) the passive-toe NLP
+For each finite stiffness k of a grid (N m/rad) the 9-link passive-toe NLP
 (:mod:`toe_opt.toe_models`) is solved from several starts, because the landscape has several
 local optima:
 
-1. continuation upward in k (each k warm from the previous k's solution; the first from the
-   shipped reference solution),
-2. continuation downward from the locked toe,
-3. the shipped reference solution of the model (itself made from the generic guess),
+1. continuation upward in k from the softest spring (each k warm from the previous k's
+   verified solution; the first from the shipped passive-toe reference),
+2. continuation downward from the stiffest finite spring (started the same way),
+3. the shipped passive-toe reference at every k (made by ``scripts/make_reference.py --toe
+   passive`` from the actuated reference, itself made from the generic guess),
 4. the generic interpolation guess (cold; slow on the 9-link walker).
 
-``starts = n`` uses the first n. A point keeps the lowest cost among its converged *and
+Without a shipped passive reference, the free-k solve from the actuated reference replaces
+it (IPOPT needs a few hundred iterations: the actuated toe torques are not a spring's).
+
+``starts = n`` uses the first n. The locked toe (``inf``) is the rigid foot: it is solved with
+the 7-link walker (same foot mass and length, see toe_models), from its shipped reference
+(and the interpolation guess with 4 starts); continuation does not apply across models. A point keeps the lowest cost among its converged *and
 verified* starts (toe_opt.verify) and counts the starts that reached it within
 ``AGREE_TOL``. The free-k optimum k* is then solved with k a decision variable, warm from the
 best grid points, and checked against the curve: it must not cost more than the curve's
@@ -36,6 +42,9 @@ DEFAULT_GRID_NM_PER_DEG = (0.0, 0.1, 0.25, 0.56, 0.75, 0.98, 1.25, 1.4, 2.0, 3.0
 TESTED_NM_PER_DEG = (0.0, 0.56, 0.98, 1.4, math.inf)     # the study's five conditions
 START_KINDS = ('continuation-up', 'continuation-down', 'reference', 'interpolation')
 AGREE_TOL = 1e-3
+# per solve: a start that needs more is reported as not converged (the other starts go on)
+MAX_ITER = 500
+MAX_WALL_TIME_S = 60.0
 
 
 def nm_per_deg_label(k: float):
@@ -139,26 +148,51 @@ Log = Callable[[str], None]
 
 
 class _Runner:
-    """One passive-toe StepProblem and the solves of the curve."""
+    """The passive-toe 9-link StepProblem, the 7-link one for the locked toe, and the solves
+    of the curve."""
 
     def __init__(self, params: Anthropometry, options: SolveOptions, log: Log):
         self.pb = StepProblem(params, options)
         self.params, self.log = params, log
-        self.ref = load_reference(params.model)
+        self.ref = load_reference(params.model, 'passive') or load_reference(params.model)
+        self.options = options
+        self._rigid: StepProblem | None = None
+
+    def rigid(self) -> StepProblem:
+        """The 7-link (rigid foot = locked toe) problem for the same subject."""
+        if self._rigid is None:
+            from dataclasses import replace
+            p7 = Anthropometry.from_subject(self.params.height_m, self.params.mass_kg, '7link')
+            self._rigid = StepProblem(p7, replace(self.options, toe='actuated'))
+        return self._rigid
 
     def solve(self, k: float | None, kind: str, seed: StepSolution | None):
-        """k [N m/rad] (None: free); seed: warm start (None: interpolation guess)."""
+        """k [N m/rad] (None: free, inf: locked = 7-link); seed: warm start (None:
+        interpolation guess)."""
+        if k is not None and math.isinf(k):
+            return self._solve_locked(kind, seed)
         pb = self.pb
-        # a primal-dual warm start only between nearby finite springs: into or out of the
-        # locked toe the seed is far from the optimum and the small-barrier solver crawls
-        near = seed is not None and seed.toe_model == 'passive' and not _locked(seed) \
-            and (k is None or math.isfinite(k))
+        # a primal-dual warm start only from another spring's solution (from the actuated
+        # reference the seed is far from this optimum and the small-barrier solver crawls)
+        near = seed is not None and seed.toe_model == 'passive'
         pb.fix_stiffness(k)
         if seed is None:
             pb.interpolation_guess()
         else:
             pb.warm_start(seed.traj, seed.params, dual=near)
         traj, stats = pb.solve()
+        return self._report(pb, traj, stats, k, kind)
+
+    def _solve_locked(self, kind: str, seed: StepSolution | None):
+        pb = self.rigid()
+        if seed is None:
+            pb.interpolation_guess()
+        else:
+            pb.warm_start(seed.traj, seed.params)
+        traj, stats = pb.solve()
+        return self._report(pb, traj, stats, math.inf, kind)
+
+    def _report(self, pb, traj, stats, k, kind):
         sol = StepSolution.from_problem(pb, traj, stats)
         st = Start(kind, stats['cost'], stats['success'], bool(sol.verified),
                    stats['iterations'], stats['solve_time_s'])
@@ -169,12 +203,6 @@ class _Runner:
                  f'{stats["solve_time_s"]:6.1f} s  cost {stats["cost"]:.4f}{kk}  '
                  f'{verification_note(sol.verification)[1]}')
         return st, sol
-
-
-def _locked(sol: StepSolution) -> bool:
-    """True for a solution whose toes never leave 0 (the locked toe)."""
-    toes = [i for i, n in enumerate(sol.coord_names) if n.endswith('_mtp')]
-    return all(np.max(np.abs(q[toes])) <= 1e-6 for q in sol.traj.q)
 
 
 def _grid_rad(grid_nm_per_deg) -> list[float]:
@@ -192,23 +220,33 @@ def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG
     t0 = time.perf_counter()
     if not 1 <= starts <= len(START_KINDS):
         raise ValueError(f'starts must be 1..{len(START_KINDS)}')
-    opt = options or SolveOptions()
+    opt = options or SolveOptions(max_iter=MAX_ITER, max_wall_time_s=MAX_WALL_TIME_S)
     opt.toe = 'passive'
     run = _Runner(params, opt, log)
     ks = _grid_rad(grid_nm_per_deg)
+    finite = [k for k in ks if math.isfinite(k)]
     points = {k: CurvePoint(k) for k in ks}
-    chains = [('continuation-up', ks), ('continuation-down', ks[::-1])]
+    chains = [('continuation-up', finite), ('continuation-down', finite[::-1])]
+    chain_seed = run.ref
+    if run.ref.toe_model != 'passive':
+        st, sol = run.solve(None, 'chain seed', run.ref)
+        chain_seed = sol if st.converged and st.verified else run.ref
     for kind, order in chains[:starts]:
-        seed = run.ref
+        seed = chain_seed
         for k in order:
             st, sol = run.solve(k, kind, seed)
             points[k].consider(st, sol)
             if st.converged and st.verified:
                 seed = sol
     for kind in START_KINDS[2:starts]:
-        for k in ks:
+        for k in finite:
             st, sol = run.solve(k, kind, run.ref if kind == 'reference' else None)
             points[k].consider(st, sol)
+    if math.inf in points:
+        for kind in ('reference', 'interpolation')[:1 if starts < 4 else 2]:
+            st, sol = run.solve(math.inf, kind, load_reference('7link')
+                                if kind == 'reference' else None)
+            points[math.inf].consider(st, sol)
     curve = SpringCurve(params, [points[k] for k in ks], None)
     curve.optimum = _free_optimum(run, curve)
     curve.wall_time_s = time.perf_counter() - t0

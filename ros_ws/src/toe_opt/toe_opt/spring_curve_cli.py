@@ -7,6 +7,12 @@ nearest tested spring and the model's predictions for the five tested springs. W
 ``--study DIR`` (the study's published data) the predicted trends are compared with the
 experiment (Spearman rho per quantity and group).
 
+With ``--subjects XLSX`` (the study's survey) it runs, for every subject's height and mass,
+the curve over the five tested springs (``--stiffness`` ignored) and k*, recommends the tested
+spring nearest to k* (the curve's lowest tested spring when k* is not verified or does not
+agree with the curve), and reports how often that is the subject's highest-rated condition,
+against the rate a random pick would reach.
+
 Exit status: 0 when every point and k* are converged and verified and k* agrees with the
 curve; 1 otherwise (the JSON says what failed); 2 on bad arguments or unreadable data.
 """
@@ -21,7 +27,7 @@ from .errors import ToeOptError
 from .plots import plot_spring_curve
 from .solution_cache import write_json_atomic
 from .spring_curve import (DEFAULT_GRID_NM_PER_DEG, TESTED_NM_PER_DEG, compute_curve,
-                           curve_json, predictions)
+                           curve_json, nearest_tested, predictions)
 from .transcription import SolveOptions
 from .walker import Walker
 
@@ -85,9 +91,13 @@ def main(argv=None) -> int:
     ap.add_argument('--nodes-per-domain', type=int, default=11)
     ap.add_argument('--study', metavar='DIR', help='study data directory: compare the '
                     'predicted trends with the experiment')
+    ap.add_argument('--subjects', metavar='XLSX', help="the study's survey: tune every "
+                    'subject and compare with their preferred condition')
     ap.add_argument('--json', metavar='OUT', help='write the curve here')
     ap.add_argument('--plot', metavar='DIR', help='write spring_curve.png here')
     args = ap.parse_args(argv)
+    if args.subjects:
+        return subjects_main(args)
     try:
         params = Anthropometry.from_subject(args.height, args.mass, args.model)
         opts = SolveOptions(nodes_per_domain=args.nodes_per_domain, toe='passive')
@@ -126,3 +136,55 @@ def main(argv=None) -> int:
 
 if __name__ == '__main__':
     sys.exit(main())
+
+
+def _recommend(doc: dict) -> tuple[str, str]:
+    """(tested condition label, how it was chosen) for one subject's curve document."""
+    from toe_study.model_comparison import condition_label
+    o = doc['optimum']
+    if o['verified'] and o['agrees_with_curve'] and o['k_nm_per_rad'] is not None:
+        return condition_label(nearest_tested(o['k_nm_per_rad'])), 'nearest to k*'
+    tested = [p for p in predictions(doc) if p['cost'] is not None]
+    if not tested:
+        return '', 'no verified point'
+    best = min(tested, key=lambda p: p['cost'])
+    return condition_label(best['k_nm_per_deg']), 'lowest J among the tested springs'
+
+
+def subjects_main(args) -> int:
+    from toe_study.model_comparison import preference_agreement
+    from toe_study.study_data import load_preferences
+    try:
+        subjects, pref = load_preferences(args.subjects)
+    except (ValueError, OSError) as exc:
+        print(f'spring_curve: error: {exc}', file=sys.stderr)
+        return 2
+    opts = SolveOptions(nodes_per_domain=args.nodes_per_domain, toe='passive',
+                        max_iter=500, max_wall_time_s=60.0)
+    rows, recommended, ok = [], {}, True
+    import time
+    t0 = time.perf_counter()
+    for _, r in subjects.iterrows():
+        subj = int(r['subject'])
+        params = Anthropometry.from_subject(float(r['height_m']), float(r['mass_kg']), '9link')
+        print(f'subject {subj}: {params.height_m:.2f} m / {params.mass_kg:.1f} kg', flush=True)
+        curve = compute_curve(params, TESTED_NM_PER_DEG, min(args.starts, 3), opts,
+                              log=lambda s: print(s, flush=True))
+        doc = curve_json(curve, Walker(params))
+        cond, how = _recommend(doc)
+        ok &= all(q['verified'] for q in doc['points']) and doc['optimum']['verified']
+        if cond:
+            recommended[subj] = cond
+        rows.append({'subject': subj, 'height_m': params.height_m, 'mass_kg': params.mass_kg,
+                     'recommended': cond, 'chosen_by': how, 'optimum': doc['optimum'],
+                     'points': doc['points']})
+        print(f'  -> recommended {cond or "none"} Nm/deg ({how})', flush=True)
+    agreement = preference_agreement(recommended, pref)
+    out = {'subjects': rows, 'agreement': agreement,
+           'wall_time_s': time.perf_counter() - t0}
+    print(f'hit rate {agreement["hits"]}/{agreement["n"]} = {agreement["hit_rate"]:.2f} '
+          f'(chance {agreement["chance_hit_rate"]:.2f}); wall time {out["wall_time_s"]:.0f} s')
+    if args.json:
+        write_json_atomic(args.json, out)
+        print(f'wrote {args.json}')
+    return 0 if ok else 1

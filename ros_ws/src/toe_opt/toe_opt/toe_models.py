@@ -18,13 +18,10 @@ Three models (``SolveOptions.toe``), 9-link walker only:
 
 For the spring models the stiffness bounds are NLP *parameters* ``[k_lo, k_hi]`` [N m/rad], so
 ``k_lo = k_hi`` gives J(k) at a fixed spring and ``[0, k_max]`` the free optimum without a
-new solver. The locked toe (k = infinity) is the same NLP with the toe angle bounds set to
-``[0, 0]`` and a free, uncharged holding torque (``lock_torque`` parameter, the constraint
-reaction of a locked joint): ``-lock <= tau + k theta <= lock``, ``lock = 0`` for a spring.
-Where a foot is flat with its toe (heel, toe joint and tip held on the ground) the contacts
-already hold theta = 0, so there the toe obeys the spring law exactly and has no angle bound:
-a second holding torque and bound would make the locked toe statically indeterminate (its
-contact forces and holding torque not unique) and the NLP degenerate.
+new solver. The locked toe (k = infinity) is not a limit of this NLP: a locked toe held flat
+by the contacts of the 9-link sequence makes them redundant (forces not unique, the heel
+pinned at zero clearance) and IPOPT does not converge. A locked toe *is* the rigid foot, so
+k = infinity is solved with the 7-link walker, whose foot has the same mass and length.
 """
 from __future__ import annotations
 
@@ -40,27 +37,25 @@ K_MAX_NM_PER_RAD = 20.0 * 180.0 / math.pi      # upper bound of a free spring: 2
 
 @dataclass(frozen=True)
 class SpringSetting:
-    """Parameter values of the spring models: stiffness range [N m/rad], locked or not."""
+    """Parameter values of the spring models: the stiffness range [N m/rad]."""
 
     k_lo: float = 0.0
     k_hi: float = K_MAX_NM_PER_RAD
-    locked: bool = False
 
     @classmethod
     def at(cls, k_nm_per_rad: float | None) -> 'SpringSetting':
-        """None: k free in [0, K_MAX]; a number: k fixed there; inf: the locked toe."""
+        """None: k free in [0, K_MAX]; a number: k fixed there."""
         if k_nm_per_rad is None:
             return cls()
         k = float(k_nm_per_rad)
-        if math.isinf(k) and k > 0:
-            return cls(0.0, 0.0, True)
         if not (math.isfinite(k) and k >= 0):
-            raise ValueError(f'toe stiffness must be >= 0 or inf, got {k_nm_per_rad!r}')
-        return cls(k, k, False)
+            raise ValueError(f'toe stiffness must be finite and >= 0 (the locked toe is the '
+                             f'7-link walker), got {k_nm_per_rad!r}')
+        return cls(k, k)
 
     @property
     def fixed(self) -> bool:
-        return self.locked or self.k_lo == self.k_hi
+        return self.k_lo == self.k_hi
 
 
 def toe_rows(coord_names) -> dict[str, int]:
@@ -72,11 +67,11 @@ def toe_rows(coord_names) -> dict[str, int]:
 class ToeJoint:
     """The toe model's variables and constraints in one :class:`casadi.Opti` problem.
 
-    ``P``: the 5 toe parameters ``[k_lo, k_hi, lock_torque, mtp_lo, mtp_hi]`` (N m/rad, N m,
-    rad); ``mg``: body weight [N] (symbolic), the torque scale is ``0.1 m g``.
+    ``P``: the toe parameters ``[k_lo, k_hi]`` [N m/rad]; ``mg``: body weight [N]
+    (symbolic), the torque scale is ``0.1 m g``.
     """
 
-    N_PARAMS = 5
+    N_PARAMS = 2
 
     def __init__(self, kind: str, coord_names, n_domains: int, opti: ca.Opti, P, mg):
         if kind not in TOE_MODELS:
@@ -99,19 +94,13 @@ class ToeJoint:
         """Torque rows in the effort cost: all for the actuated toe, none of the toes else."""
         return [r for r in range(nu) if not (self.spring and r in self.rows.values())]
 
-    def constrain(self, opti: ca.Opti, d: int, u_s, q, flat_sides=()) -> None:
-        """The spring law and toe angle bounds in domain ``d`` (u_s in units of 0.1 m g);
-        ``flat_sides``: sides whose foot and toe the domain's contacts hold flat."""
+    def constrain(self, opti: ca.Opti, d: int, u_s, q) -> None:
+        """The spring law in domain ``d`` (u_s in units of 0.1 m g)."""
         if not self.spring:
             return
         k_s = self.k_s[0 if self.kind == 'passive' else d]
-        lock = self.P[2] / self.scale
-        for side, r in self.rows.items():
-            if side in flat_sides:
-                opti.subject_to(u_s[r, :] + k_s * q[r + 3, :] == 0)
-                continue
-            opti.subject_to(opti.bounded(-lock, u_s[r, :] + k_s * q[r + 3, :], lock))
-            opti.subject_to(opti.bounded(self.P[3], q[r + 3, :], self.P[4]))
+        for r in self.rows.values():
+            opti.subject_to(u_s[r, :] + k_s * q[r + 3, :] == 0)
 
     def no_energy_injection(self, opti: ca.Opti, q_ends, R) -> None:
         """Per-domain device: stiffness may only rise where the toe is straight.
@@ -130,7 +119,5 @@ class ToeJoint:
         return self.scale * self.k_s if self.spring else ca.MX(0, 1)
 
     @staticmethod
-    def parameter_values(setting: SpringSetting, mtp_bounds, torque_limit: float) -> np.ndarray:
-        if setting.locked:
-            return np.array([0.0, 0.0, torque_limit, 0.0, 0.0])
-        return np.array([setting.k_lo, setting.k_hi, 0.0, *mtp_bounds], float)
+    def parameter_values(setting: SpringSetting) -> np.ndarray:
+        return np.array([setting.k_lo, setting.k_hi], float)

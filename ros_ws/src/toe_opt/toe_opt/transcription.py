@@ -63,6 +63,7 @@ class SolveOptions:
     friction: float = 0.8
     torque_limit_nm: float = 400.0
     max_iter: int = 3000
+    max_wall_time_s: float = 0.0        # IPOPT wall-clock limit per solve (0: none)
     tol: float = 1e-6
     print_level: int = 0                # IPOPT print level (progress comes via callback)
     toe_stiffness_lock: bool = False    # 9-link: hold the toe joints at 0 (continuation)
@@ -196,15 +197,14 @@ class StepProblem:
     @property
     def parameter_values(self) -> np.ndarray:
         """NLP parameters: [height m, mass kg, travel lo, travel hi m, step time lo, hi s,
-        then the toe model's 5 (toe_models.ToeJoint)]."""
+        then the toe model's (toe_models.ToeJoint)]."""
         return np.concatenate([self.subject_values, self._gait, self._toe])
 
     def fix_stiffness(self, k_nm_per_rad: float | None = None) -> None:
-        """Spring toe models: hold k at a value [N m/rad] (``inf``: the locked toe), or None
-        for k free in [0, K_MAX]. An NLP parameter: no new solver is built."""
+        """Spring toe models: hold k at a value [N m/rad], or None for k free in [0, K_MAX].
+        An NLP parameter: no new solver is built."""
         self.spring = SpringSetting.at(k_nm_per_rad)
-        self._toe = ToeJoint.parameter_values(self.spring, self.opt.joint_bounds['mtp'],
-                                              self.opt.torque_limit_nm)
+        self._toe = ToeJoint.parameter_values(self.spring)
 
     def fix_gait(self, travel_m: float | None = None, step_time_s: float | None = None):
         """Hold the COM travel and / or the step time at a value (a cost-landscape point);
@@ -341,12 +341,12 @@ class StepProblem:
             ti.subject_to(ti.bounded(-opt.torque_limit_nm, ca.vec(V['u']), opt.torque_limit_nm))
             for i, n in enumerate(names[2:], start=2):
                 key = n.split('_', 1)[-1]
-                if key in opt.joint_bounds and not (toe.spring and key == 'mtp'):
+                if key in opt.joint_bounds:
                     lo, hi = opt.joint_bounds[key]
                     ti.subject_to(ti.bounded(lo, V['q'][i, :].T, hi))
                 if opt.toe_stiffness_lock and key == 'mtp':
                     ti.subject_to(V['q'][i, :].T == 0)
-            toe.constrain(ti, d, V['u_s'], V['q'], dom.flat_feet())
+            toe.constrain(ti, d, V['u_s'], V['q'])
             cost += dt * ca.sum2(ca.sum1(V['u'][charged, :] ** 2) * weights) / mg
             a_lim = np.r_[[opt.max_base_accel_m_s2] * 2, [opt.max_joint_accel_rad_s2] * (nq - 2)]
             ti.subject_to(ti.bounded(-ca.repmat(a_lim, 1, M), V['ddq'], ca.repmat(a_lim, 1, M)))
@@ -422,6 +422,8 @@ class StepProblem:
             ipopt = {'max_iter': self.opt.max_iter, 'tol': self.opt.tol,
                      'print_level': self.opt.print_level, 'mu_strategy': 'adaptive',
                      'linear_solver': 'mumps', 'sb': 'yes'}
+            if self.opt.max_wall_time_s > 0:
+                ipopt['max_wall_time'] = float(self.opt.max_wall_time_s)
             if warm:
                 # primal-dual start next to a solution: small barrier, no push off the bounds
                 ipopt.update({'warm_start_init_point': 'yes', 'mu_init': 1e-6,
@@ -530,9 +532,16 @@ class StepProblem:
             self.opti.set_initial(V['u_s'], res(traj.u[d]) / (0.1 * src_mg))
             self.opti.set_initial(V['f_s'], res(traj.f[d]) / src_mg)
             self.opti.set_initial(V['T'], traj.durations[d] * tr)
-        if self.toe.spring and traj.stiffness is not None and len(traj.stiffness):
-            # k [N m/rad] scales with m g L; one value per k variable (mean if counts differ)
-            k = np.asarray(traj.stiffness, float) * (self.u_scale / (0.1 * src_mg)) * lr
+        if self.toe.spring:
+            # k [N m/rad] scales with m g L; one value per k variable (mean if counts differ);
+            # from an actuated toe: the least-squares spring of its torque on its angle
+            k = traj.stiffness
+            if k is None or not len(k):
+                rows = list(self.toe.rows.values())
+                th = np.concatenate([q[[r + 3 for r in rows]].ravel() for q in traj.q])
+                tau = np.concatenate([u[rows].ravel() for u in traj.u])
+                k = [max(0.0, -float(th @ tau) / max(float(th @ th), 1e-12))]
+            k = np.asarray(k, float) * (self.u_scale / (0.1 * src_mg)) * lr
             n = self.toe.k_s.shape[0]
             self.opti.set_initial(self.toe.k_s, (k if k.size == n else np.full(n, k.mean()))
                                   / self.u_scale)
@@ -552,7 +561,7 @@ class StepProblem:
         solver, cb = self._solver(self._warm)
         setup = time.perf_counter() - t0
         pv = self.parameter_values
-        if self.toe.spring and self.spring.fixed and not self.spring.locked:
+        if self.toe.spring and self.spring.fixed:
             # start at the fixed spring (the rest of the guess as it is)
             self.opti.set_initial(self.opti.x, self._x0)
             self.opti.set_initial(self.toe.k_s, self.spring.k_lo / self.u_scale)
