@@ -17,7 +17,6 @@ import time
 
 from toe_opt.anthropometry import Anthropometry
 from toe_opt.spring_curve import DEFAULT_GRID_NM_PER_DEG, compute_curve, curve_json
-from toe_opt.walker import Walker
 
 
 def main() -> int:
@@ -37,7 +36,7 @@ def main() -> int:
     t0 = time.perf_counter()
     curve = compute_curve(params, DEFAULT_GRID_NM_PER_DEG, args.starts, log=log)
     wall = time.perf_counter() - t0
-    doc = curve_json(curve, Walker(params))
+    doc = curve_json(curve)
     solves = [ln for ln in lines if re.search(r' it +[0-9.]+ s ', ln)]
     secs = [float(re.search(r' it +([0-9.]+) s ', ln).group(1)) for ln in solves]
     its = [int(re.search(r'(\d+) it ', ln).group(1)) for ln in solves]

@@ -11,6 +11,10 @@ independent verification (toe_opt.verify) is kept. Prints one line per start. Ru
 actuated one: the passive spring fixed at each of ``--springs`` (Nm/deg), then k freed from
 every verified one; the per-domain device warm from the passive reference and from the
 actuated one. The lowest verified cost is kept in either case.
+
+``--refresh`` re-solves the existing references of ``--models`` (and ``--toe``) warm from
+themselves after a change of the transcription, keeping each only if it converges and passes
+verification (the result is still a descendant of the generic-guess path).
 """
 from __future__ import annotations
 
@@ -42,7 +46,11 @@ def main() -> int:
     ap.add_argument('--toe', choices=('actuated', 'passive', 'per-domain'), default='actuated')
     ap.add_argument('--springs', nargs='+', type=float, default=[0.56, 0.98, 1.4],
                     help='--toe passive: fixed springs [Nm/deg] to start from')
+    ap.add_argument('--refresh', action='store_true',
+                    help='re-solve the existing references warm (after a formulation change)')
     args = ap.parse_args()
+    if args.refresh:
+        return refresh(args)
     if args.toe != 'actuated':
         return spring_reference(args)
     for model in args.models:
@@ -85,6 +93,31 @@ def main() -> int:
         best.save(reference_path(model), pb.walker)
         print(f'{model}: kept cost {best.stats["cost"]:.4f} -> {reference_path(model)}')
     return 0
+
+
+def refresh(args) -> int:
+    status = 0
+    for model in args.models:
+        toe = args.toe if model == '9link' else 'actuated'
+        old = load_reference(model, toe)
+        if old is None:
+            print(f'{model} {toe}: no reference to refresh', file=sys.stderr)
+            status = 1
+            continue
+        pb = StepProblem(old.params, SolveOptions(nodes_per_domain=old.traj.q[0].shape[1],
+                                                  max_iter=args.max_iter, toe=toe))
+        pb.warm_start(old.traj, old.params, dual=False)
+        t0 = time.perf_counter()
+        traj, st = pb.solve()
+        sol = StepSolution.from_problem(pb, traj, st)
+        print(f'{model} {toe}: {st["status"]} {st["iterations"]} it '
+              f'{time.perf_counter() - t0:.1f} s cost {old.stats["cost"]:.4f} -> '
+              f'{st["cost"]:.4f} verified {sol.verified}', flush=True)
+        if st['success'] and sol.verified:
+            sol.save(reference_path(model, toe), pb.walker)
+        else:
+            status = 1
+    return status
 
 
 def spring_reference(args) -> int:

@@ -27,6 +27,14 @@ def interpolate(x_a, f_a, f_mid, f_b, dt, s):
             + (2.0 * f_a - 4.0 * f_mid + 2.0 * f_b) * (t ** 3 / (3.0 * dt * dt)))
 
 
+def quadratic(y_a, y_mid, y_b, s):
+    """The Lagrange quadratic through (0, y_a), (1/2, y_mid), (1, y_b) at s in [0, 1]: how
+    the transcription's controls and contact forces vary between the points (CasADi or
+    numpy; s a scalar)."""
+    return (2 * (s - 0.5) * (s - 1) * y_a - 4 * s * (s - 1) * y_mid
+            + 2 * s * (s - 0.5) * y_b)
+
+
 def simpson_weights(n_points: int) -> np.ndarray:
     """Weights w_j (per unit interval length dt) for ``n_points = 2K + 1`` points.
 

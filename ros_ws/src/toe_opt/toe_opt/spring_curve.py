@@ -19,8 +19,11 @@ the 7-link walker (same foot mass and length, see toe_models), from its shipped 
 (and the interpolation guess with 4 starts); continuation does not apply across models. A point keeps the lowest cost among its converged *and
 verified* starts (toe_opt.verify) and counts the starts that reached it within
 ``AGREE_TOL``. The free-k optimum k* is then solved with k a decision variable, warm from the
-best grid points, and checked against the curve: it must not cost more than the curve's
-minimum and must lie next to the curve's argmin; otherwise the result says so.
+best grid points, and checked against the spring part of the curve: it must not cost more
+than the lowest finite-k point and must lie next to it; otherwise the result says so. The
+locked toe is compared separately: it is not the k -> infinity limit of the 9-link spring
+model, whose fixed contact sequence makes the foot roll over the toe joint with the toe flat
+(RHO to RTJO), which a stiff spring resists, while the rigid foot pivots on its tip.
 """
 from __future__ import annotations
 
@@ -37,6 +40,7 @@ from .solution import StepSolution
 from .stiffness import DEG
 from .transcription import SolveOptions, StepProblem
 from .verify import verification_note
+from .walker import Walker
 
 DEFAULT_GRID_NM_PER_DEG = (0.0, 0.1, 0.25, 0.56, 0.75, 0.98, 1.25, 1.4, 2.0, 3.0, 5.0, math.inf)
 TESTED_NM_PER_DEG = (0.0, 0.56, 0.98, 1.4, math.inf)     # the study's five conditions
@@ -90,8 +94,8 @@ class CurvePoint:
         if start.converged and start.verified and (self.best is None or start.cost < self.cost):
             self.best = sol
 
-    def to_dict(self, walker) -> dict:
-        m = gait_metrics(self.best, walker) if self.best is not None else {}
+    def to_dict(self) -> dict:
+        m = gait_metrics(self.best, Walker(self.best.params)) if self.best is not None else {}
         d = {'k_nm_per_deg': nm_per_deg_label(self.k_nm_per_deg),
              'k_nm_per_rad': nm_per_deg_label(self.k_nm_per_rad),
              'cost': finite_or_none(self.cost),
@@ -139,8 +143,17 @@ class SpringCurve:
                 return p
         raise KeyError(k_nm_per_deg)
 
-    def argmin(self) -> CurvePoint | None:
-        ok = [p for p in self.points if p.best is not None]
+    def argmin(self, springs_only: bool = False) -> CurvePoint | None:
+        """The verified point of lowest cost (``springs_only``: finite k only)."""
+        ok = [p for p in self.points if p.best is not None
+              and (not springs_only or math.isfinite(p.k_nm_per_rad))]
+        return min(ok, key=lambda p: p.cost) if ok else None
+
+    def best_tested(self) -> CurvePoint | None:
+        """Of the study's five springs, the verified one of lowest cost."""
+        ok = [p for p in self.points if p.best is not None and any(
+            p.k_nm_per_deg == k or (math.isinf(k) and math.isinf(p.k_nm_per_deg))
+            for k in TESTED_NM_PER_DEG)]
         return min(ok, key=lambda p: p.cost) if ok else None
 
 
@@ -262,7 +275,7 @@ def _free_optimum(run: _Runner, curve: SpringCurve) -> Optimum:
         st, sol = run.solve(None, f'free from {nm_per_deg_label(p.k_nm_per_deg)}', p.best)
         if st.converged and st.verified and (best is None or st.cost < best.stats['cost']):
             best = sol
-    arg = curve.argmin()
+    arg = curve.argmin(springs_only=True)
     if best is None:
         k_arg = math.nan if arg is None else arg.k_nm_per_rad
         return Optimum(k_arg, math.nan if arg is None else arg.cost, False, False,
@@ -298,11 +311,27 @@ def nearest_tested(k_nm_per_rad: float) -> float:
     return min((c for c in TESTED_NM_PER_DEG if math.isfinite(c)), key=lambda c: abs(c - k))
 
 
-def curve_json(curve: SpringCurve, walker) -> dict:
+def _summary_point(p: CurvePoint | None) -> dict | None:
+    return None if p is None else {'k_nm_per_deg': nm_per_deg_label(p.k_nm_per_deg),
+                                   'cost': finite_or_none(p.cost)}
+
+
+def curve_json(curve: SpringCurve) -> dict:
+    arg, spring_arg = curve.argmin(), curve.argmin(springs_only=True)
+    locked = [p for p in curve.points if math.isinf(p.k_nm_per_rad) and p.best is not None]
+    note = ''
+    if locked and curve.optimum.verified and locked[0].cost < curve.optimum.cost - AGREE_TOL:
+        note = (f'the locked toe (rigid foot, 7-link sequence) costs {locked[0].cost:.4f}, '
+                f'less than the best spring ({curve.optimum.cost:.4f} at '
+                f'{curve.optimum.k_nm_per_rad * DEG:.3f} Nm/deg)')
     return {'model': curve.params.model, 'height_m': curve.params.height_m,
             'mass_kg': curve.params.mass_kg, 'toe_model': 'passive',
-            'points': [p.to_dict(walker) for p in curve.points],
+            'points': [p.to_dict() for p in curve.points],
             'optimum': curve.optimum.to_dict(),
+            'curve_argmin': _summary_point(arg),
+            'spring_argmin': _summary_point(spring_arg),
+            'best_tested_spring': _summary_point(curve.best_tested()),
+            'locked_vs_spring': note,
             'nearest_tested_spring_nm_per_deg': nm_per_deg_label(
                 nearest_tested(curve.optimum.k_nm_per_rad))
             if math.isfinite(curve.optimum.k_nm_per_rad) else None,

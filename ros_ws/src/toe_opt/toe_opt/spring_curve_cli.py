@@ -29,7 +29,6 @@ from .solution_cache import write_json_atomic
 from .spring_curve import (DEFAULT_GRID_NM_PER_DEG, TESTED_NM_PER_DEG, compute_curve,
                            curve_json, nearest_tested, predictions)
 from .transcription import SolveOptions
-from .walker import Walker
 
 
 def _grid(text: str) -> list[float]:
@@ -68,7 +67,15 @@ def print_report(doc: dict, file=sys.stdout) -> None:
     p(f'k* = {f(o["k_nm_per_deg"])} Nm/deg ({f(o["k_nm_per_rad"], 1)} N m/rad), cost '
       f'{f(o["cost"], 4)}, {"verified" if o["verified"] else "NOT verified"}; {o["note"]}')
     if doc.get('nearest_tested_spring_nm_per_deg') is not None:
-        p(f'nearest tested spring: {doc["nearest_tested_spring_nm_per_deg"]} Nm/deg')
+        p(f'tested spring nearest to k*: {doc["nearest_tested_spring_nm_per_deg"]} Nm/deg')
+    if doc.get('best_tested_spring'):
+        b = doc['best_tested_spring']
+        p(f'tested condition of lowest effort: {b["k_nm_per_deg"]} Nm/deg (cost {f(b["cost"], 4)})')
+    if doc.get('curve_argmin'):
+        a = doc['curve_argmin']
+        p(f'curve argmin: {a["k_nm_per_deg"]} Nm/deg (cost {f(a["cost"], 4)})')
+    if doc.get('locked_vs_spring'):
+        p('note: ' + doc['locked_vs_spring'])
     for r in doc.get('experiment_comparison') or []:
         mr, er = r['model_rho'], r['experiment_rho']
         p(f'  {r["quantity"]:<24} {r["group"]:<8} model rho {f(mr, 2):>5}  experiment rho '
@@ -108,7 +115,7 @@ def main(argv=None) -> int:
               f'{args.starts} starts', flush=True)
         curve = compute_curve(params, args.stiffness, args.starts, opts,
                               log=lambda s: print(s, flush=True))
-        doc = curve_json(curve, Walker(params))
+        doc = curve_json(curve)
         doc['experiment_comparison'] = None
         if args.study:
             add_comparison(doc, args.study)
@@ -138,17 +145,16 @@ if __name__ == '__main__':
     sys.exit(main())
 
 
-def _recommend(doc: dict) -> tuple[str, str]:
-    """(tested condition label, how it was chosen) for one subject's curve document."""
+def _recommend(doc: dict) -> dict[str, str]:
+    """One subject's recommendations (condition labels): ``lowest_effort``, the tested
+    condition of lowest J (the locked toe included); ``nearest_k_star``, the finite tested
+    spring nearest to the verified free-k optimum ('' when there is none)."""
     from toe_study.model_comparison import condition_label
     o = doc['optimum']
-    if o['verified'] and o['agrees_with_curve'] and o['k_nm_per_rad'] is not None:
-        return condition_label(nearest_tested(o['k_nm_per_rad'])), 'nearest to k*'
-    tested = [p for p in predictions(doc) if p['cost'] is not None]
-    if not tested:
-        return '', 'no verified point'
-    best = min(tested, key=lambda p: p['cost'])
-    return condition_label(best['k_nm_per_deg']), 'lowest J among the tested springs'
+    b = doc.get('best_tested_spring')
+    return {'lowest_effort': condition_label(b['k_nm_per_deg']) if b else '',
+            'nearest_k_star': condition_label(nearest_tested(o['k_nm_per_rad']))
+            if o['verified'] and o['k_nm_per_rad'] is not None else ''}
 
 
 def subjects_main(args) -> int:
@@ -161,7 +167,7 @@ def subjects_main(args) -> int:
         return 2
     opts = SolveOptions(nodes_per_domain=args.nodes_per_domain, toe='passive',
                         max_iter=500, max_wall_time_s=60.0)
-    rows, recommended, ok = [], {}, True
+    rows, recommended, ok = [], {'lowest_effort': {}, 'nearest_k_star': {}}, True
     import time
     t0 = time.perf_counter()
     for _, r in subjects.iterrows():
@@ -170,20 +176,23 @@ def subjects_main(args) -> int:
         print(f'subject {subj}: {params.height_m:.2f} m / {params.mass_kg:.1f} kg', flush=True)
         curve = compute_curve(params, TESTED_NM_PER_DEG, min(args.starts, 3), opts,
                               log=lambda s: print(s, flush=True))
-        doc = curve_json(curve, Walker(params))
-        cond, how = _recommend(doc)
+        doc = curve_json(curve)
+        rec = _recommend(doc)
         ok &= all(q['verified'] for q in doc['points']) and doc['optimum']['verified']
-        if cond:
-            recommended[subj] = cond
+        for how, cond in rec.items():
+            if cond:
+                recommended[how][subj] = cond
         rows.append({'subject': subj, 'height_m': params.height_m, 'mass_kg': params.mass_kg,
-                     'recommended': cond, 'chosen_by': how, 'optimum': doc['optimum'],
-                     'points': doc['points']})
-        print(f'  -> recommended {cond or "none"} Nm/deg ({how})', flush=True)
-    agreement = preference_agreement(recommended, pref)
+                     'recommended': rec, 'optimum': doc['optimum'], 'points': doc['points']})
+        print(f'  -> lowest-effort tested condition {rec["lowest_effort"] or "none"}, tested '
+              f'spring nearest to k* {rec["nearest_k_star"] or "none"} (Nm/deg)', flush=True)
+    agreement = {how: preference_agreement(r, pref) for how, r in recommended.items()}
     out = {'subjects': rows, 'agreement': agreement,
            'wall_time_s': time.perf_counter() - t0}
-    print(f'hit rate {agreement["hits"]}/{agreement["n"]} = {agreement["hit_rate"]:.2f} '
-          f'(chance {agreement["chance_hit_rate"]:.2f}); wall time {out["wall_time_s"]:.0f} s')
+    for how, a in agreement.items():
+        print(f'{how}: hit rate {a["hits"]}/{a["n"]} = {a["hit_rate"]:.2f} '
+              f'(chance {a["chance_hit_rate"]:.2f})')
+    print(f'wall time {out["wall_time_s"]:.0f} s')
     if args.json:
         write_json_atomic(args.json, out)
         print(f'wrote {args.json}')

@@ -25,7 +25,8 @@ What holds where:
   optimiser used them to carry the body (unexplained 1.6 m/s of whole-body velocity in one
   interval of the earlier formulation). Accelerations are bounded (300 rad/s^2, 30 m/s^2:
   above walking's, below the whip of a 0.2 kg swing toe the mesh cannot resolve), and the free
-  contact points are kept above the ground at each interval's quarter points as well. The
+  contact points are kept above the ground, and the contact forces (quadratic between the points)
+  inside the friction cone, at each interval's quarter points as well. The
   swinging foot clears the floor by ``swing_clearance_m`` (1 cm) in the first domain from its
   third point on; without that the optimum scuffed the toe back onto the floor after toe-off
   and glided the heel along it before heel strike, which no foot can do without tripping.
@@ -47,7 +48,7 @@ import numpy as np
 
 from .anthropometry import G, Anthropometry
 from .gait_domains import Domain, domains_for
-from .hermite_simpson import defects, interpolate, simpson_weights
+from .hermite_simpson import defects, interpolate, quadratic, simpson_weights
 from .toe_models import SpringSetting, ToeJoint
 from .walker import CONTACT_POINTS, SIDES, Walker
 
@@ -331,6 +332,20 @@ class StepProblem:
             ti.subject_to(ca.vec(vel[:, 1:]) == 0)
             if ineq.shape[0]:
                 ti.subject_to(ca.vec(ineq) >= 0)
+            # contact forces vary quadratically between the points: normal force and friction
+            # cone hold at the quarter points too (linear in the forces; a stiff toe spring
+            # otherwise lets the toe-tip force swing negative between the points)
+            fa, fm, fb = V['f_s'][:, 0:-1:2], V['f_s'][:, 1::2], V['f_s'][:, 2::2]
+            for sq in (0.25, 0.75):
+                fq = quadratic(fa, fm, fb, sq)
+                for idx in dom.force_layout().values():
+                    if idx['z']:
+                        fz = sum(fq[k, :] for k in idx['z'])
+                        for k in idx['z']:
+                            ti.subject_to(ca.vec(fq[k, :]) >= 0)
+                        for k in idx['x']:
+                            ti.subject_to(ca.vec(opt.friction * fz - fq[k, :]) >= 0)
+                            ti.subject_to(ca.vec(opt.friction * fz + fq[k, :]) >= 0)
             if d == 0 and opt.swing_clearance_m > 0:
                 swing = [sd for sd in SIDES if all(c.side != sd for c in dom.contacts)]
                 for sd in swing:

@@ -42,7 +42,7 @@ from scipy.integrate import solve_ivp
 from .anthropometry import G
 from .errors import VerificationError
 from .gait_domains import Domain, domains_for
-from .hermite_simpson import interpolate, simpson_weights
+from .hermite_simpson import interpolate, quadratic, simpson_weights
 from .walker import SIDES, CONTACT_POINTS, Walker
 
 
@@ -162,12 +162,9 @@ class _DomainDynamics:
 
 
 def _quadratic(ya, ym, yb, s):
-    """Lagrange quadratic through (0, ya), (1/2, ym), (1, yb) at s in [0, 1] (columns)."""
-    s = np.asarray(s)
-    la = 2 * (s - 0.5) * (s - 1)
-    lm = -4 * s * (s - 1)
-    lb = 2 * s * (s - 0.5)
-    return np.outer(ya, la) + np.outer(ym, lm) + np.outer(yb, lb)
+    """:func:`hermite_simpson.quadratic` at every s (one column per s)."""
+    return np.stack([quadratic(np.asarray(ya), np.asarray(ym), np.asarray(yb), float(si))
+                     for si in np.atleast_1d(s)], axis=1)
 
 
 def _shoot(w, dd, u, h, K, k, q, dq, com, vcom):
