@@ -118,9 +118,17 @@ def test_spring_catalogue_and_recommendation(tmp_path):
     assert recommend_spring(springs, 1.3 / DEG).name == '5T'
     assert recommend_spring(springs, math.nan) is None
     bad = tmp_path / 'bad.yaml'
-    bad.write_text('springs:\n  - {name: x, stiffness_nm_per_deg: -1}\n')
-    with pytest.raises(ValueError):
-        load_springs(str(bad))
+    from toe_opt.errors import SpringCatalogueError
+    for text, why in (('springs:\n  - {name: x, stiffness_nm_per_deg: -1}\n', 'must be > 0'),
+                      ('springs: [\n', 'spring catalogue'),           # malformed YAML
+                      ('root:x:0:0:root:/root:/bin/bash\n', 'non-empty list'),
+                      ('springs:\n  - {name: x}\n', 'needs name and stiffness'),
+                      ('springs:\n  - {name: x, stiffness_nm_per_deg: soft}\n', 'entry 1')):
+        bad.write_text(text)
+        with pytest.raises(SpringCatalogueError, match=why):
+            load_springs(str(bad))
+    with pytest.raises(SpringCatalogueError, match='No such file'):
+        load_springs(str(tmp_path / 'nope.yaml'))
 
 
 def test_a_schedule_says_whether_its_solution_was_verified():

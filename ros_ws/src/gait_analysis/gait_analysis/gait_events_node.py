@@ -10,8 +10,14 @@ that shows them (the first ``learn_s`` of frames teach the contact heights). Mar
 the last ``window_s`` are kept to tell which foot is on a plate.
 Offline (``bag:=PATH``): the whole bag as fast as possible (zero-phase filters), events
 written to ``events_json`` / ``events_csv`` / ``events_bag``, published once a subscriber is matched
-(waiting at most ``linger_s``), then the node exits. Bad input (wrong message type,
-NaN samples, stamps going back, a corrupt bag) is logged; the node keeps running.
+(waiting at most ``linger_s``), then the node exits: status 0, or 2 with one line when
+the bag cannot be read, 1 when an output cannot be written. Bad live input (wrong message
+type, NaN samples, an empty frame, a sample out of order) is logged and the node keeps
+running; a mocap or plate stamp more than ``NEW_RECORDING_S`` before the previous one is a
+new recording (a replayed or looped bag, a restarted mocap system): the detectors start
+afresh and say so once. Detection parameters (``threshold_n``,
+``plate_sides``, marker names, ``learn_s``, ``window_s``) can be changed at run time and
+restart the detectors; topics and offline outputs are read at start-up and a change is refused.
 """
 from __future__ import annotations
 
@@ -22,9 +28,12 @@ from collections import deque
 
 import numpy as np
 import rclpy
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.rosbag2 import WriterError
 from toe_msgs.msg import ForcePlate, GaitEvent as GaitEventMsg, MarkerFrame
 
 from .bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag, write_events_bag
@@ -33,6 +42,28 @@ from .gait_event import GaitEvent, events_to_csv, events_to_json
 from .json_safe import write_text
 from .live_events import FootStream, PlateStream
 from .msg_convert import event_to_msg, stamp_to_s
+
+
+NEW_RECORDING_S = 1.0  # a stamp this far back starts a new recording (less: out of order)
+MAX_PLATES = 16        # distinct plate names kept (a stream of new names is not unbounded state)
+SIDES = ('left', 'right')
+LIVE_PARAMS = ('threshold_n', 'plate_sides', 'heel_marker', 'toe_marker', 'pelvis_markers',
+               'learn_s', 'window_s')
+
+
+def parse_plate_sides(entries) -> dict[str, str]:
+    """``['plate_0=right', 'plate_1=left']`` -> {plate: side}; ValueError naming the bad
+    entry (empty entries are allowed: ROS cannot declare an empty string array)."""
+    out = {}
+    for e in entries:
+        e = str(e).strip()
+        if not e:
+            continue
+        name, sep, side = e.partition('=')
+        if not sep or not name.strip() or side.strip() not in SIDES:
+            raise ValueError(f'plate_sides entry {e!r}: expected PLATE=left or PLATE=right')
+        out[name.strip()] = side.strip()
+    return out
 
 
 class GaitEventsNode(Node):
@@ -54,10 +85,8 @@ class GaitEventsNode(Node):
         self.declare_parameter('learn_s', 1.0)
         self.declare_parameter('linger_s', 1.0)
         gp = lambda n: self.get_parameter(n).value          # noqa: E731
-        sides = dict(s.split('=', 1) for s in gp('plate_sides') if '=' in s)
-        self.cfg = DetectionConfig.for_threshold(
-            float(gp('threshold_n')), heel=gp('heel_marker'), toe=gp('toe_marker'),
-            pelvis=tuple(gp('pelvis_markers')), plate_sides=sides)
+        self.failed: int = 0                  # offline: exit status (2 unreadable, 1 output)
+        self.cfg = self._config({n: gp(n) for n in LIVE_PARAMS})     # ValueError: exit 2
         self._pub = self.create_publisher(GaitEventMsg, '~/events',
                                           QoSProfile(depth=1000,
                                                      reliability=ReliabilityPolicy.RELIABLE))
@@ -65,15 +94,10 @@ class GaitEventsNode(Node):
         if bag:
             self._offline(bag)
             return
-        self._plates: dict[str, PlateStream] = {}
-        self._pending_plate: list = []
-        self._frames: deque = deque()
-        self._names: list[str] | None = None
-        self._last_frame_t = -math.inf
         self._window = float(gp('window_s'))
-        self._feet = {side: FootStream(side, self.cfg, float(gp('learn_s')))
-                      for side in ('left', 'right')}
-        self._foot_idx: dict[str, tuple[int, int]] | None = None
+        self._learn = float(gp('learn_s'))
+        self._reset()
+        self.add_on_set_parameters_callback(self._on_params)
         # keep-all: samples queue up rather than being dropped while the node is busy
         inputs = QoSProfile(history=HistoryPolicy.KEEP_ALL,
                             reliability=ReliabilityPolicy.RELIABLE)
@@ -82,6 +106,55 @@ class GaitEventsNode(Node):
             self.create_subscription(ForcePlate, topic,
                                      lambda m, _t=topic: self._on_plate(_t, m), inputs)
         self.get_logger().info(f'live: mocap {gp("mocap_topic")}, plates {gp("plate_topics")}')
+
+    # ------------------------------------------------------------------ configuration
+    @staticmethod
+    def _config(p: dict) -> DetectionConfig:
+        th = p['threshold_n']
+        if isinstance(th, bool) or not isinstance(th, (int, float)) or \
+                not math.isfinite(th) or not 0 < th < 5000:
+            raise ValueError(f'threshold_n must be a force in (0, 5000) N, got {th!r}')
+        for n in ('learn_s', 'window_s'):
+            v = p[n]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or \
+                    not math.isfinite(v) or not 0 < v <= 600:
+                raise ValueError(f'{n} must be in (0, 600] s, got {v!r}')
+        for n in ('heel_marker', 'toe_marker'):
+            if not str(p[n]).strip():
+                raise ValueError(f'{n} must name a marker')
+        return DetectionConfig.for_threshold(
+            float(th), heel=str(p['heel_marker']), toe=str(p['toe_marker']),
+            pelvis=tuple(p['pelvis_markers']), plate_sides=parse_plate_sides(p['plate_sides']))
+
+    def _reset(self) -> None:
+        """Fresh detectors: a new recording or a new configuration."""
+        self._plates: dict[str, PlateStream] = {}
+        self._pending_plate: list = []
+        self._frames: deque = deque()
+        self._names: list[str] | None = None
+        self._last_frame_t = -math.inf
+        self._feet = {side: FootStream(side, self.cfg, self._learn) for side in SIDES}
+        self._foot_idx: dict[str, tuple[int, int]] | None = None
+        self._ignored_plates: set[str] = set()
+
+    def _on_params(self, params) -> SetParametersResult:
+        if self.get_parameter('bag').value:
+            return SetParametersResult(successful=False, reason='offline mode: parameters are '
+                                       'read at start-up')
+        new = {n: self.get_parameter(n).value for n in LIVE_PARAMS}
+        for p in params:
+            if p.name not in LIVE_PARAMS:
+                return SetParametersResult(successful=False,
+                                           reason=f'{p.name} is read at start-up')
+            new[p.name] = p.value
+        try:
+            cfg = self._config(new)
+        except (ValueError, TypeError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.cfg, self._window, self._learn = cfg, float(new['window_s']), float(new['learn_s'])
+        self._reset()
+        self.get_logger().info('detection parameters changed; detectors restarted')
+        return SetParametersResult(successful=True)
 
     # ------------------------------------------------------------------ offline
     def _offline(self, bag: str) -> None:
@@ -92,6 +165,7 @@ class GaitEventsNode(Node):
             lab = read_lab_bag(bag, self.get_parameter('mocap_topic').value, None, progress)
         except BagError as exc:
             self.get_logger().error(str(exc))
+            self.failed = 2
             return
         for w in lab.warnings:
             self.get_logger().warning(w)
@@ -100,17 +174,18 @@ class GaitEventsNode(Node):
             self.get_logger().warning(w)
         self._offline_events = events
         out = self.get_parameter('events_json').value
-        if out:
-            write_text(out, events_to_json(events))
         csv_out = self.get_parameter('events_csv').value
-        if csv_out:
-            write_text(csv_out, events_to_csv(events))
         bag_out = self.get_parameter('events_bag').value
-        if bag_out:
-            try:
+        try:
+            if out:
+                write_text(out, events_to_json(events))
+            if csv_out:
+                write_text(csv_out, events_to_csv(events))
+            if bag_out:
                 write_events_bag(bag_out, events, self.get_fully_qualified_name() + '/events')
-            except (FileExistsError, OSError) as exc:
-                self.get_logger().error(f'events bag {bag_out}: {exc}')
+        except (OSError, ValueError, WriterError) as exc:
+            self.get_logger().error(f'cannot write the events: {exc}')
+            self.failed = 1
         self.get_logger().info(f'{bag}: {len(events)} events' +
                                (f' -> {out}' if out else ''))
 
@@ -120,10 +195,23 @@ class GaitEventsNode(Node):
 
     def _on_plate(self, topic: str, msg: ForcePlate) -> None:
         name = msg.plate_name or topic.rsplit('/', 1)[-1]
+        if name not in self._plates and len(self._plates) >= MAX_PLATES:
+            if name not in self._ignored_plates and len(self._ignored_plates) < MAX_PLATES:
+                self._ignored_plates.add(name)
+                self.get_logger().warning(f'more than {MAX_PLATES} plate names; samples of '
+                                          f'{name!r} (and later new names) ignored')
+            return
         ps = self._plates.setdefault(name, PlateStream(name, self.cfg.contact_on_n,
                                                        self.cfg.contact_off_n,
                                                        self.cfg.min_flight_s))
         t = stamp_to_s(msg.header.stamp)
+        if ps.last is not None and t < ps.last[0] - NEW_RECORDING_S:
+            self.get_logger().warning(f'{name}: stamp {t:.3f} s before the previous sample '
+                                      f'({ps.last[0]:.3f} s): a new recording, detectors '
+                                      'restarted')
+            self._reset()
+            self._on_plate(topic, msg)
+            return
         if ps.last is not None and ps.period and t - ps.last[0] > 5 * ps.period:
             self.get_logger().warning(f'{name}: {1e3 * (t - ps.last[0]):.1f} ms without samples '
                                       f'before {t:.3f} s (dropped?)', throttle_duration_sec=1.0)
@@ -184,10 +272,18 @@ class GaitEventsNode(Node):
             self.get_logger().warning('marker frame with names/positions of different length; '
                                       'ignored', throttle_duration_sec=1.0)
             return
-        if t <= self._last_frame_t:
+        if not msg.marker_names:
+            self.get_logger().warning('empty marker frame; ignored', throttle_duration_sec=1.0)
+            return
+        if self._last_frame_t - NEW_RECORDING_S <= t <= self._last_frame_t:
             self.get_logger().warning(f'mocap stamp {t:.6f} s not after the previous frame; '
                                       'ignored', throttle_duration_sec=1.0)
             return
+        if t < self._last_frame_t:
+            self.get_logger().warning(f'mocap stamp {t:.3f} s before the previous frame '
+                                      f'({self._last_frame_t:.3f} s): a new recording, '
+                                      'detectors restarted')
+            self._reset()
         names = list(msg.marker_names)
         if self._names is None:
             self._names = names
@@ -223,7 +319,12 @@ class GaitEventsNode(Node):
 
 def main(args=None) -> int:
     rclpy.init(args=args)
-    node = GaitEventsNode()
+    try:
+        node = GaitEventsNode()
+    except (ValueError, ParameterException) as exc:
+        print(f'gait_events: error: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
     try:
         if not node.get_parameter('bag').value:
             rclpy.spin(node)
@@ -245,7 +346,7 @@ def main(args=None) -> int:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return node.failed
 
 
 if __name__ == '__main__':

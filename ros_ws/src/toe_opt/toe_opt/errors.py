@@ -12,3 +12,7 @@ class SolutionFileError(ToeOptError):
 
 class VerificationError(ToeOptError):
     """A solution cannot be verified at all (wrong model, non-finite arrays)."""
+
+
+class SpringCatalogueError(ToeOptError):
+    """The spring catalogue YAML is unreadable or malformed."""

@@ -32,7 +32,10 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.exceptions import ParameterException
+from rclpy.validate_full_topic_name import validate_full_topic_name
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.task import Future
@@ -115,7 +118,10 @@ class OptimizerNode(Node):
         self._last_iteration = (0, math.nan, math.nan)
         self._jobs: dict[int, JobState] = {}
         self._ids = itertools.count(1)
-        self._damping = float(gp('damping_nm_s_per_rad'))
+        self._damping = self._checked_damping(gp('damping_nm_s_per_rad'))
+        self._worker_restarts = 0
+        self._goal_running = False
+        self._own_param_update = False
 
         model = str(gp('model'))
         opts = SolveOptions(nodes_per_domain=int(gp('nodes_per_domain')),
@@ -124,6 +130,12 @@ class OptimizerNode(Node):
         self._request = Request(model, float(gp('height_m')), float(gp('mass_kg')), opts)
         self._validate(self._request)                      # raises ValueError: exit 2
         self._toe_default = str(gp('toe_model'))
+        self._base_options = opts              # requests change the subject, never these
+        topic = str(gp('events_topic'))
+        try:
+            validate_full_topic_name(self.resolve_topic_name(topic))
+        except Exception as exc:                           # noqa: BLE001 - rclpy's own types
+            raise ValueError(f'events_topic {topic!r} is not a valid topic name') from exc
         self._cache = SolutionCache(gp('cache_dir') or _default_cache())
         self._springs = load_springs(gp('spring_catalogue') or default_springs_path())
         self.add_on_set_parameters_callback(self._on_params)
@@ -132,7 +144,10 @@ class OptimizerNode(Node):
         # the action's execute coroutine waits cooperatively on this 20 Hz tick, so one
         # executor thread serves everything and services never queue behind a solve
         self._tick_waiters: list[Future] = []
-        self.create_timer(0.05, self._on_tick, callback_group=cb)
+        # timers on the steady clock: with use_sim_time and no /clock a ROS-time timer never
+        # fires, which froze goals and /diagnostics
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.05, self._on_tick, callback_group=cb, clock=steady)
         self._pub_schedule = self.create_publisher(StiffnessSchedule, '~/stiffness_schedule',
                                                    LATCHED)
         self._pub_impedance = self.create_publisher(ImpedanceSchedule, '~/impedance_states',
@@ -148,7 +163,7 @@ class OptimizerNode(Node):
                                     goal_callback=self._on_goal,
                                     cancel_callback=lambda _: CancelResponse.ACCEPT,
                                     callback_group=cb)
-        self.create_timer(1.0, self._publish_diagnostics, callback_group=cb)
+        self.create_timer(1.0, self._publish_diagnostics, callback_group=cb, clock=steady)
 
         self._worker = SolveWorker(self._cache.directory)
         self._pump = threading.Thread(target=self._pump_events, name='solver-events',
@@ -175,20 +190,46 @@ class OptimizerNode(Node):
         if n < 3 or n % 2 == 0 or n > 51:
             raise ValueError(f'nodes_per_domain must be odd, 3..51 (got {n})')
 
+    @staticmethod
+    def _checked_damping(value) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                not math.isfinite(value) or value < 0:
+            raise ValueError(f'damping_nm_s_per_rad must be a finite number >= 0, got {value!r}')
+        return float(value)
+
     def _on_params(self, params) -> SetParametersResult:
-        fixed = {'model', 'toe_model', 'height_m', 'mass_kg', 'nodes_per_domain', 'max_iter',
-                 'cache_dir', 'spring_catalogue', 'events_topic'}
+        fixed = {'model', 'toe_model', 'nodes_per_domain', 'max_iter', 'cache_dir',
+                 'spring_catalogue', 'events_topic'}
+        damping = None
         for p in params:
-            if p.name in fixed:
+            if p.name in ('height_m', 'mass_kg') and self._own_param_update:
+                continue                          # the node reporting its current subject
+            if p.name in fixed or p.name in ('height_m', 'mass_kg'):
                 return SetParametersResult(
                     successful=False,
                     reason=f'{p.name} is read at start-up; change the subject with ~/set_subject')
             if p.name == 'damping_nm_s_per_rad':
-                if not (isinstance(p.value, float) and math.isfinite(p.value) and p.value >= 0):
-                    return SetParametersResult(successful=False,
-                                               reason='damping must be a finite float >= 0')
-                self._damping = p.value
+                try:
+                    damping = self._checked_damping(p.value)
+                except ValueError as exc:
+                    return SetParametersResult(successful=False, reason=str(exc))
+        if damping is not None and damping != self._damping:
+            self._damping = damping
+            with self._lock:
+                sched = self._schedule
+            if sched is not None:                 # latched topics carry the new damping
+                self._publish_schedule(sched)
         return SetParametersResult(successful=True)
+
+    def _report_subject(self, req: Request) -> None:
+        """Keep the height_m / mass_kg parameters equal to the subject being served."""
+        from rclpy.parameter import Parameter
+        self._own_param_update = True
+        try:
+            self.set_parameters([Parameter('height_m', value=float(req.height_m)),
+                                 Parameter('mass_kg', value=float(req.mass_kg))])
+        finally:
+            self._own_param_update = False
 
     # ------------------------------------------------------------------ solutions
     def _cached(self, key: str, model: str, toe: str) -> StepSolution | None:
@@ -252,8 +293,7 @@ class OptimizerNode(Node):
             ev = self._worker.poll(0.2)
             if ev is None:
                 if not self._worker.alive() and self._state not in ('stopped', 'worker died'):
-                    self._state = 'worker died'
-                    self.get_logger().error('solver process died; restart the node')
+                    self._on_worker_died()
                 continue
             kind, job_id = ev[0], ev[1]
             state = self._jobs.get(job_id)
@@ -290,6 +330,34 @@ class OptimizerNode(Node):
                 self._state = 'idle' if self._schedule else 'no solution'
             state.outcome = ev
             state.done.set()
+
+    MAX_WORKER_RESTARTS = 3
+
+    def _worker_ok(self) -> bool:
+        return self._state != 'worker died'
+
+    def _on_worker_died(self) -> None:
+        """The solver process is gone: every job it held fails now (goals end, nothing waits
+        for ever); a new worker is started, at most MAX_WORKER_RESTARTS times, after which
+        work is refused and /diagnostics reports ERROR."""
+        code = self._worker.process.exitcode
+        with self._lock:
+            pending = [s for s in self._jobs.values() if not s.done.is_set()]
+        for st in pending:
+            st.outcome = ('error', st.job.job_id, f'solver process died (exit code {code})')
+            st.done.set()
+        self._last_problem = f'solver process died (exit code {code})'
+        if self._worker_restarts >= self.MAX_WORKER_RESTARTS:
+            self._state = 'worker died'
+            self.get_logger().error(f'solver process died (exit code {code}) after '
+                                    f'{self._worker_restarts} restarts; refusing new work')
+            return
+        self._worker_restarts += 1
+        self._worker = SolveWorker(self._cache.directory)
+        self._state = 'idle' if self._schedule else 'no solution'
+        self.get_logger().error(f'solver process died (exit code {code}); '
+                                f'{len(pending)} job(s) failed; restarted the solver '
+                                f'({self._worker_restarts}/{self.MAX_WORKER_RESTARTS})')
 
     # ------------------------------------------------------------------ publishing
     def _schedule_msg(self, s: Schedule) -> StiffnessSchedule:
@@ -334,7 +402,9 @@ class OptimizerNode(Node):
         with self._lock:
             sched, state = self._schedule, self._state
         st = DiagnosticStatus(name='toe_optimizer: solver', hardware_id='toe_opt')
-        if sched is None:
+        if state == 'worker died':
+            st.level, st.message = DiagnosticStatus.ERROR, f'solver process died; {state}'
+        elif sched is None:
             st.level, st.message = DiagnosticStatus.ERROR, f'no schedule ({state})'
         elif not sched.verified:
             st.level = DiagnosticStatus.WARN
@@ -398,9 +468,11 @@ class OptimizerNode(Node):
         return res
 
     def _request_from(self, height, mass, model, nodes=0, toe='') -> Request:
-        cur = self._request
-        model = model or cur.model
-        opts = cur.options if not nodes else replace(cur.options, nodes_per_domain=int(nodes))
+        """A request from a service call or goal: its own options on top of the node's
+        parameters (a goal's mesh never carries over to later requests)."""
+        model = model or self._request.model
+        base = self._base_options
+        opts = base if not nodes else replace(base, nodes_per_domain=int(nodes))
         opts = replace(opts, toe=self._toe_for(model, toe or self._toe_default))
         req = Request(model, float(height), float(mass), opts)
         self._validate(req)
@@ -418,7 +490,11 @@ class OptimizerNode(Node):
         except ValueError as exc:
             res.success, res.message = False, str(exc)
             return res
+        if not self._worker_ok():
+            res.success, res.message = False, f'solver unavailable ({self._state}); not accepted'
+            return res
         self._request = r
+        self._report_subject(r)
         res.solution_id = r.key()
         if self._adopt_cached(r):
             res.success, res.cached, res.message = True, True, 'cached solution published'
@@ -435,6 +511,17 @@ class OptimizerNode(Node):
         except ValueError as exc:
             self.get_logger().warning(f'optimize goal rejected: {exc}')
             return GoalResponse.REJECT
+        if not self._worker_ok():
+            self.get_logger().warning(f'optimize goal rejected: solver unavailable '
+                                      f'({self._state})')
+            return GoalResponse.REJECT
+        with self._lock:
+            if self._goal_running:
+                # one goal at a time: a second one would queue behind the first in the
+                # single solver process, and its cancel could not reach it
+                self.get_logger().warning('optimize goal rejected: another goal is running')
+                return GoalResponse.REJECT
+            self._goal_running = True
         return GoalResponse.ACCEPT
 
     def _on_tick(self) -> None:
@@ -448,11 +535,19 @@ class OptimizerNode(Node):
         await f
 
     async def _execute(self, goal_handle):
+        try:
+            return await self._run_goal(goal_handle)
+        finally:
+            with self._lock:
+                self._goal_running = False
+
+    async def _run_goal(self, goal_handle):
         g = goal_handle.request
         result = OptimizeStiffness.Result()
         r = self._request_from(g.subject.height_m, g.subject.mass_kg, g.model, g.nodes_per_domain,
                                g.toe_model)
         self._request = r
+        self._report_subject(r)
         state = self._start_job(r, self._warm_path(r) if g.warm_start else None)
         sent = 0
         cancel_sent = False
@@ -493,7 +588,7 @@ def main(args=None) -> int:
     rclpy.init(args=args)
     try:
         node = OptimizerNode()
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError, ToeOptError, ParameterException) as exc:
         print(f'toe_optimizer: error: {exc}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2

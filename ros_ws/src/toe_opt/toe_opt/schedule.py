@@ -24,6 +24,7 @@ from functools import cached_property
 import numpy as np
 import yaml
 
+from .errors import SpringCatalogueError
 from .verify import verification_note
 from .solution import PUSH_OFF_DOMAIN, StepSolution
 from .stiffness import DEG, domain_stiffness, profile
@@ -160,17 +161,32 @@ def default_springs_path() -> str:
 
 
 def load_springs(path: str) -> list[Spring]:
-    """Spring catalogue YAML: ``springs: [{name, thickness_m, stiffness_nm_per_deg}]``."""
-    with open(path) as f:
-        doc = yaml.safe_load(f)
+    """Spring catalogue YAML: ``springs: [{name, thickness_m, stiffness_nm_per_deg}]``.
+    SpringCatalogueError (one line: the file and what is wrong) for anything else."""
+    try:
+        with open(path) as f:
+            doc = yaml.safe_load(f)
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise SpringCatalogueError(f'spring catalogue {path}: {reason}') from exc
+    items = doc.get('springs') if isinstance(doc, dict) else None
+    if not isinstance(items, list) or not items:
+        raise SpringCatalogueError(f'spring catalogue {path}: expected a non-empty list '
+                                   f'"springs:" of {{name, stiffness_nm_per_deg}}')
     out = []
-    for item in doc.get('springs', []):
-        k = float(item['stiffness_nm_per_deg']) / DEG
+    for i, item in enumerate(items):
+        where = f'spring catalogue {path}: entry {i + 1}'
+        if not isinstance(item, dict) or 'name' not in item or \
+                'stiffness_nm_per_deg' not in item:
+            raise SpringCatalogueError(f'{where}: needs name and stiffness_nm_per_deg')
+        try:
+            k = float(item['stiffness_nm_per_deg']) / DEG
+            thickness = float(item.get('thickness_m', 0.0))
+        except (TypeError, ValueError) as exc:
+            raise SpringCatalogueError(f'{where}: {exc}') from exc
         if not (math.isfinite(k) and k > 0):
-            raise ValueError(f'spring {item.get("name")!r}: stiffness must be > 0')
-        out.append(Spring(str(item['name']), float(item.get('thickness_m', 0.0)), k))
-    if not out:
-        raise ValueError(f'{path}: no springs')
+            raise SpringCatalogueError(f'{where} ({item["name"]!r}): stiffness must be > 0')
+        out.append(Spring(str(item['name']), thickness, k))
     return out
 
 

@@ -14,10 +14,8 @@ local optima:
 Without a shipped passive reference, the free-k solve from the actuated reference replaces
 it (IPOPT needs a few hundred iterations: the actuated toe torques are not a spring's).
 
-``starts = n`` uses the first n. A point none of whose starts passes verification is re-solved
-on finer meshes (``REFINE``: 13 points per domain), warm from its best converged start: the
-check's failures here are discretisation errors (an energy residual just above 2 % in the
-long swing domain at 0.25 Nm/deg, 0.8 % on 13 points), and the point reports its mesh. The
+``starts = n`` uses the first n. A point none of whose starts passes verification keeps
+``verified: false`` and no cost (its best unverified start is in ``start_costs``). The
 locked toe (``inf``) is the rigid foot: it is solved with
 the 7-link walker (same foot mass and length, see toe_models), from its shipped reference
 (and the interpolation guess with 4 starts); continuation does not apply across models. A point keeps the lowest cost among its converged *and
@@ -53,7 +51,6 @@ AGREE_TOL = 1e-3
 # per solve: a start that needs more is reported as not converged (the other starts go on)
 MAX_ITER = 500
 MAX_WALL_TIME_S = 60.0
-REFINE = (13,)                  # finer meshes (points per domain) for unverified points
 
 
 def nm_per_deg_label(k: float):
@@ -78,7 +75,6 @@ class CurvePoint:
     k_nm_per_rad: float                      # inf: locked toe
     starts: list[Start] = field(default_factory=list)
     best: StepSolution | None = None
-    candidate: StepSolution | None = None    # lowest-cost converged start, not verified
 
     @property
     def k_nm_per_deg(self) -> float:
@@ -99,9 +95,6 @@ class CurvePoint:
         self.starts.append(start)
         if start.converged and start.verified and (self.best is None or start.cost < self.cost):
             self.best = sol
-        elif start.converged and not start.verified and (
-                self.candidate is None or start.cost < self.candidate.stats['cost']):
-            self.candidate = sol
 
     def to_dict(self) -> dict:
         m = gait_metrics(self.best, Walker(self.best.params)) if self.best is not None else {}
@@ -112,8 +105,8 @@ class CurvePoint:
              'verified': self.best is not None,
              'starts': len(self.starts), 'agreeing_starts': self.agreeing_starts,
              'nodes_per_domain': None if self.best is None else self.best.traj.q[0].shape[1],
-             'start_costs': {s.kind: finite_or_none(s.cost) if s.converged and s.verified
-                             else None for s in self.starts}}
+             'start_costs': {s.kind: {'cost': finite_or_none(s.cost), 'converged': s.converged,
+                                      'verified': s.verified} for s in self.starts}}
         for key in ('heel_off_pct_gait_cycle', 'stance_pct_gait_cycle', 'stance_time_s',
                     'step_length_m', 'speed_m_s', 'peak_toe_angle_deg', 'peak_toe_torque_nm',
                     'toe_work_j'):
@@ -180,21 +173,6 @@ class _Runner:
         self.ref = load_reference(params.model, 'passive') or load_reference(params.model)
         self.options = options
         self._rigid: StepProblem | None = None
-        self._fine: dict[int, StepProblem] = {}
-
-    def refined(self, k: float, nodes: int, seed: StepSolution):
-        """Fixed k on a finer mesh, warm from ``seed`` (resampled)."""
-        if math.isinf(k):
-            return None
-        if nodes not in self._fine:
-            from dataclasses import replace
-            self._fine[nodes] = StepProblem(self.params,
-                                            replace(self.options, nodes_per_domain=nodes))
-        pb = self._fine[nodes]
-        pb.fix_stiffness(k)
-        pb.warm_start(seed.traj, seed.params)
-        traj, stats = pb.solve()
-        return self._report(pb, traj, stats, k, f'refined {nodes} pts')
 
     def rigid(self) -> StepProblem:
         """The 7-link (rigid foot = locked toe) problem for the same subject."""
@@ -252,7 +230,7 @@ def _grid_rad(grid_nm_per_deg) -> list[float]:
 
 def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG,
                   starts: int = 3, options: SolveOptions | None = None,
-                  log: Log = print, refine=REFINE) -> SpringCurve:
+                  log: Log = print) -> SpringCurve:
     """J(k) over the grid (always including the five tested springs) and k*."""
     import time
     t0 = time.perf_counter()
@@ -286,13 +264,6 @@ def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG
                 continue
             st, sol = run.solve(k, kind, run.ref if kind == 'reference' else None)
             points[k].consider(st, sol)
-    for k in finite:
-        for nodes in refine:
-            pt = points[k]
-            if pt.best is not None or pt.candidate is None:
-                break
-            st, sol = run.refined(k, nodes, pt.candidate)
-            pt.consider(st, sol)
     if math.inf in points:
         for kind in ('reference', 'interpolation')[:1 if starts < 4 else 2]:
             st, sol = run.solve(math.inf, kind, load_reference('7link')

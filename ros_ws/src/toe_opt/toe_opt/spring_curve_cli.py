@@ -100,6 +100,7 @@ def main(argv=None) -> int:
                     'predicted trends with the experiment')
     ap.add_argument('--subjects', metavar='XLSX', help="the study's survey: tune every "
                     'subject and compare with their preferred condition')
+    ap.add_argument('--workers', type=int, default=2, help='--subjects: solver processes')
     ap.add_argument('--json', metavar='OUT', help='write the curve here')
     ap.add_argument('--plot', metavar='DIR', help='write spring_curve.png here')
     args = ap.parse_args(argv)
@@ -157,6 +158,17 @@ def _recommend(doc: dict) -> dict[str, str]:
             if o['verified'] and o['k_nm_per_rad'] is not None else ''}
 
 
+def _subject_curve(task):
+    """(curve document, log lines) of one subject (runs in a pool process)."""
+    subj, height, mass, nodes, starts = task
+    params = Anthropometry.from_subject(height, mass, '9link')
+    opts = SolveOptions(nodes_per_domain=nodes, toe='passive', max_iter=500,
+                        max_wall_time_s=60.0)
+    lines: list[str] = []
+    curve = compute_curve(params, TESTED_NM_PER_DEG, starts, opts, log=lines.append)
+    return curve_json(curve), lines
+
+
 def subjects_main(args) -> int:
     from toe_study.model_comparison import preference_agreement
     from toe_study.study_data import load_preferences
@@ -165,18 +177,22 @@ def subjects_main(args) -> int:
     except (ValueError, OSError) as exc:
         print(f'spring_curve: error: {exc}', file=sys.stderr)
         return 2
-    opts = SolveOptions(nodes_per_domain=args.nodes_per_domain, toe='passive',
-                        max_iter=500, max_wall_time_s=60.0)
-    rows, recommended, ok = [], {'lowest_effort': {}, 'nearest_k_star': {}}, True
+    import multiprocessing as mp
     import time
+    from concurrent.futures import ProcessPoolExecutor
+    rows, recommended, ok = [], {'lowest_effort': {}, 'nearest_k_star': {}}, True
     t0 = time.perf_counter()
-    for _, r in subjects.iterrows():
-        subj = int(r['subject'])
-        params = Anthropometry.from_subject(float(r['height_m']), float(r['mass_kg']), '9link')
+    tasks = [(int(r['subject']), float(r['height_m']), float(r['mass_kg']),
+              args.nodes_per_domain, min(args.starts, 3)) for _, r in subjects.iterrows()]
+    # subjects are independent: one solver process per core (each builds its NLP once)
+    with ProcessPoolExecutor(max_workers=args.workers,
+                             mp_context=mp.get_context('spawn')) as pool:
+        results = list(pool.map(_subject_curve, tasks))
+    for (subj, *_), (doc, lines) in zip(tasks, results):
+        params = Anthropometry.from_subject(doc['height_m'], doc['mass_kg'], '9link')
         print(f'subject {subj}: {params.height_m:.2f} m / {params.mass_kg:.1f} kg', flush=True)
-        curve = compute_curve(params, TESTED_NM_PER_DEG, min(args.starts, 3), opts,
-                              log=lambda s: print(s, flush=True))
-        doc = curve_json(curve)
+        for ln in lines:
+            print(ln)
         rec = _recommend(doc)
         ok &= all(q['verified'] for q in doc['points']) and doc['optimum']['verified']
         for how, cond in rec.items():
