@@ -5,16 +5,26 @@ context, the parameters ``subject`` and ``condition`` (changeable at run time). 
 completed stride is published on ``~/stride_timing`` (toe_msgs/StrideTiming).
 Services: ``~/record_preference`` (toe_msgs/RecordPreference; stored durably in SQLite at
 ``db_path`` before the answer is sent) and ``~/get_statistics`` (toe_msgs/GetStatistics, JSON).
+
+Strides are built incrementally (:class:`stride_tracker.StrideTracker`, constant work per
+event; a stride is published once the stream is ``settle_s`` past its closing heel strike, or
+when events pause for that long). Only ``subject`` and ``condition`` change at run time; the
+other parameters are read at start-up and a change is refused. A bad start-up value (unknown
+condition, a database that is not ours or cannot be opened) ends the node: exit 2, one line.
 """
 from __future__ import annotations
 
 import json
+import math
 import os
+import sys
 import threading
+import time
 from collections import defaultdict
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from toe_msgs.msg import GaitEvent as GaitEventMsg
 from toe_msgs.msg import StrideTiming
@@ -25,7 +35,10 @@ from toe_study.conditions import CONDITIONS, canonical
 from .json_safe import json_safe
 from .msg_convert import event_from_msg, stride_to_msg
 from .preferences import PreferenceError, PreferenceStore, complete_subjects
-from .spatiotemporal import strides, summarize
+from .spatiotemporal import summarize
+from .stride_tracker import StrideTracker
+
+SETTLE_S = 0.5
 
 
 def _default_db() -> str:
@@ -45,14 +58,13 @@ class AnalysisNode(Node):
         self.declare_parameter('db_path', _default_db())
         self.declare_parameter('import_survey', '')
         self._lock = threading.Lock()
-        self._events: dict[tuple[str, str], list] = defaultdict(list)
-        self._published: dict[tuple[str, str], set] = defaultdict(set)
-        self._subject = str(self.get_parameter('subject').value)
-        try:
-            self._condition = canonical(str(self.get_parameter('condition').value))
-        except ValueError as exc:
-            self.get_logger().error(f'{exc}; using 0.98')
-            self._condition = '0.98'
+        self._trackers: dict[tuple[str, str], StrideTracker] = {}
+        self._strides: dict[tuple[str, str], list] = defaultdict(list)
+        self._last_event_wall = math.inf
+        self._subject = str(self.get_parameter('subject').value).strip()
+        if not self._subject:
+            raise ValueError('subject must not be empty')
+        self._condition = canonical(str(self.get_parameter('condition').value))  # ValueError
         self.add_on_set_parameters_callback(self._on_params)
 
         db = self.get_parameter('db_path').value
@@ -66,11 +78,15 @@ class AnalysisNode(Node):
                                  self._on_event, 100)
         self.create_service(RecordPreference, '~/record_preference', self._on_record)
         self.create_service(GetStatistics, '~/get_statistics', self._on_stats)
+        self.create_timer(SETTLE_S / 2, self._flush_if_paused)
         self.get_logger().info(f'preferences in {db}; context {self._subject}/{self._condition}')
 
     # ------------------------------------------------------------------ parameters
     def _on_params(self, params) -> SetParametersResult:
         for p in params:
+            if p.name not in ('subject', 'condition'):
+                return SetParametersResult(successful=False,
+                                           reason=f'{p.name} is read at start-up')
             if p.name == 'condition':
                 try:
                     canonical(str(p.value))
@@ -103,12 +119,27 @@ class AnalysisNode(Node):
             return
         key = (self._subject, self._condition)
         with self._lock:
-            self._events[key].append(ev)
-            new = [s for s in strides(self._events[key])
-                   if (s.side, s.t_start_s) not in self._published[key]]
-            for s in new:
-                self._published[key].add((s.side, s.t_start_s))
+            tracker = self._trackers.get(key)
+            if tracker is None:
+                tracker = self._trackers[key] = StrideTracker(settle_s=SETTLE_S)
+            new = tracker.push(ev)
+            self._strides[key] += new
+            self._last_event_wall = time.monotonic()
         for s in new:
+            self._pub.publish(stride_to_msg(s, *key))
+
+    def _flush_if_paused(self) -> None:
+        """No events for SETTLE_S of wall time: the last strides are final."""
+        if time.monotonic() - self._last_event_wall < SETTLE_S:
+            return
+        out = []
+        with self._lock:
+            self._last_event_wall = math.inf
+            for key, tracker in self._trackers.items():
+                new = tracker.flush()
+                self._strides[key] += new
+                out += [(s, key) for s in new]
+        for s, key in out:
             self._pub.publish(stride_to_msg(s, *key))
 
     # ------------------------------------------------------------------ services
@@ -133,10 +164,12 @@ class AnalysisNode(Node):
     def _statistics(self, subject: str, condition: str) -> dict:
         cond = canonical(condition) if condition else ''
         with self._lock:
-            keys = [k for k in self._events
+            keys = [k for k in self._strides
                     if (not subject or k[0] == subject) and (not cond or k[1] == cond)]
-            timing = {f'{k[0]}/{k[1]}': summarize(strides(self._events[k])) for k in keys}
+            timing = {f'{k[0]}/{k[1]}': summarize(self._strides[k]) for k in keys}
         table = self._store.table()
+        if subject:
+            table = table[table.subject == subject]
         prefs = complete_subjects(table)
         pref_out: dict = {'n_records': int(len(table)),
                           'n_complete_subjects': int(prefs.subject.nunique())}
@@ -151,7 +184,12 @@ class AnalysisNode(Node):
 
 def main(args=None):
     rclpy.init(args=args)
-    node = AnalysisNode()
+    try:
+        node = AnalysisNode()
+    except (ValueError, ParameterException) as exc:       # PreferenceError is a ValueError
+        print(f'gait_analysis: error: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
@@ -160,7 +198,8 @@ def main(args=None):
         node._store.close()
         node.destroy_node()
         rclpy.try_shutdown()
+    return 0
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

@@ -35,7 +35,13 @@ CREATE TABLE IF NOT EXISTS preference_history (
 
 
 class PreferenceError(ValueError):
-    """A preference record was refused (bad score, unknown condition, overwrite)."""
+    """A preference record was refused (bad score, unknown condition, overwrite), or the
+    database cannot be used."""
+
+
+APPLICATION_ID = 0x546F6554            # 'ToeT': marks a ToeTune preference database
+MAX_SUBJECT_CHARS = 64
+OUR_TABLES = {'preference', 'preference_history'}
 
 
 @dataclass(frozen=True)
@@ -48,14 +54,38 @@ class PreferenceStore:
     """Thread-safe SQLite store; one connection guarded by a lock."""
 
     def __init__(self, path: str):
-        if path != ':memory:':
-            os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
         self.path = path
         self._lock = threading.Lock()
-        self._db = sqlite3.connect(path, check_same_thread=False, isolation_level=None)
-        self._db.execute('PRAGMA journal_mode=WAL')
-        self._db.execute('PRAGMA synchronous=FULL')
-        self._db.executescript(_SCHEMA)
+        try:
+            if path != ':memory:':
+                if os.path.isdir(path):
+                    raise PreferenceError(f'{path} is a directory, not a database file')
+                os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+            self._db = sqlite3.connect(path, check_same_thread=False, isolation_level=None)
+            self._claim()
+            self._db.execute('PRAGMA journal_mode=WAL')
+            self._db.execute('PRAGMA synchronous=FULL')
+            self._db.executescript(_SCHEMA)
+        except (sqlite3.Error, OSError) as exc:
+            raise PreferenceError(f'preference database {path}: {exc}') from exc
+
+    def _claim(self) -> None:
+        """Use only an empty database or one of ours (application_id and tables): another
+        program's SQLite file (a bag's .db3, ...) is refused, never modified."""
+        app = self._db.execute('PRAGMA application_id').fetchone()[0]
+        tables = {r[0] for r in self._db.execute(
+            "SELECT name FROM sqlite_master WHERE type='table'")}
+        if app == APPLICATION_ID and tables <= OUR_TABLES:
+            return
+        if app == 0 and not tables:
+            self._db.execute(f'PRAGMA application_id={APPLICATION_ID}')
+            return
+        if app == 0 and tables == OUR_TABLES:          # made before the id existed
+            self._db.execute(f'PRAGMA application_id={APPLICATION_ID}')
+            return
+        self._db.close()
+        raise PreferenceError(f'{self.path} is not a ToeTune preference database (tables '
+                              f'{sorted(tables)}, application_id {app}); refusing to modify it')
 
     def close(self) -> None:
         with self._lock:
@@ -67,6 +97,9 @@ class PreferenceStore:
         subject = str(subject).strip()
         if not subject:
             raise PreferenceError('subject must not be empty')
+        if len(subject) > MAX_SUBJECT_CHARS or not subject.isprintable():
+            raise PreferenceError(f'subject must be at most {MAX_SUBJECT_CHARS} printable '
+                                  f'characters (got {len(subject)})')
         try:
             cond = canonical(condition)
         except ValueError as exc:

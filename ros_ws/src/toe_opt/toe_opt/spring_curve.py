@@ -104,7 +104,8 @@ class CurvePoint:
              'converged': self.best is not None or any(s.converged for s in self.starts),
              'verified': self.best is not None,
              'starts': len(self.starts), 'agreeing_starts': self.agreeing_starts,
-             'nodes_per_domain': None if self.best is None else self.best.traj.q[0].shape[1],
+             'active_bounds': [] if self.best is None
+             else self.best.active_bounds(Walker(self.best.params)),
              'start_costs': {s.kind: {'cost': finite_or_none(s.cost), 'converged': s.converged,
                                       'verified': s.verified} for s in self.starts}}
         for key in ('heel_off_pct_gait_cycle', 'stance_pct_gait_cycle', 'stance_time_s',
@@ -299,14 +300,14 @@ def _free_optimum(run: _Runner, curve: SpringCurve) -> Optimum:
     if J_star > arg.cost + AGREE_TOL:
         return Optimum(k_star, J_star, True, False,
                        f'free-k solve stopped in a worse basin (cost {J_star:.4f} at '
-                       f'{k_star * DEG:.3f} Nm/deg); the curve minimum is {arg.cost:.4f} at '
-                       f'{nm_per_deg_label(arg.k_nm_per_deg)} Nm/deg', best)
+                       f'{k_star * DEG:.3f} Nm/deg); the lowest spring point costs '
+                       f'{arg.cost:.4f} at {nm_per_deg_label(arg.k_nm_per_deg)} Nm/deg', best)
     if not lo - 1e-9 <= k_star <= hi + 1e-9:
         return Optimum(k_star, J_star, True, False,
-                       f'k* = {k_star * DEG:.3f} Nm/deg is not next to the curve argmin '
+                       f'k* = {k_star * DEG:.3f} Nm/deg is not next to the lowest spring point '
                        f'{nm_per_deg_label(arg.k_nm_per_deg)} Nm/deg', best)
     return Optimum(k_star, J_star, True, True,
-                   f'k* lies between the grid neighbours of the curve argmin '
+                   f'k* lies between the grid neighbours of the lowest spring point '
                    f'({nm_per_deg_label(lo * DEG)}..{nm_per_deg_label(hi * DEG)} Nm/deg) and '
                    f'costs no more than it', best)
 

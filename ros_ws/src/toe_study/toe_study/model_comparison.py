@@ -123,6 +123,11 @@ def compare(points: list[dict], study: StudyData, data_dir: str | None = None) -
         raise ValueError(f'model points missing for conditions {missing}')
     model = {q: [by_cond[c].get(q) for c in CONDITIONS] for q in QUANTITIES}
     means = group_means(study)
+    bounds = [set(by_cond[c].get('active_bounds') or []) for c in CONDITIONS
+              if by_cond[c].get('cost') is not None]
+    pinned = sorted(set.intersection(*bounds)) if bounds else []
+    constant = 'model constant across the conditions' + (
+        f'; bounds active at every condition: {", ".join(pinned)}' if pinned else '')
     rows = []
     for q in QUANTITIES:
         mr = trend_rho(model[q])
@@ -133,8 +138,7 @@ def compare(points: list[dict], study: StudyData, data_dir: str | None = None) -
                          'experiment_rho': None if math.isnan(er) else er,
                          'agree': _agree(mr, er), 'conditions': list(CONDITIONS),
                          'model': model[q], 'experiment': means[g][q],
-                         'note': 'model constant across the conditions' if math.isnan(mr)
-                         else ''})
+                         'note': constant if math.isnan(mr) else ''})
     if data_dir:
         peaks = toe_angle_peaks(data_dir)
         conds = [c for c in CONDITIONS if c in peaks]
