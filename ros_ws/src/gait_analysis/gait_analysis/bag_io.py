@@ -172,6 +172,7 @@ class LabBag:
     plates: list[PlateData]
     warnings: list[str] = field(default_factory=list)
     topics: dict = field(default_factory=dict)         # topic -> msgtype
+    complete: bool = True          # False: the storage ended early (damaged / truncated bag)
 
 
 @dataclass
@@ -326,9 +327,19 @@ def read_lab_bag(path: str, mocap_topic: str = DEFAULT_MOCAP_TOPIC,
         except Exception as exc:                          # noqa: BLE001 - truncated storage
             warnings.append(f'bag ended early ({exc}); using the {sum(map(len, raw.values()))} '
                             'messages read')
+            complete = False
+        else:
+            complete = True
+        for c in cons:                   # damage the reader skipped without an error
+            if len(raw[c.topic]) < c.msgcount:
+                warnings.append(f'{c.topic}: {len(raw[c.topic])} of {c.msgcount} messages '
+                                'could be read')
+                complete = False
     finally:
         reader.close()
-    return _lab_bag(columns, raw, topics, mocap_topic, plates_wanted, store, warnings)
+    lab = _lab_bag(columns, raw, topics, mocap_topic, plates_wanted, store, warnings)
+    lab.complete = complete
+    return lab
 
 
 def _lab_bag(columns, raw, topics, mocap_topic, plates_wanted, store, warnings) -> LabBag:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import mmap
 import sqlite3
 import struct
+import zlib
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -241,11 +242,16 @@ def _mcap_topics(mm, topics: list[str]) -> dict[str, Blocks | None]:
         cur = _Cursor(mm, ch['start'])
         if cur.take('B') != _OP_CHUNK:
             raise BulkReadError(f'no MCAP chunk at byte {ch["start"]}')
-        cur.take('QQQQI')                                 # length, times, size, crc
+        *_, size, crc = cur.take('QQQQI')                 # length, times, size, crc
         compression = cur.string()
         nbytes = cur.take('Q')
         base = cur.pos
         unpack = _decompressor(compression)
+        if crc:                      # damaged bytes must not be read as data (CRC of the
+            raw = bytes(mm[base:base + nbytes])          # uncompressed records)
+            plain = raw if unpack is None else unpack(raw)
+            if len(plain) != size or zlib.crc32(plain) != crc:
+                raise BulkReadError(f'MCAP chunk at byte {ch["start"]} fails its checksum')
         by_topic: dict[str, list[np.ndarray]] = {}
         for cid in cids:
             by_topic.setdefault(want[cid], []).append(_message_offsets(mm, ch['index'][cid]))

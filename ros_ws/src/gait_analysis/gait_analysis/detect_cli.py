@@ -3,14 +3,19 @@
 JSON: a list of events with keys side, type, time_s, source (and confidence, source_id);
 ``--csv`` writes the same as a table, ``--events-bag`` as a bag of toe_msgs/GaitEvent.
 Warnings (missing topics, NaN or dropped frames, out-of-order stamps, a truncated bag) go
-to stderr; exit status 2 if the bag is unusable."""
+to stderr. Exit status: 0 with events written; 1 when no events were found or an output could
+not be written; 2 for bad arguments or a bag that cannot be read (one line, no traceback)."""
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
+from rosbags.rosbag2 import WriterError
+
 from .bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag, write_events_bag
-from .events import DetectionConfig, detect_events
+from .events import DetectionConfig, detect_events, parse_plate_sides
+from .lab_data import LabDataError
 from .gait_event import events_to_csv, events_to_json
 from .json_safe import write_text
 
@@ -21,14 +26,22 @@ def add_config_args(ap) -> None:
                     help='ForcePlate topics (default: every ForcePlate topic in the bag)')
     ap.add_argument('--plate-side', action='append', default=[], metavar='PLATE=SIDE',
                     help='foot on a plate when no markers tell (e.g. plate_0=right)')
-    ap.add_argument('--threshold', type=float, default=20.0, help='contact on above [N]')
+    ap.add_argument('--threshold', type=_force, default=20.0, help='contact on above [N]')
     ap.add_argument('--heel', default='Heel', help="heel marker name after 'R.'/'L.'")
     ap.add_argument('--toe', default='Toe.Tip', help="toe marker name after 'R.'/'L.'")
     ap.add_argument('--pelvis', nargs='+', default=['V.Sacral'], help='pelvis marker(s)')
 
 
+def _force(text: str) -> float:
+    v = float(text)
+    if not (math.isfinite(v) and 0 < v < 5000):
+        raise argparse.ArgumentTypeError(f'a force in (0, 5000) N, got {text}')
+    return v
+
+
 def config_from(args) -> DetectionConfig:
-    sides = dict(s.split('=', 1) for s in args.plate_side)
+    """ValueError for a bad --plate-side entry."""
+    sides = parse_plate_sides(args.plate_side)
     return DetectionConfig.for_threshold(args.threshold, heel=args.heel, toe=args.toe,
                                          pelvis=tuple(args.pelvis), plate_sides=sides)
 
@@ -47,12 +60,16 @@ def main(argv=None) -> int:
     add_config_args(ap)
     args = ap.parse_args(argv)
     try:
+        cfg = config_from(args)
+    except ValueError as exc:
+        ap.error(str(exc))
+    try:
         lab = read_lab_bag(args.bag, args.mocap_topic, args.plate_topics, progress=_progress)
-    except BagError as exc:
-        print(f'\nerror: {exc}', file=sys.stderr)
+        print('', file=sys.stderr)
+        events, warnings = detect_events(lab.markers, lab.plates, cfg)
+    except (BagError, LabDataError, ValueError) as exc:
+        print(f'\nerror: {args.bag}: {exc}', file=sys.stderr)
         return 2
-    print('', file=sys.stderr)
-    events, warnings = detect_events(lab.markers, lab.plates, config_from(args))
     for w in lab.warnings + warnings:
         print(f'warning: {w}', file=sys.stderr)
     by = {}
@@ -60,17 +77,25 @@ def main(argv=None) -> int:
         by[(e.source, e.side, e.type)] = by.get((e.source, e.side, e.type), 0) + 1
     for (src, side, typ), n in sorted(by.items()):
         print(f'{src:<12}{side:<7}{typ:<14}{n:>4}')
-    if args.json:
-        write_text(args.json, events_to_json(events))
-        print(f'wrote {args.json}')
-    if args.csv:
-        write_text(args.csv, events_to_csv(events))
-        print(f'wrote {args.csv}')
-    if args.events_bag:
-        try:
+    if not events:                                        # nothing to write that means data
+        print(f'error: {args.bag}: no gait events found (see the warnings); nothing written',
+              file=sys.stderr)
+        return 1
+    try:
+        if args.json:
+            write_text(args.json, events_to_json(events))
+            print(f'wrote {args.json}')
+        if args.csv:
+            write_text(args.csv, events_to_csv(events))
+            print(f'wrote {args.csv}')
+        if args.events_bag:
             n = write_events_bag(args.events_bag, events)
-        except (FileExistsError, OSError) as exc:
-            print(f'error: {exc}', file=sys.stderr)
-            return 2
-        print(f'wrote {args.events_bag} ({n} events)')
+            print(f'wrote {args.events_bag} ({n} events)')
+    except (OSError, WriterError) as exc:
+        print(f'error: cannot write the events: {exc}', file=sys.stderr)
+        return 1
+    if not lab.complete:
+        print(f'error: {args.bag}: the bag is damaged; the events come from the part that '
+              'could be read', file=sys.stderr)
+        return 1
     return 0

@@ -512,3 +512,18 @@ def match_events(reference: list[GaitEvent], test: list[GaitEvent],
             errors.append(err)
             hits += abs(err) <= tolerance_s
     return len(reference), hits, errors
+
+
+def parse_plate_sides(entries) -> dict[str, str]:
+    """``['plate_0=right', 'plate_1=left']`` -> {plate: side}; ValueError naming the bad
+    entry (empty entries are allowed: ROS cannot declare an empty string array)."""
+    out = {}
+    for e in entries:
+        e = str(e).strip()
+        if not e:
+            continue
+        name, sep, side = e.partition('=')
+        if not sep or not name.strip() or side.strip() not in ('left', 'right'):
+            raise ValueError(f'plate_sides entry {e!r}: expected PLATE=left or PLATE=right')
+        out[name.strip()] = side.strip()
+    return out

@@ -37,7 +37,7 @@ from rosbags.rosbag2 import WriterError
 from toe_msgs.msg import ForcePlate, GaitEvent as GaitEventMsg, MarkerFrame
 
 from .bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag, write_events_bag
-from .events import DetectionConfig, detect_events
+from .events import DetectionConfig, detect_events, parse_plate_sides
 from .gait_event import GaitEvent, events_to_csv, events_to_json
 from .json_safe import write_text
 from .live_events import FootStream, PlateStream
@@ -49,21 +49,6 @@ MAX_PLATES = 16        # distinct plate names kept (a stream of new names is not
 SIDES = ('left', 'right')
 LIVE_PARAMS = ('threshold_n', 'plate_sides', 'heel_marker', 'toe_marker', 'pelvis_markers',
                'learn_s', 'window_s')
-
-
-def parse_plate_sides(entries) -> dict[str, str]:
-    """``['plate_0=right', 'plate_1=left']`` -> {plate: side}; ValueError naming the bad
-    entry (empty entries are allowed: ROS cannot declare an empty string array)."""
-    out = {}
-    for e in entries:
-        e = str(e).strip()
-        if not e:
-            continue
-        name, sep, side = e.partition('=')
-        if not sep or not name.strip() or side.strip() not in SIDES:
-            raise ValueError(f'plate_sides entry {e!r}: expected PLATE=left or PLATE=right')
-        out[name.strip()] = side.strip()
-    return out
 
 
 class GaitEventsNode(Node):
@@ -169,6 +154,9 @@ class GaitEventsNode(Node):
             return
         for w in lab.warnings:
             self.get_logger().warning(w)
+        if not lab.complete:
+            self.get_logger().error(f'{bag}: the bag is damaged; events from the part read')
+            self.failed = 1
         events, warnings = detect_events(lab.markers, lab.plates, self.cfg)
         for w in warnings:
             self.get_logger().warning(w)

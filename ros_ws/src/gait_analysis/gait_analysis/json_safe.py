@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import json
 import math
-import os
+
+from toe_opt.atomic_file import atomic_write_text
 
 
 def json_safe(obj):
@@ -18,13 +19,9 @@ def json_safe(obj):
 
 
 def write_text(path: str, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file and an atomic rename."""
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    tmp = path + '.tmp'
-    with open(tmp, 'w') as f:
-        f.write(text)
-    os.replace(tmp, path)
+    """Write ``text`` to ``path`` atomically, never through a planted name or symlink
+    (:func:`toe_opt.atomic_file.atomic_write_text`)."""
+    atomic_write_text(path, text)
 
 
 def write_json(path: str, obj) -> None:

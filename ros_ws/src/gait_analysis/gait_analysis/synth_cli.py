@@ -6,12 +6,26 @@ event times in the detect_events JSON form (source "simulation")."""
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from .bag_io import BagError, write_lab_bag
 from .gait_event import events_to_json
 from .json_safe import write_text
 from .synthetic import synthesize
+
+
+def _bounded(kind, lo, hi):
+    """argparse type: a finite number of ``kind`` in [lo, hi]."""
+    def parse(text):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise argparse.ArgumentTypeError(f'{text} is outside [{lo:g}, {hi:g}]')
+        return v
+    return parse
 
 
 def main(argv=None) -> int:
@@ -22,11 +36,13 @@ def main(argv=None) -> int:
                      help="the model's shipped reference solution (default)")
     ap.add_argument('--out', required=True, help='output bag directory')
     ap.add_argument('--truth', help='write the true events here (JSON)')
-    ap.add_argument('--steps', type=int, default=8)
-    ap.add_argument('--marker-rate', type=float, default=100.0, help='[Hz]')
-    ap.add_argument('--plate-rate', type=float, default=1000.0, help='[Hz]')
-    ap.add_argument('--marker-noise-mm', type=float, default=0.5)
-    ap.add_argument('--force-noise-n', type=float, default=2.0)
+    ap.add_argument('--steps', type=_bounded(int, 1, 10000), default=8)
+    ap.add_argument('--marker-rate', type=_bounded(float, 1.0, 10000.0), default=100.0,
+                    help='[Hz]')
+    ap.add_argument('--plate-rate', type=_bounded(float, 1.0, 100000.0), default=1000.0,
+                    help='[Hz]')
+    ap.add_argument('--marker-noise-mm', type=_bounded(float, 0.0, 100.0), default=0.5)
+    ap.add_argument('--force-noise-n', type=_bounded(float, 0.0, 1000.0), default=2.0)
     ap.add_argument('--storage', choices=('sqlite3', 'mcap'), default='sqlite3')
     ap.add_argument('--seed', type=int, default=0)
     args = ap.parse_args(argv)

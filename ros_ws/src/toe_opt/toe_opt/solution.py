@@ -10,6 +10,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .anthropometry import Anthropometry
+from .atomic_file import atomic_write, atomic_write_text
 from .errors import SolutionFileError
 from .gait_domains import domains_for
 from .hermite_simpson import simpson_weights
@@ -176,13 +177,8 @@ class StepSolution:
         for key in ('x', 'lam_g'):                     # NLP vectors, for exact warm starts
             if getattr(self.traj, key) is not None:
                 arrays[key] = getattr(self.traj, key)
-        tmp = npz + '.tmp.npz'
-        np.savez(tmp, **arrays)
-        os.replace(tmp, npz)
-        tmp = json_path + '.tmp'
-        with open(tmp, 'w') as f:
-            json.dump(doc, f, indent=1)
-        os.replace(tmp, json_path)
+        atomic_write(npz, lambda f: np.savez(f, **arrays))
+        atomic_write_text(json_path, json.dumps(doc, indent=1))
 
     def events(self) -> list[dict]:
         """Per event between domains: name, whether it is an impact, and for impacts the

@@ -12,6 +12,7 @@ from dataclasses import asdict
 
 from .anthropometry import Anthropometry
 from .errors import SolutionFileError
+from .atomic_file import atomic_write_text
 from .solution import StepSolution
 from .transcription import SolveOptions
 
@@ -74,8 +75,4 @@ def write_json_atomic(path: str, doc) -> None:
         if isinstance(o, (list, tuple)):
             return [clean(v) for v in o]
         return o
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    tmp = path + '.tmp'
-    with open(tmp, 'w') as f:
-        json.dump(clean(doc), f, indent=1)
-    os.replace(tmp, path)
+    atomic_write_text(path, json.dumps(clean(doc), indent=1))
