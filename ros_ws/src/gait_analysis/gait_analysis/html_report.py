@@ -98,8 +98,14 @@ def section_spring_curve(path: str, out: str) -> str:
             f'<p>Free-k optimum k* = <b>{_fmt(o["k_nm_per_deg"])} Nm/deg</b> '
             f'({_fmt(o["k_nm_per_rad"], 1)} N&middot;m/rad), cost {_fmt(o["cost"], 4)}, '
             f'{"verified" if o["verified"] else "NOT verified"}; {html.escape(o["note"])}. '
-            f'Nearest tested spring: <b>{html.escape(str(doc.get("nearest_tested_spring_nm_per_deg")))}'
-            f' Nm/deg</b>. Wall time {doc.get("wall_time_s", 0):.0f} s.</p>')
+            f'Tested spring nearest to k*: '
+            f'<b>{html.escape(str(doc.get("nearest_tested_spring_nm_per_deg")))} Nm/deg</b>; '
+            f'tested condition of lowest effort: '
+            f'<b>{html.escape(str((doc.get("best_tested_spring") or {}).get("k_nm_per_deg")))}'
+            f' Nm/deg</b>. {html.escape(doc.get("locked_vs_spring") or "")} '
+            f'Points not verified: '
+            f'{", ".join(str(q["k_nm_per_deg"]) for q in doc["points"] if not q["verified"]) or "none"}.'
+            f' Wall time {doc.get("wall_time_s", 0):.0f} s.</p>')
     cols = ['k_nm_per_deg', 'cost', 'heel_off_pct_gait_cycle', 'stance_pct_gait_cycle',
             'stance_time_s', 'step_length_m', 'speed_m_s', 'peak_toe_angle_deg',
             'peak_toe_torque_nm', 'toe_work_j']

@@ -183,6 +183,10 @@ def plot_spring_curve(doc: dict, out_dir: str) -> str:
         ax.set_xlabel('toe stiffness k [Nm/deg] (dotted: tested springs)')
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
+        ys = [q[key] for q in pts if q[key] is not None]
+        ax.ticklabel_format(axis='y', useOffset=False)
+        if ys and max(ys) - min(ys) < 0.05 * max(1.0, abs(max(ys))):      # flat: say so
+            ax.set_ylim(min(ys) - 1.0, max(ys) + 1.0)
     o = doc['optimum']
     if o['k_nm_per_deg'] is not None and o['cost'] is not None:
         axes[0].plot([o['k_nm_per_deg']], [o['cost']], 'r*', ms=12, label='free-k optimum k*')
