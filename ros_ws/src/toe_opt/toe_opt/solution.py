@@ -110,9 +110,11 @@ class StepSolution:
         if 'max_step_time_s' in o and self.step_time_s >= o['max_step_time_s'] - tol:
             out.append(f'max step time {o["max_step_time_s"]:g} s')
         if 'min_domain_time_s' in o:
-            out += [f'min domain time {o["min_domain_time_s"]:g} s ({n})'
+            lows = {n: (o.get('min_domain_times') or {}).get(n, o['min_domain_time_s'])
+                    for n in self.domain_names}
+            out += [f'min domain time {lows[n]:g} s ({n})'
                     for n, T in zip(self.domain_names, self.traj.durations)
-                    if T <= o['min_domain_time_s'] + tol]
+                    if T <= lows[n] + tol]
         return out
 
     def summary(self, walker) -> dict:

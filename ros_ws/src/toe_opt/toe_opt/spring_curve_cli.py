@@ -24,6 +24,7 @@ import sys
 
 from .anthropometry import Anthropometry
 from .errors import ToeOptError
+from .gait_domains import domains_for
 from .plots import plot_spring_curve
 from .solution_cache import write_json_atomic
 from .spring_curve import (DEFAULT_GRID_NM_PER_DEG, TESTED_NM_PER_DEG, compute_curve,
@@ -40,6 +41,22 @@ def _grid(text: str) -> list[float]:
         out.append(v)
     if not out:
         raise argparse.ArgumentTypeError('empty stiffness list')
+    return out
+
+
+def _domain_times(items) -> dict:
+    out = {}
+    for it in items:
+        name, sep, val = it.partition('=')
+        if not sep:
+            raise ValueError(f'--min-domain-time {it!r}: expected DOMAIN=SECONDS')
+        v = float(val)
+        if not (math.isfinite(v) and 0 < v < 1):
+            raise ValueError(f'--min-domain-time {it!r}: seconds in (0, 1)')
+        names = [d.name for d in domains_for('9link')]
+        if name.strip() not in names:
+            raise ValueError(f'--min-domain-time: unknown domain {name!r} (one of {names})')
+        out[name.strip()] = v
     return out
 
 
@@ -96,6 +113,9 @@ def main(argv=None) -> int:
                     help='starts per point: 1 continuation up, 2 + continuation down, '
                     '3 + shipped reference, 4 + generic interpolation guess (slow)')
     ap.add_argument('--nodes-per-domain', type=int, default=11)
+    ap.add_argument('--min-domain-time', action='append', default=[], metavar='DOMAIN=S',
+                    help='a formulation option: minimum duration of one domain [s], e.g. '
+                    'RHO_LHS=0.1 (default: 0.02 s for every domain)')
     ap.add_argument('--study', metavar='DIR', help='study data directory: compare the '
                     'predicted trends with the experiment')
     ap.add_argument('--subjects', metavar='XLSX', help="the study's survey: tune every "
@@ -108,7 +128,9 @@ def main(argv=None) -> int:
         return subjects_main(args)
     try:
         params = Anthropometry.from_subject(args.height, args.mass, args.model)
-        opts = SolveOptions(nodes_per_domain=args.nodes_per_domain, toe='passive')
+        opts = SolveOptions(nodes_per_domain=args.nodes_per_domain, toe='passive',
+                            max_iter=500, max_wall_time_s=60.0,
+                            min_domain_times=_domain_times(args.min_domain_time))
         if not 1 <= args.starts <= 4:
             raise ValueError('--starts must be 1..4')
         print(f'spring curve {args.model} {args.height:.2f} m / {args.mass:.1f} kg: '

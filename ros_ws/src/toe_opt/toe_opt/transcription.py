@@ -61,6 +61,8 @@ class SolveOptions:
     min_travel_m: float = 0.6           # d_min of Eq. 10 (COM travel over the step)
     max_step_time_s: float = 0.7        # upper bound on the step duration
     min_domain_time_s: float = 0.02
+    # per-domain minimum durations overriding min_domain_time_s, e.g. {'RHO_LHS': 0.1}
+    min_domain_times: dict = field(default_factory=dict)
     friction: float = 0.8
     torque_limit_nm: float = 400.0
     max_iter: int = 3000
@@ -319,7 +321,8 @@ class StepProblem:
             V['u'], V['f'] = 0.1 * mg * V['u_s'], mg * V['f_s']
             self.vars.append(V)
             T = V['T']
-            ti.subject_to(ti.bounded(opt.min_domain_time_s, T, P[5]))
+            ti.subject_to(ti.bounded(opt.min_domain_times.get(dom.name, opt.min_domain_time_s),
+                                     T, P[5]))
             dt = T / K
             # every point at once: one SX function per domain mapped over the mesh, so CasADi
             # differentiates one point and one interval rather than the whole NLP
@@ -428,6 +431,7 @@ class StepProblem:
         for k in ('min_travel_m', 'max_step_time_s'):     # NLP parameters, not structure
             o.pop(k)
         o['joint_bounds'] = tuple(sorted((k, tuple(v)) for k, v in o['joint_bounds'].items()))
+        o['min_domain_times'] = tuple(sorted(o['min_domain_times'].items()))
         return (self.p.model, self._overrides(self.p), tuple(sorted(o.items())))
 
     def _solver(self, warm: bool):
