@@ -108,12 +108,17 @@ def _live_markers(node, got, seconds: float) -> None:
     each marker event is known from running the same causal detector here."""
     from geometry_msgs.msg import Point
     from gait_analysis.live_events import FootStream
+    from gait_analysis.marker_sets import recognise
+
+    def _names(m, side):
+        c = recognise(m.names)
+        return c.heel[side], c.toe[side]
     from toe_msgs.msg import MarkerFrame
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     m, _ = _tiled(seconds / 60.0, 40)               # a full lab marker set
     deciding = {}
     for side in ('left', 'right'):
-        fs = FootStream(side)
+        fs = FootStream(side, names=_names(m, side))
         heel, toe = m.marker(fs.heel_name)[:, 2], m.marker(fs.toe_name)[:, 2]
         for i, t in enumerate(m.t):
             for e in fs.push(float(t), float(heel[i]), float(toe[i])):

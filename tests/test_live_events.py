@@ -4,15 +4,21 @@ import pytest
 
 from gait_analysis.events import match_events
 from gait_analysis.live_events import FootStream, PlateStream
+from gait_analysis.marker_sets import recognise
 from test_gait_events import MOT, TRC, _synthetic, read_mot, read_trc
 from gait_analysis.events import detect_events
+
+
+def _names(markers, side):
+    c = recognise(markers.names)
+    return c.heel[side], c.toe[side]
 
 
 def _stream(markers, learn_s=1.0):
     """Events of both feet, each with the time of the frame that decided it."""
     out = []
     for side in ('left', 'right'):
-        fs = FootStream(side, learn_s=learn_s)
+        fs = FootStream(side, learn_s=learn_s, names=_names(markers, side))
         heel, toe = markers.marker(fs.heel_name)[:, 2], markers.marker(fs.toe_name)[:, 2]
         for i, t in enumerate(markers.t):
             out += [(e, float(t)) for e in fs.push(float(t), float(heel[i]), float(toe[i]))]
@@ -68,7 +74,7 @@ def test_live_marker_events_agree_with_the_plates_on_the_real_trial():
 
 
 def test_foot_stream_rejects_time_going_back_and_skips_nan():
-    fs = FootStream('left')
+    fs = FootStream('left', names=('L.Heel', 'L.Toe.Tip'))
     assert fs.push(0.0, float('nan'), 0.05) == []
     fs.push(0.01, 0.05, 0.05)
     with pytest.raises(ValueError, match='not after'):
@@ -95,7 +101,7 @@ def test_foot_stream_standing_still_stays_bounded_then_walks_on(synth):
     the walk afterwards are still found."""
     rec, _ = synth
     m = rec.markers
-    fs = FootStream('right')
+    fs = FootStream('right', names=_names(m, 'right'))
     heel, toe = m.marker(fs.heel_name)[:, 2], m.marker(fs.toe_name)[:, 2]
     out, longest = [], 0
     half = len(m.t) // 2

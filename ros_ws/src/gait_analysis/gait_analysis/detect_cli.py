@@ -27,9 +27,11 @@ def add_config_args(ap) -> None:
     ap.add_argument('--plate-side', action='append', default=[], metavar='PLATE=SIDE',
                     help='foot on a plate when no markers tell (e.g. plate_0=right)')
     ap.add_argument('--threshold', type=_force, default=20.0, help='contact on above [N]')
-    ap.add_argument('--heel', default='Heel', help="heel marker name after 'R.'/'L.'")
-    ap.add_argument('--toe', default='Toe.Tip', help="toe marker name after 'R.'/'L.'")
-    ap.add_argument('--pelvis', nargs='+', default=['V.Sacral'], help='pelvis marker(s)')
+    ap.add_argument('--heel', default=None, help="heel marker: name after 'R.'/'L.' (Heel), or "
+                    "RIGHT,LEFT names (RHEE,LHEE); default: recognised from the marker set")
+    ap.add_argument('--toe', default=None, help='toe marker, as --heel (default: recognised)')
+    ap.add_argument('--pelvis', nargs='+', default=None,
+                    help='pelvis marker(s), averaged (default: sacrum, else both PSIS / ASIS)')
 
 
 def _force(text: str) -> float:
@@ -43,7 +45,8 @@ def config_from(args) -> DetectionConfig:
     """ValueError for a bad --plate-side entry."""
     sides = parse_plate_sides(args.plate_side)
     return DetectionConfig.for_threshold(args.threshold, heel=args.heel, toe=args.toe,
-                                         pelvis=tuple(args.pelvis), plate_sides=sides)
+                                         pelvis=tuple(args.pelvis) if args.pelvis else None,
+                                         plate_sides=sides)
 
 
 def _progress(k, n):
@@ -71,7 +74,8 @@ def main(argv=None) -> int:
         print(f'\nerror: {args.bag}: {exc}', file=sys.stderr)
         return 2
     for w in lab.warnings + warnings:
-        print(f'warning: {w}', file=sys.stderr)
+        kind = 'info' if w.startswith('markers (') else 'warning'
+        print(f'{kind}: {w}', file=sys.stderr)
     by = {}
     for e in events:
         by[(e.source, e.side, e.type)] = by.get((e.source, e.side, e.type), 0) + 1

@@ -19,13 +19,14 @@ Times are in the recording's clock [s]. Events carry the source and a confidence
 from __future__ import annotations
 
 import warnings as pywarnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.signal import butter, filtfilt, find_peaks, lfilter
 
 from .gait_event import GaitEvent, sort_events
 from .lab_data import MarkerData, PlateData
+from .marker_sets import MarkerSetError, recognise
 
 SIDE_PREFIX = {'left': 'L.', 'right': 'R.'}
 
@@ -44,9 +45,11 @@ class DetectionConfig:
     heel_rise_low_m: float = 0.002
     heel_rise_high_m: float = 0.015
     impact_speed_m_s: float = 0.5            # faster into the last heel_rise_low_m: impact
-    heel: str = 'Heel'                       # marker names without the 'R.' / 'L.' prefix
-    toe: str = 'Toe.Tip'
-    pelvis: tuple[str, ...] = ('V.Sacral',)  # averaged
+    # marker names: None = recognised from the recording's marker set (marker_sets.py);
+    # heel / toe after the side prefix ('Heel' for 'R.Heel') or 'RHEE,LHEE'; pelvis averaged
+    heel: str | None = None
+    toe: str | None = None
+    pelvis: tuple[str, ...] | None = None
     plate_sides: dict = field(default_factory=dict)   # plate name -> 'left'/'right'
 
     @classmethod
@@ -481,11 +484,44 @@ def detect_events(markers: MarkerData | None, plates: list[PlateData],
     cfg = cfg or DetectionConfig()
     warnings: list[str] = []
     events: list[GaitEvent] = []
+    names = {}
+    if markers is not None:
+        try:
+            markers, cfg, names = _chosen_markers(markers, cfg, warnings)
+        except MarkerSetError as exc:
+            warnings.append(f'no marker events and no marker side assignment: {exc}')
+            markers = None
     for plate in plates:
         events += plate_events(plate, markers, cfg, warnings)
     if markers is not None:
         events += marker_events(markers, cfg, warnings)
+    events = [replace(e, source_id=names.get(e.source_id, e.source_id)) for e in events]
     return sort_events(events), warnings
+
+
+def _chosen_markers(markers: MarkerData, cfg: DetectionConfig, warnings: list[str]):
+    """The recording with its chosen heel, toe and pelvis markers under fixed internal names
+    (the detectors' names), the config naming them, and internal -> recording names. The
+    choice is reported in ``warnings`` as a 'markers (...)' line."""
+    choice = recognise(markers.names, cfg.heel, cfg.toe, cfg.pelvis)
+    warnings.append(choice.describe())
+    extra, cols, back = [], [], {}
+    for side, p in SIDE_PREFIX.items():
+        for role, name in (('heel', choice.heel[side]), ('toe', choice.toe[side])):
+            extra.append(f'{p}{_INTERNAL[role]}')
+            cols.append(markers.marker(name))
+            back[extra[-1]] = name
+    with pywarnings.catch_warnings():
+        pywarnings.simplefilter('ignore', RuntimeWarning)          # all-NaN frames
+        cols.append(np.nanmean(np.stack([markers.marker(n) for n in choice.pelvis]), axis=0))
+    extra.append(_INTERNAL['pelvis'])
+    m = MarkerData(markers.t, markers.frame, list(markers.names) + extra,
+                   np.concatenate([markers.positions, np.stack(cols, axis=1)], axis=1))
+    return m, replace(cfg, heel=_INTERNAL['heel'], toe=_INTERNAL['toe'],
+                      pelvis=(_INTERNAL['pelvis'],)), back
+
+
+_INTERNAL = {'heel': '__heel__', 'toe': '__toe__', 'pelvis': '__pelvis__'}
 
 
 def marker_events(markers: MarkerData, cfg: DetectionConfig,

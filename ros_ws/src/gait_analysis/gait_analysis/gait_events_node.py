@@ -38,6 +38,7 @@ from toe_msgs.msg import ForcePlate, GaitEvent as GaitEventMsg, MarkerFrame
 
 from .bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag, write_events_bag
 from .events import DetectionConfig, detect_events, parse_plate_sides
+from .marker_sets import MarkerSetError, recognise
 from .gait_event import GaitEvent, events_to_csv, events_to_json
 from .json_safe import write_text
 from .live_events import FootStream, PlateStream
@@ -63,9 +64,10 @@ class GaitEventsNode(Node):
         self.declare_parameter('plate_topics', ['/force_plates/plate_0', '/force_plates/plate_1'])
         self.declare_parameter('plate_sides', [''])          # e.g. ['plate_0=right']
         self.declare_parameter('threshold_n', 20.0)
-        self.declare_parameter('heel_marker', 'Heel')
-        self.declare_parameter('toe_marker', 'Toe.Tip')
-        self.declare_parameter('pelvis_markers', ['V.Sacral'])
+        # marker names: empty = recognised from the recording's marker set (marker_sets.py)
+        self.declare_parameter('heel_marker', '')
+        self.declare_parameter('toe_marker', '')
+        self.declare_parameter('pelvis_markers', [''])
         self.declare_parameter('window_s', 3.0)
         self.declare_parameter('learn_s', 1.0)
         self.declare_parameter('linger_s', 1.0)
@@ -104,12 +106,11 @@ class GaitEventsNode(Node):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or \
                     not math.isfinite(v) or not 0 < v <= 600:
                 raise ValueError(f'{n} must be in (0, 600] s, got {v!r}')
-        for n in ('heel_marker', 'toe_marker'):
-            if not str(p[n]).strip():
-                raise ValueError(f'{n} must name a marker')
+        pelvis = tuple(str(n).strip() for n in p['pelvis_markers'] if str(n).strip())
         return DetectionConfig.for_threshold(
-            float(th), heel=str(p['heel_marker']), toe=str(p['toe_marker']),
-            pelvis=tuple(p['pelvis_markers']), plate_sides=parse_plate_sides(p['plate_sides']))
+            float(th), heel=str(p['heel_marker']).strip() or None,
+            toe=str(p['toe_marker']).strip() or None, pelvis=pelvis or None,
+            plate_sides=parse_plate_sides(p['plate_sides']))
 
     def _reset(self) -> None:
         """Fresh detectors: a new recording or a new configuration."""
@@ -222,7 +223,7 @@ class GaitEventsNode(Node):
         keep = []
         for kind, tc, name, cop in self._pending_plate:
             if not self._frames or self._frames[-1][0] < tc:
-                if self._plates[name].last[0] - tc > 1.0:       # a second on, still no frame
+                if self._plates[name].last[0] - tc > self._window:   # still no frame
                     self.get_logger().warning(f'{name}: no marker frames at {tc:.3f} s; event '
                                               'not assigned to a foot (set plate_sides)')
                     continue
@@ -242,10 +243,11 @@ class GaitEventsNode(Node):
             return None
         _, pos = min(self._frames, key=lambda f: abs(f[0] - t))
         best, dist = None, math.inf
-        for side, p in (('left', 'L.'), ('right', 'R.')):
+        for side in ('left', 'right'):
+            fs = self._feet[side]
             try:
-                i = self._names.index(p + self.cfg.heel)
-                j = self._names.index(p + self.cfg.toe)
+                i = self._names.index(fs.heel_name)
+                j = self._names.index(fs.toe_name)
             except ValueError:
                 continue
             mid = 0.5 * (pos[i, :2] + pos[j, :2])
@@ -275,6 +277,7 @@ class GaitEventsNode(Node):
         names = list(msg.marker_names)
         if self._names is None:
             self._names = names
+            self._choose_markers()
         pos = np.full((len(self._names), 3), np.nan)
         idx = {n: k for k, n in enumerate(names)}
         for j, n in enumerate(self._names):
@@ -289,11 +292,26 @@ class GaitEventsNode(Node):
             self._assign_pending()
         self._marker_events(t, pos)
 
+    def _choose_markers(self) -> None:
+        """Heel and toe markers of each foot from the first frame's names (recognised unless
+        named by the parameters); said once in the log."""
+        if not self._names or all(fs.heel_name and fs.toe_name for fs in self._feet.values()):
+            return
+        try:
+            choice = recognise(self._names, self.cfg.heel, self.cfg.toe, self.cfg.pelvis)
+        except MarkerSetError as exc:
+            self.get_logger().warning(f'no marker events: {exc}')
+            return
+        for side, fs in self._feet.items():
+            fs.heel_name, fs.toe_name = choice.heel[side], choice.toe[side]
+        self.get_logger().info(choice.describe())
+
     def _marker_events(self, t: float, pos: np.ndarray) -> None:
         """Push the frame's heel and toe heights through each foot's causal detector and
         publish what it decides."""
         if self._foot_idx is None:
             self._foot_idx = {}
+            self._choose_markers()
             for side, fs in self._feet.items():
                 if fs.heel_name in self._names and fs.toe_name in self._names:
                     self._foot_idx[side] = (self._names.index(fs.heel_name),

@@ -22,7 +22,7 @@ import math
 import numpy as np
 from scipy.signal import butter, group_delay, sos2tf, sosfilt, sosfilt_zi
 
-from .events import (DetectionConfig, SIDE_PREFIX, _crossings, _impact_time, _lift_off,
+from .events import (DetectionConfig, _crossings, _impact_time, _lift_off,
                      _percentile)
 from .gait_event import GaitEvent
 
@@ -80,10 +80,12 @@ class FootStream:
 
     KEEP_S = 4.0                            # samples kept for the fits [s]
 
-    def __init__(self, side: str, cfg: DetectionConfig | None = None, learn_s: float = 1.0):
+    def __init__(self, side: str, cfg: DetectionConfig | None = None, learn_s: float = 1.0,
+                 names: tuple[str, str] | None = None):
+        """``names``: (heel, toe) marker names, as marker_sets.recognise chose them; the
+        caller (the node) sets them from the first frame when not given."""
         self.side, self.cfg, self.learn_s = side, cfg or DetectionConfig(), learn_s
-        p = SIDE_PREFIX[side]
-        self.heel_name, self.toe_name = p + self.cfg.heel, p + self.cfg.toe
+        self.heel_name, self.toe_name = names or (None, None)
         self._raw: list[tuple[float, float, float]] = []     # until the rate is known
         self.t: list[float] = []                             # filtered samples
         self.zh: list[float] = []
