@@ -222,8 +222,9 @@ class _Runner:
         return st, sol
 
 
-def _grid_rad(grid_nm_per_deg) -> list[float]:
-    ks = sorted({float(k) for k in grid_nm_per_deg} | set(TESTED_NM_PER_DEG))
+def _grid_rad(grid_nm_per_deg, include_tested: bool = True) -> list[float]:
+    ks = sorted({float(k) for k in grid_nm_per_deg}
+                | (set(TESTED_NM_PER_DEG) if include_tested else set()))
     if any(not (k >= 0) for k in ks):
         raise ValueError('stiffness grid values must be >= 0 (or inf)')
     return [k / DEG for k in ks]
@@ -231,8 +232,9 @@ def _grid_rad(grid_nm_per_deg) -> list[float]:
 
 def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG,
                   starts: int = 3, options: SolveOptions | None = None,
-                  log: Log = print) -> SpringCurve:
-    """J(k) over the grid (always including the five tested springs) and k*."""
+                  log: Log = print, include_tested: bool = True) -> SpringCurve:
+    """J(k) over the grid (with the five tested springs unless ``include_tested`` is False)
+    and k*."""
     import time
     t0 = time.perf_counter()
     if not 1 <= starts <= len(START_KINDS):
@@ -240,7 +242,7 @@ def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG
     opt = options or SolveOptions(max_iter=MAX_ITER, max_wall_time_s=MAX_WALL_TIME_S)
     opt.toe = 'passive'
     run = _Runner(params, opt, log)
-    ks = _grid_rad(grid_nm_per_deg)
+    ks = _grid_rad(grid_nm_per_deg, include_tested)
     finite = [k for k in ks if math.isfinite(k)]
     points = {k: CurvePoint(k) for k in ks}
     chains = [('continuation-up', finite), ('continuation-down', finite[::-1])]

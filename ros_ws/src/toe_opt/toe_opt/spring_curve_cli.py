@@ -60,11 +60,9 @@ def _domain_times(items) -> dict:
     return out
 
 
-def add_comparison(doc: dict, study_dir: str) -> None:
-    """Fill ``doc['experiment_comparison']`` from the study's data directory."""
+def add_comparison(doc: dict, study, study_dir: str) -> None:
+    """Fill ``doc['experiment_comparison']`` from the study's data (toe_study)."""
     from toe_study.model_comparison import compare
-    from toe_study.study_data import load_study
-    study = load_study(study_dir)
     doc['experiment_comparison'] = compare(predictions(doc), study, study_dir)
 
 
@@ -133,6 +131,10 @@ def main(argv=None) -> int:
                             min_domain_times=_domain_times(args.min_domain_time))
         if not 1 <= args.starts <= 4:
             raise ValueError('--starts must be 1..4')
+        study = None
+        if args.study:                          # read it before hours of solving
+            from toe_study.study_data import load_study
+            study = load_study(args.study)
         print(f'spring curve {args.model} {args.height:.2f} m / {args.mass:.1f} kg: '
               f'{len(set(args.stiffness) | set(TESTED_NM_PER_DEG))} stiffnesses x '
               f'{args.starts} starts', flush=True)
@@ -140,8 +142,8 @@ def main(argv=None) -> int:
                               log=lambda s: print(s, flush=True))
         doc = curve_json(curve)
         doc['experiment_comparison'] = None
-        if args.study:
-            add_comparison(doc, args.study)
+        if study is not None:
+            add_comparison(doc, study, args.study)
     except (ValueError, OSError, ToeOptError) as exc:
         print(f'spring_curve: error: {exc}', file=sys.stderr)
         return 2

@@ -1,0 +1,72 @@
+"""The spring curve J(k) (toe_opt.spring_curve): starts, verification, k*, the JSON fields
+the issue names, and the CLI's one-line errors."""
+import math
+import os
+import subprocess
+
+import pytest
+
+from toe_opt.anthropometry import Anthropometry
+from toe_opt.spring_curve import compute_curve, curve_json, nearest_tested
+from toe_opt.stiffness import DEG
+
+pytestmark = pytest.mark.slow
+RUN = os.path.join(os.path.dirname(__file__), '..', 'scripts', 'run')
+FIELDS = {'k_nm_per_deg', 'cost', 'converged', 'verified', 'starts', 'agreeing_starts',
+          'heel_off_pct_gait_cycle', 'stance_pct_gait_cycle', 'stance_time_s', 'step_length_m',
+          'speed_m_s', 'peak_toe_angle_deg', 'peak_toe_torque_nm', 'toe_work_j'}
+
+
+@pytest.fixture(scope='module')
+def doc():
+    lines = []
+    curve = compute_curve(Anthropometry.from_subject(1.83, 80.0, '9link'), [0.56, 0.98, math.inf],
+                          starts=2, log=lines.append, include_tested=False)
+    return curve_json(curve), lines
+
+
+def test_points_carry_every_field_and_are_verified(doc):
+    d, lines = doc
+    assert [p['k_nm_per_deg'] for p in d['points']] == [0.56, 0.98, 'inf']
+    for p in d['points']:
+        assert FIELDS <= set(p), FIELDS - set(p)
+        assert p['converged'] and p['verified'] and p['starts'] >= 1
+        assert 1 <= p['agreeing_starts'] <= p['starts']
+        assert 0 < p['heel_off_pct_gait_cycle'] < p['stance_pct_gait_cycle'] < 100
+        assert p['speed_m_s'] == pytest.approx(p['step_length_m'] /
+                                               (p['stance_time_s'] / (p['stance_pct_gait_cycle']
+                                                                      / 100) / 2), rel=1e-6)
+    finite = [p for p in d['points'] if p['k_nm_per_deg'] != 'inf']
+    assert finite[0]['cost'] < finite[1]['cost']          # J rises with k here (README)
+    assert finite[0]['peak_toe_angle_deg'] > 10 and d['points'][-1]['peak_toe_angle_deg'] is None
+    assert sum(' it ' in ln for ln in lines) >= 5          # one line per solve
+
+
+def test_free_optimum_is_checked_against_the_curve(doc):
+    d, _ = doc
+    o = d['optimum']
+    assert o['verified'] and o['k_nm_per_deg'] >= 0
+    lowest = min(p['cost'] for p in d['points'] if p['k_nm_per_deg'] != 'inf')
+    # the free spring never costs more than a fixed one it was started from
+    assert o['cost'] <= lowest + 1e-3
+    # k* lies below the grid here (the softest spring wins), so it is not "next to" 0.56..0.98
+    # unless it lies in that range; the verdict and the note must say the same thing
+    inside = 0.56 - 1e-9 <= o['k_nm_per_deg'] <= 0.98 + 1e-9
+    assert o['agrees_with_curve'] == inside
+    assert ('not next to' in o['note']) == (not inside)
+    assert d['spring_argmin']['k_nm_per_deg'] == 0.56
+    assert d['curve_argmin']['k_nm_per_deg'] in (0.56, 'inf')
+
+
+def test_nearest_tested_spring():
+    assert nearest_tested(0.093 / DEG) == 0.0
+    assert nearest_tested(0.8 / DEG) == 0.98
+    assert math.isinf(nearest_tested(math.inf))
+
+
+def test_cli_bad_arguments_are_one_line(tmp_path):
+    for args in (['--stiffness', '0.5,-1'], ['--starts', '9'],
+                 ['--min-domain-time', 'NOPE=0.1'], ['--study', str(tmp_path)]):
+        r = subprocess.run([RUN, 'toe_opt', 'spring_curve', '--stiffness', '0.98', *args],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and 'Traceback' not in r.stderr, (args, r.stderr)
