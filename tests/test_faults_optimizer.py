@@ -94,9 +94,11 @@ def node(tmp_path_factory, client):
     tmp = tmp_path_factory.mktemp('faults')
     n = _start(tmp)                       # nominal subject: answered by the shipped references
     sched = Topic(client, StiffnessSchedule, f'{NODE}/stiffness_schedule')
-    assert wait_for(lambda: sched.msgs, timeout=60), n.output()
-    yield n, sched
-    n.stop()
+    try:
+        assert wait_for(lambda: sched.msgs, timeout=60), n.output()
+        yield n, sched
+    finally:
+        n.stop()
 
 
 def _goal(client, **kw):

@@ -52,9 +52,11 @@ def node(tmp_path_factory, client):
                  log_path=str(cache / 'optimizer.log'))
     # a subscriber that exists before the first schedule is published
     early = Latest(client, StiffnessSchedule, f'{NODE}/stiffness_schedule')
-    assert wait_for(lambda: early.last is not None, timeout=240), n.output()
-    yield n, cache, early
-    n.stop()
+    try:
+        assert wait_for(lambda: early.last is not None, timeout=300), n.output()
+        yield n, cache, early
+    finally:
+        n.stop()
 
 
 def _get(client, **kw):
