@@ -91,7 +91,8 @@ def main() -> int:
     node = rclpy.create_node('soak_client')
     ex = SingleThreadedExecutor()
     ex.add_node(node)
-    threading.Thread(target=ex.spin, daemon=True).start()
+    spin = threading.Thread(target=ex.spin, daemon=True)
+    spin.start()
     strides, gait_events = [], []
     node.create_subscription(StrideTiming, '/gait_analysis/stride_timing', strides.append,
                              RELIABLE)
@@ -186,6 +187,8 @@ def main() -> int:
             except (ProcessLookupError, subprocess.TimeoutExpired):
                 os.killpg(p.pid, 9)
         ex.shutdown()
+        spin.join(timeout=5)
+        node.destroy_node()
         rclpy.try_shutdown()
 
 
