@@ -31,6 +31,9 @@ class SolveJob:
     passive_key: str | None = None  # also solve the free-k passive spring (k*), cache it here
 
 
+PASSIVE_WALL_S = 60.0          # per k* start in the node's worker
+
+
 def _run(jobs, events, cancel_id, cache_dir: str):
     # Ctrl-C reaches the whole process group: the node stops this worker itself (a None
     # job, or terminate), so the worker ignores SIGINT instead of printing a traceback
@@ -55,22 +58,21 @@ def _run(jobs, events, cancel_id, cache_dir: str):
         return pb
 
     def passive_optimum(job, params, opts, seed, progress):
-        """Free-k passive spring, warm from the job's solution and from the shipped passive
-        reference; the lowest verified cost is cached under job.passive_key."""
-        pb = problem(params, replace(opts, toe='passive'))
+        """Free-k passive spring (k*), warm from the shipped passive reference (scaled to the
+        subject: a few iterations); only if that fails, from the job's own solution (another
+        toe model: a cold start, up to PASSIVE_WALL_S). Cached under job.passive_key."""
+        pb = problem(params, replace(opts, toe='passive', max_wall_time_s=PASSIVE_WALL_S))
         pb.fix_stiffness(None)
-        best = None
-        seeds = [seed] + [r for r in [load_reference(params.model, 'passive')] if r is not None]
-        for src in seeds:
+        ref = load_reference(params.model, 'passive')
+        for src in [r for r in (ref, seed) if r is not None]:
             pb.warm_start(src.traj, src.params)
             traj, stats = pb.solve(progress)
             if cancel_id.value == job.job_id:
                 return None
             sol = StepSolution.from_problem(pb, traj, stats)
-            if stats['success'] and sol.verified and \
-                    (best is None or stats['cost'] < best.stats['cost']):
-                best = sol
-        return None if best is None else cache.store(job.passive_key, best, pb.walker)
+            if stats['success'] and sol.verified:
+                return cache.store(job.passive_key, sol, pb.walker)
+        return None
     while True:
         job = jobs.get()
         if job is None:
