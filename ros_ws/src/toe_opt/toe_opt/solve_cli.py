@@ -32,11 +32,12 @@ def main(argv=None) -> int:
     ap.add_argument('--toe', choices=TOE_MODELS, default='actuated',
                     help='9-link toe model: actuated (free toe torque, the paper), passive '
                     '(one spring k, optimised), per-domain (k_n >= 0 per gait domain)')
-    ap.add_argument('--guess', choices=('builtin', 'actuated-reference', 'interpolation'),
+    ap.add_argument('--guess', choices=('builtin', 'actuated-reference', 'passive-reference',
+                                        'interpolation'),
                     default='builtin',
                     help='builtin: the shipped reference solution of the model and toe model '
                     '(else the actuated one; all made from the interpolation guess), scaled '
-                    'to the subject; actuated-reference: the actuated-toe reference')
+                    'to the subject; actuated- / passive-reference: that toe model\'s reference')
     ap.add_argument('--json', help='save the solution here (and PATH.npz)')
     ap.add_argument('--plot', metavar='DIR', help='write PNG figures here')
     ap.add_argument('--quiet', action='store_true', help='no per-iteration progress')
@@ -52,10 +53,12 @@ def main(argv=None) -> int:
         return 2
     if args.guess == 'builtin':
         guess = builtin_guess(pb)
-    elif args.guess == 'actuated-reference' and load_reference(args.model) is not None:
-        ref = load_reference(args.model)
-        pb.warm_start(ref.traj, ref.params, dual=False)
-        guess = 'actuated-toe reference'
+    elif args.guess.endswith('-reference') and \
+            load_reference(args.model, args.guess.split('-')[0]) is not None:
+        toe = args.guess.split('-')[0]
+        ref = load_reference(args.model, toe)
+        pb.warm_start(ref.traj, ref.params, dual=ref.toe_model == args.toe)
+        guess = f'{toe}-toe reference'
     else:
         pb.interpolation_guess()
         guess = 'interpolation'
