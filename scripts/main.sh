@@ -2,7 +2,8 @@
 # Set up (scripts/setup.sh, idempotent) and run the main job, the toe tuning for the nominal
 # subject (1.83 m, 80 kg):
 #   1. the verified 9-link step with a variable-stiffness toe (k_n >= 0 per gait domain),
-#      solved from the passive-toe reference (not from its own cached answer);
+#      from the shipped per-domain reference (re-solved and re-verified; from another toe
+#      model's reference IPOPT needed minutes here);
 #   2. J(k), the optimal effort against a passive toe spring, with the free-k optimum k*,
 #      the recommended spring and the model's predictions for the study's five springs,
 #      compared with the experiment;
@@ -18,7 +19,7 @@ STUDY="$ROOT/../shared/data/toe_experiment"
 [ -d "$STUDY" ] || STUDY="$ROOT/tests/fixtures/toe_experiment"   # the clone's own copy
 status=0
 "$ROOT/scripts/run" toe_opt solve --model 9link --toe per-domain --height 1.83 --mass 80 \
-    --guess passive-reference --json "$OUT/step_9link.json" --plot "$OUT" --quiet "$@" ||
+    --json "$OUT/step_9link.json" --plot "$OUT" --quiet "$@" ||
   status=$?
 "$ROOT/scripts/run" toe_opt spring_curve --height 1.83 --mass 80 --study "$STUDY" \
     --json "$OUT/spring_curve.json" --plot "$OUT"
