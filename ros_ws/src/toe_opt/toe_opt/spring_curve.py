@@ -33,7 +33,6 @@ import math
 from dataclasses import dataclass, field
 from typing import Callable
 
-import numpy as np
 
 from .anthropometry import Anthropometry
 from .gait_metrics import finite_or_none, gait_metrics
@@ -97,7 +96,8 @@ class CurvePoint:
             self.best = sol
 
     def to_dict(self) -> dict:
-        m = gait_metrics(self.best, Walker(self.best.params)) if self.best is not None else {}
+        walker = Walker(self.best.params) if self.best is not None else None
+        m = gait_metrics(self.best, walker) if walker is not None else {}
         d = {'k_nm_per_deg': nm_per_deg_label(self.k_nm_per_deg),
              'k_nm_per_rad': nm_per_deg_label(self.k_nm_per_rad),
              'cost': finite_or_none(self.cost),
@@ -105,7 +105,7 @@ class CurvePoint:
              'verified': self.best is not None,
              'starts': len(self.starts), 'agreeing_starts': self.agreeing_starts,
              'active_bounds': [] if self.best is None
-             else self.best.active_bounds(Walker(self.best.params)),
+             else self.best.active_bounds(walker),
              'start_costs': {s.kind: {'cost': finite_or_none(s.cost), 'converged': s.converged,
                                       'verified': s.verified} for s in self.starts}}
         for key in ('heel_off_pct_gait_cycle', 'stance_pct_gait_cycle', 'stance_time_s',
@@ -357,7 +357,3 @@ def predictions(doc: dict) -> list[dict]:
     want = [nm_per_deg_label(k) for k in TESTED_NM_PER_DEG]
     by_k = {p['k_nm_per_deg']: p for p in doc['points']}
     return [by_k[k] for k in want if k in by_k]
-
-
-def finite_costs(doc: dict) -> np.ndarray:
-    return np.array([p['cost'] for p in doc['points'] if p['cost'] is not None])
