@@ -174,6 +174,10 @@ def test_killed_solver_fails_its_goal_restarts_and_work_completes(node, client):
     assert wait_for(lambda: fb, timeout=120), n.output()
     workers = _children(n.proc.pid)
     assert workers, 'no solver process found'
+    # the solver runs below the node's priority, so services keep their CPU during a solve
+    node_nice = os.getpriority(os.PRIO_PROCESS, n.proc.pid)
+    assert any(os.getpriority(os.PRIO_PROCESS, pid) == min(19, node_nice + 10)
+               for pid in workers)
     for pid in workers:
         os.kill(pid, signal.SIGKILL)
     res = _result(gh, timeout=30)

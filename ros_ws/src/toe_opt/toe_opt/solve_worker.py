@@ -12,6 +12,7 @@ passive_json_path or None)``,
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import queue
 import signal
 import traceback
@@ -32,12 +33,20 @@ class SolveJob:
 
 
 PASSIVE_WALL_S = 60.0          # per k* start in the node's worker
+WORKER_NICENESS = 10           # added to the solver process's nice value
 
 
 def _run(jobs, events, cancel_id, cache_dir: str):
     # Ctrl-C reaches the whole process group: the node stops this worker itself (a None
     # job, or terminate), so the worker ignores SIGINT instead of printing a traceback
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # the solve is background work: on a loaded machine the node's services, its executor
+    # and a prosthesis controller on the same cores come first (a service call once waited
+    # 0.58 s for the CPU while IPOPT ran at equal priority)
+    try:
+        os.nice(WORKER_NICENESS)
+    except OSError:                                          # not permitted: run as is
+        pass
     # imported here: the parent process need not load casadi
     from .anthropometry import Anthropometry
     from .errors import ToeOptError
