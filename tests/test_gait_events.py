@@ -176,10 +176,9 @@ def test_synthetic_force_plate_events_within_2ms(synth):
 
 
 SLOW_LIFT = pytest.mark.xfail(strict=True, reason=(
-    'on the verified 9-link gait (slow lift from the 1 cm swing clearance) the marker toe-off '
-    'is not found (0 of 7) and heel-off comes 4-15 ms late (median 11.8 ms); the lift rules '
-    'were tuned to the earlier reference\'s foot; a detector that holds across foot '
-    'trajectories is issue #15'))
+    'on the verified 9-link gait the toe lifts from rest to a 1 cm clearance: with the '
+    'per-trial levels the marker toe-off is found (5-7 of 7) but comes 5-12 ms after the '
+    'plate\'s (bias 8-9 ms at 100 Hz), and heel-off 12-19 ms after the heel lifts; issue #15'))
 
 
 @SLOW_LIFT
@@ -191,16 +190,19 @@ def test_synthetic_kinematic_toe_off_within_a_frame(synth):
     assert np.median(err) <= frame, err
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'on the verified 9-link gait the marker heel strike comes 8-29 ms late (median 15.3 ms, '
-    '8 steps): the heel lands from the 1 cm swing clearance at low vertical speed, where the '
-    'touch-down rules were tuned to a faster landing; an unbiased heel strike is issue #15'))
-def test_synthetic_kinematic_strike_within_a_frame(synth):
-    rec, events = synth
-    frame = 1 / 100.0
-    n, hits, err = _errors(rec, events, 'markers', 'heel_strike', frame)
-    assert len(err) == n, (n, len(err))
-    assert np.median(err) <= frame, err
+@pytest.mark.parametrize('rate', [60.0, 100.0, 120.0, 200.0])
+def test_synthetic_marker_heel_strike_matches_the_plates(rate):
+    """Marker-only heel strikes against the plates' (20 N) on the walker's gait, which lands
+    with an impact from a 1 cm clearance (unlike the shared human trial, which lands
+    softly): every one within a marker frame, no bias above 10 ms."""
+    rec = _synthetic(steps=8, marker_rate_hz=rate, seed=int(rate))
+    plates = [e for e in detect_events(rec.markers, rec.plates)[0]
+              if e.source == 'force_plate' and e.type == 'heel_strike']
+    markers_only, warnings = detect_events(rec.markers, [])
+    n, hits, err = match_events(plates, markers_only, 1 / rate)
+    assert n == 8 and len(err) == n, warnings
+    assert hits == n, np.round(np.array(err) * 1e3, 1)
+    assert abs(np.mean(err)) <= 0.010, np.round(np.array(err) * 1e3, 1)
 
 
 @SLOW_LIFT
@@ -300,3 +302,23 @@ def test_sources_are_merged_before_strides():
     assert len(st) == 2
     assert all(abs(s.stance_time_s - 0.7) < 1e-9 and abs(s.stride_time_s - 1.2) < 1e-9
                for s in st)
+
+
+def test_levels_are_learnt_from_the_trial_noise():
+    """The touch-down / lift levels follow the trial's own marker noise (4 sigma, at least
+    1 mm); an explicit value wins."""
+    from gait_analysis.events import learn_thresholds, zeni_events, _stances
+    for noise, low in ((0.0005, 0.002), (0.0001, 0.001)):
+        rec = _synthetic(steps=6, marker_noise_m=noise)
+        m = rec.markers
+        cfg = DetectionConfig(heel='Heel', toe='Toe.Tip', pelvis=('V.Sacral',))
+        st = _stances(zeni_events(m, 'right', cfg, []), 'right', 'markers')
+        lv = learn_thresholds(m.t, m.marker('R.Heel')[:, 2], m.marker('R.Toe.Tip')[:, 2], st,
+                              m.rate_hz, cfg)
+        assert 0.8 * noise < lv.noise_m < 1.6 * noise      # the gait's own curvature adds
+        assert lv.low_m == pytest.approx(low, rel=0.35)
+        assert lv.high_m == pytest.approx(2.5 * lv.low_m)
+        assert 0.1 < lv.impact_speed_m_s < 0.4          # 15 % of the ~1.3 m/s heel descent
+    fixed = learn_thresholds(m.t, m.marker('R.Heel')[:, 2], m.marker('R.Toe.Tip')[:, 2], st,
+                             m.rate_hz, DetectionConfig(heel_rise_low_m=0.003))
+    assert fixed.low_m == 0.003

@@ -42,9 +42,12 @@ class DetectionConfig:
     force_cutoff_hz: float | None = None     # None: threshold the raw force
     min_stride_gap_s: float = 0.5            # between two heel strikes of one foot
     zeni_prominence_m: float = 0.05
-    heel_rise_low_m: float = 0.002
-    heel_rise_high_m: float = 0.015
-    impact_speed_m_s: float = 0.5            # faster into the last heel_rise_low_m: impact
+    # touch-down / lift levels over the contact height [m] and the impact speed [m/s];
+    # None = learnt per trial (see learn_thresholds): from the marker noise in its own
+    # stances and its own swing speed, not from one lab's markers
+    heel_rise_low_m: float | None = None
+    heel_rise_high_m: float | None = None
+    impact_speed_m_s: float | None = None    # faster into the last heel_rise_low_m: impact
     # marker names: None = recognised from the recording's marker set (marker_sets.py);
     # heel / toe after the side prefix ('Heel' for 'R.Heel') or 'RHEE,LHEE'; pelvis averaged
     heel: str | None = None
@@ -380,6 +383,70 @@ def _lift_off(t, z, i0: int, i1: int, low: float, high: float, rise_speed: float
     return _transition(t, z - level, i0 + k, i0 + j + 1, low, high, rising=True)
 
 
+@dataclass(frozen=True)
+class LearntThresholds:
+    """Per-trial levels of one foot (see :func:`learn_thresholds`)."""
+    noise_m: float                # marker height noise in stance (robust sigma)
+    low_m: float                  # touch-down / lift level over the contact height
+    high_m: float                 # a lift has risen this far above the contact height
+    impact_speed_m_s: float       # arriving faster than this at low_m: an impact
+
+
+NOISE_LOW = 4.0                   # low level: this many noise sigmas ...
+MIN_LOW_M = 0.001                 # ... and at least 1 mm
+HIGH_PER_LOW = 2.5                # high level: this many low levels
+IMPACT_FRACTION = 0.15            # of the heel's peak descent speed in swing
+
+
+def _noise_sigma(z: np.ndarray) -> float:
+    """Robust sigma of white noise on a smooth signal: MAD of the second difference
+    (var(d2) = 6 sigma^2 for white noise), NaN-safe."""
+    d2 = np.diff(z[np.isfinite(z)], 2)
+    if len(d2) < 5:
+        return float('nan')
+    return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / np.sqrt(6.0))
+
+
+def learn_thresholds(t, heel_z, toe_z, stances, fs: float,
+                     cfg: DetectionConfig) -> LearntThresholds:
+    """Levels of one foot, learnt from its own trial (values set in ``cfg`` win).
+
+    Noise: from the heel and toe heights within the stances (where the markers are nearly
+    still). Low level: ``NOISE_LOW`` sigmas, at least ``MIN_LOW_M``; high level:
+    ``HIGH_PER_LOW`` low levels. Impact speed: ``IMPACT_FRACTION`` of the heel's median peak
+    descent speed in the swings (a heel that arrives with a sizeable part of its swing speed
+    lands with an impact; one that settles slowly lands softly)."""
+    inside = np.zeros(len(t), bool)
+    for a, b in stances:
+        a = t[0] if not np.isfinite(a) else a
+        b = t[-1] if not np.isfinite(b) else b
+        inside |= (t >= a) & (t <= b)
+    sig = []
+    for z in (heel_z, toe_z):
+        runs = np.split(z, np.flatnonzero(np.diff(inside.astype(int))) + 1)
+        flags = np.split(inside, np.flatnonzero(np.diff(inside.astype(int))) + 1)
+        parts = [r for r, f in zip(runs, flags) if f[0] and len(r) > 6]
+        vals = [_noise_sigma(r) for r in parts]
+        vals = [v for v in vals if np.isfinite(v)]
+        if vals:
+            sig.append(float(np.median(vals)))
+    noise = max(sig) if sig else 0.0
+    low = cfg.heel_rise_low_m or max(NOISE_LOW * noise, MIN_LOW_M)
+    high = cfg.heel_rise_high_m or HIGH_PER_LOW * low
+    if cfg.impact_speed_m_s:
+        impact = cfg.impact_speed_m_s
+    else:
+        v = np.gradient(lowpass(heel_z, fs, cfg.marker_cutoff_hz), t)
+        peaks = []
+        for (_, b0), (a1, _) in zip(stances, stances[1:]):        # each swing
+            sw = (t > b0) & (t < a1)
+            if sw.sum() >= 3:
+                peaks.append(-float(np.nanmin(v[sw])))
+        peak = float(np.median(peaks)) if peaks else -float(np.nanmin(v))
+        impact = IMPACT_FRACTION * max(peak, 0.0) if np.isfinite(peak) else 0.5
+    return LearntThresholds(noise, low, high, impact)
+
+
 def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, float]],
                      cfg: DetectionConfig, warnings: list[str]) -> list[GaitEvent]:
     """Heel strike, heel-off and toe-off of one foot from heel and toe heights.
@@ -397,6 +464,9 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
     fc = min(cfg.event_cutoff_hz, 0.4 * fs)
     zh_all, zt_all = lowpass(heel[:, 2], fs, fc), lowpass(toe[:, 2], fs, fc)
     vz_all = np.gradient(zh_all, t_all)
+    learnt = learn_thresholds(t_all, heel[:, 2], toe[:, 2], stances, fs, cfg)
+    cfg = replace(cfg, heel_rise_low_m=learnt.low_m, heel_rise_high_m=learnt.high_m,
+                  impact_speed_m_s=learnt.impact_speed_m_s)
     lo, hi = cfg.heel_rise_low_m, cfg.heel_rise_high_m
     out = []
     win = int(round(0.2 * fs))
@@ -443,7 +513,10 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
     if stances and np.isfinite(stances[-1][1]) and last_base is not None:
         i0 = int(np.searchsorted(t_all, stances[-1][1] + cfg.min_contact_s))
         if len(t_all) - i0 >= 3:
-            hs = _touch_down(t_all, zh_all - last_base, i0, len(t_all), lo,
+            # this stance's own level is not seen; the heel may settle lower than in the
+            # last stance (the heights of one marker differ from stance to stance)
+            level = min(last_base, float(np.nanmin(zh_all[i0:])))
+            hs = _touch_down(t_all, zh_all - level, i0, len(t_all), lo,
                              cfg.impact_speed_m_s, vz_all)
             if hs is not None and hs[0] > stances[-1][1] + cfg.min_contact_s:
                 out.append(GaitEvent(hs[0], side, 'heel_strike', 'markers', 0.8 * hs[1],

@@ -18,6 +18,7 @@ Times are the stream's stamps [s]; each ``push`` returns the events it decided.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 from scipy.signal import butter, group_delay, sos2tf, sosfilt, sosfilt_zi
@@ -25,6 +26,10 @@ from scipy.signal import butter, group_delay, sos2tf, sosfilt, sosfilt_zi
 from .events import (DetectionConfig, _crossings, _impact_time, _lift_off,
                      _percentile)
 from .gait_event import GaitEvent
+
+LIVE_LOW_M = 0.002                   # touch-down / lift level over the contact height
+LIVE_HIGH_M = 0.015                  # a lift has risen this far
+LIVE_IMPACT_M_S = 0.5                # arriving faster than this at the low level: impact
 
 
 class PlateStream:
@@ -84,7 +89,12 @@ class FootStream:
                  names: tuple[str, str] | None = None):
         """``names``: (heel, toe) marker names, as marker_sets.recognise chose them; the
         caller (the node) sets them from the first frame when not given."""
-        self.side, self.cfg, self.learn_s = side, cfg or DetectionConfig(), learn_s
+        cfg = cfg or DetectionConfig()
+        # the causal detector keeps fixed levels (it must decide before a trial is known)
+        cfg = replace(cfg, heel_rise_low_m=cfg.heel_rise_low_m or LIVE_LOW_M,
+                      heel_rise_high_m=cfg.heel_rise_high_m or LIVE_HIGH_M,
+                      impact_speed_m_s=cfg.impact_speed_m_s or LIVE_IMPACT_M_S)
+        self.side, self.cfg, self.learn_s = side, cfg, learn_s
         self.heel_name, self.toe_name = names or (None, None)
         self._raw: list[tuple[float, float, float]] = []     # until the rate is known
         self.t: list[float] = []                             # filtered samples
