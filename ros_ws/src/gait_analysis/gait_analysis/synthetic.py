@@ -28,6 +28,7 @@ _EVENT = {'RHO': ('right', 'heel_off'), 'LHS': ('left', 'heel_strike'),
           'RTO': ('right', 'toe_off'), 'LTO': ('left', 'toe_off')}
 _SWAP = {'left': 'right', 'right': 'left'}
 MARKER_POINTS = {'Heel': 'heel', 'MTP': 'mtp', 'Toe.Tip': 'toe'}
+LEG_POINTS = {'Knee': 'knee', 'Ankle': 'ankle'}      # joint centres, with leg_markers
 LIFT_M = 1e-4                   # heel above its contact height that counts as lifted [m]
 
 
@@ -97,8 +98,9 @@ def _foot_forces(sol, domain_contacts, walker, t_query):
 def synthesize(sol, walker, domain_contacts, steps: int = 8, marker_rate_hz: float = 100.0,
                plate_rate_hz: float = 1000.0, marker_noise_m: float = 0.0005,
                force_noise_n: float = 2.0, half_width_m: float = 0.1, t0_s: float = 0.0,
-               seed: int = 0) -> SyntheticRecording:
-    """``steps`` steps of the optimal gait as markers + two plates + true events."""
+               seed: int = 0, leg_markers: bool = False) -> SyntheticRecording:
+    """``steps`` steps of the optimal gait as markers + two plates + true events;
+    ``leg_markers``: also knee and ankle joint centres (for methods that need leg angles)."""
     rng = np.random.default_rng(seed)
     T = sol.step_time_s
     L = float(walker.com(sol.traj.q[-1][:, -1])[0] - walker.com(sol.traj.q[0][:, 0])[0])
@@ -106,7 +108,8 @@ def synthesize(sol, walker, domain_contacts, steps: int = 8, marker_rate_hz: flo
     duration = steps * T
     tm = np.arange(0.0, duration, 1.0 / marker_rate_hz)
     tp = np.arange(0.0, duration, 1.0 / plate_rate_hz)
-    names = ['V.Sacral'] + [f'{p}.{m}' for p in ('R', 'L') for m in MARKER_POINTS]
+    points = dict(MARKER_POINTS, **(LEG_POINTS if leg_markers else {}))
+    names = ['V.Sacral'] + [f'{p}.{m}' for p in ('R', 'L') for m in points]
     pos = np.zeros((len(tm), len(names), 3))
     force = {s: np.zeros((len(tp), 3)) for s in ('r', 'l')}
     cop = {s: np.full((len(tp), 3), np.nan) for s in ('r', 'l')}
@@ -135,7 +138,7 @@ def synthesize(sol, walker, domain_contacts, steps: int = 8, marker_rate_hz: flo
             pos[i, 0] = (pts['hip'][0], 0.0, pts['hip'][1])
             col = 1
             for side, y in (('r', -half_width_m), ('l', half_width_m)):
-                for m, pt in MARKER_POINTS.items():
+                for m, pt in points.items():
                     xz = pts[f'{side}_{pt}']
                     pos[i, col] = (xz[0], y, xz[1])
                     col += 1

@@ -1,0 +1,242 @@
+#!/usr/bin/env python3
+"""Marker-only gait events against the force plates: ToeTune and gaitkit's methods.
+
+Usage: scripts/run_pipeline python scripts/bench_events_accuracy.py [--json OUT]
+       [--rates 60 100 120 200] [--steps 8] [--methods zeni oconnor ...] [--markdown]
+
+Trials: the shared real walking trial (60 Hz markers, 600 Hz plates; the repository's copy if
+../shared is absent) and synthetic trials of the 9-link optimal gait at each rate (8 steps,
+0.5 mm marker noise). Reference: the force-plate heel strikes and toe-offs (20 N / 15 N, the
+project's plate detector) inside the marker recording. Each method sees the markers only.
+ToeTune runs `detect_events(markers, [])`. gaitkit (PyPI `gaitkit`, pinned in
+requirements/python.txt) reads a C3D written from the same markers with Plug-in Gait labels
+(heel HEE, toe TOE, ASIS ASI, sacrum SACR, knee KNE and ankle ANK where the trial has them:
+the synthetic walker's joint centres; the real trial has no knee or ankle markers, so its
+shank-cluster markers stand in, the upper for the knee and the lowest for the ankle). The
+deep-learning methods (intellevent, deepevent) need network downloads and are not run.
+
+Printed per trial, method and event type: events matched, the share within one marker frame,
+the bias (mean signed error, marker minus plate), the median absolute error and every
+per-event error [ms]. --json writes all of it; --markdown prints the README tables.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+GAITKIT_METHODS = ['bike', 'zeni', 'oconnor', 'hreljac', 'mickelborough', 'ghoussayni',
+                   'vancanneyt', 'dgei']
+EVENT_TYPES = ('heel_strike', 'toe_off')
+
+
+def _real_trial():
+    from gait_analysis.lab_data import read_mot, read_trc
+    shared = os.path.join(ROOT, '..', 'shared', 'data', 'opensim_walk')
+    base = shared if os.path.isdir(shared) else os.path.join(ROOT, 'tests', 'fixtures',
+                                                             'opensim_walk')
+    return (read_trc(os.path.join(base, 'subject01_walk1.trc')),
+            read_mot(os.path.join(base, 'subject01_walk1_grf.mot')))
+
+
+def _synthetic_trial(rate: float, steps: int):
+    from gait_analysis.synthetic import synthesize
+    from toe_opt.gait_domains import domains_for
+    from toe_opt.reference import load_reference
+    from toe_opt.walker import Walker
+    sol = load_reference('9link')
+    rec = synthesize(sol, Walker(sol.params), [d.contacts for d in domains_for('9link')],
+                     steps=steps, marker_rate_hz=rate, seed=int(rate), leg_markers=True)
+    return rec.markers, rec.plates
+
+
+def _plate_reference(markers, plates):
+    from gait_analysis.events import detect_events
+    events, _ = detect_events(markers, plates)        # markers only assign plates to feet
+    return [e for e in events if e.source == 'force_plate' and e.type in EVENT_TYPES
+            and markers.t[0] < e.time_s < markers.t[-1]]
+
+
+def _pig_markers(markers) -> dict[str, np.ndarray]:
+    """Plug-in Gait label -> (n, 3) positions [m] for gaitkit, from the recognised set."""
+    from gait_analysis.marker_sets import recognise
+    choice = recognise(markers.names)
+    out = {}
+    for side, s in (('left', 'L'), ('right', 'R')):
+        out[f'{s}HEE'] = markers.marker(choice.heel[side])
+        out[f'{s}TOE'] = markers.marker(choice.toe[side])
+        pre = choice.heel[side][:len(choice.heel[side]) - len(choice.heel[side].lstrip('RL.'))]
+        names = [n for n in markers.names if n.startswith(pre)]
+        asis = [n for n in names if 'ASI' in n.upper()]
+        knee = [n for n in names if 'KNE' in n.upper()] or \
+            [n for n in names if 'SHANK.UPPER' in n.upper()]
+        ankle = [n for n in names if 'ANK' in n.upper()] or sorted(
+            (n for n in names if 'SHANK' in n.upper()),
+            key=lambda n: float(np.nanmean(markers.marker(n)[:, 2])))[:1]
+        pelvis = np.nanmean(np.stack([markers.marker(n) for n in choice.pelvis]), axis=0)
+        out[f'{s}ASI'] = markers.marker(asis[0]) if asis else pelvis
+        if knee:
+            out[f'{s}KNE'] = markers.marker(knee[0])
+        if ankle:
+            out[f'{s}ANK'] = markers.marker(ankle[0])
+    out['SACR'] = np.nanmean(np.stack([markers.marker(n) for n in choice.pelvis]), axis=0)
+    return out
+
+
+def _write_c3d(path: str, markers) -> None:
+    import ezc3d
+    pig = _pig_markers(markers)
+    c3d = ezc3d.c3d()
+    c3d['parameters']['POINT']['RATE']['value'] = [float(markers.rate_hz)]
+    c3d['parameters']['POINT']['LABELS']['value'] = list(pig)
+    c3d['parameters']['POINT']['UNITS']['value'] = ['mm']
+    xyz = np.stack([pig[k] for k in pig], axis=1) * 1000.0          # (n, m, 3) mm
+    pts = np.ones((4, xyz.shape[1], xyz.shape[0]))
+    pts[:3] = np.transpose(xyz, (2, 1, 0))
+    pts[:3][~np.isfinite(pts[:3])] = np.nan
+    c3d['data']['points'] = pts
+    c3d.write(path)
+
+
+def _gaitkit_events(markers, method: str, c3d_path: str):
+    import gaitkit
+    from gait_analysis.gait_event import GaitEvent
+    res = gaitkit.detect(c3d_path, method=method, auto_install_deps=False)
+    out = []
+    for side in ('left', 'right'):
+        for kind, evs in (('heel_strike', getattr(res, f'{side}_hs')),
+                          ('toe_off', getattr(res, f'{side}_to'))):
+            out += [GaitEvent(float(markers.t[0] + e['time']), side, kind, 'markers', 1.0,
+                              method) for e in evs]
+    return out
+
+
+def _toetune_events(markers):
+    from gait_analysis.events import detect_events
+    events, _ = detect_events(markers, [])
+    return [e for e in events if e.source == 'markers']
+
+
+def score(reference, events, frame_s: float) -> dict:
+    """Per event type: matched, within one frame, bias, median |error|, every error [ms]."""
+    from gait_analysis.events import match_events
+    out = {}
+    for kind in EVENT_TYPES:
+        ref = [e for e in reference if e.type == kind]
+        n, hits, err = match_events(ref, events, frame_s)
+        e_ms = [round(1e3 * v, 1) for v in err]
+        out[kind] = {'n': n, 'matched': len(err), 'within_frame': hits,
+                     'share_within_frame': hits / n if n else float('nan'),
+                     'bias_ms': float(np.mean(e_ms)) if e_ms else float('nan'),
+                     'median_abs_ms': float(np.median(np.abs(e_ms))) if e_ms else float('nan'),
+                     'errors_ms': e_ms}
+    return out
+
+
+def run(rates, steps: int, methods) -> dict:
+    trials = [('real (shared trial)', *_real_trial())]
+    trials += [(f'synthetic {r:g} Hz', *_synthetic_trial(r, steps)) for r in rates]
+    result = {'trials': []}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, markers, plates in trials:
+            ref = _plate_reference(markers, plates)
+            frame = 1.0 / markers.rate_hz
+            entry = {'trial': name, 'marker_rate_hz': round(markers.rate_hz, 2),
+                     'frame_ms': round(1e3 * frame, 2), 'plate_events': len(ref),
+                     'methods': {}}
+            t0 = time.perf_counter()
+            entry['methods']['toetune'] = score(ref, _toetune_events(markers), frame)
+            entry['methods']['toetune']['seconds'] = round(time.perf_counter() - t0, 3)
+            path = os.path.join(tmp, 'trial.c3d')
+            _write_c3d(path, markers)
+            for m in methods:
+                t0 = time.perf_counter()
+                try:
+                    ev = _gaitkit_events(markers, m, path)
+                except Exception as exc:                       # noqa: BLE001 - reported
+                    entry['methods'][f'gaitkit:{m}'] = {'error': f'{type(exc).__name__}: '
+                                                                 f'{str(exc)[:120]}'}
+                    continue
+                entry['methods'][f'gaitkit:{m}'] = score(ref, ev, frame)
+                entry['methods'][f'gaitkit:{m}']['seconds'] = round(time.perf_counter() - t0, 3)
+            result['trials'].append(entry)
+            print(f'{name}: {len(ref)} plate events', file=sys.stderr, flush=True)
+    return result
+
+
+def _cell(s: dict) -> str:
+    if s['n'] == 0:
+        return '-'
+    return (f"{s['within_frame']}/{s['n']} ({100 * s['share_within_frame']:.0f} %), "
+            f"bias {s['bias_ms']:+.1f}" if s['matched'] else f"0/{s['n']}")
+
+
+def markdown(result: dict) -> str:
+    lines = []
+    methods = list(result['trials'][0]['methods'])
+    lines.append('| method | ' + ' | '.join(
+        f"{t['trial']} HS | {t['trial']} TO" for t in result['trials']) + ' |')
+    lines.append('|---' * (1 + 2 * len(result['trials'])) + '|')
+    for m in methods:
+        cells = []
+        for t in result['trials']:
+            s = t['methods'].get(m, {})
+            if 'error' in s or not s:
+                cells += ['error', 'error']
+            else:
+                cells += [_cell(s['heel_strike']), _cell(s['toe_off'])]
+        lines.append(f'| {m} | ' + ' | '.join(cells) + ' |')
+    lines.append('')
+    lines.append('Per-event errors of ToeTune, marker minus plate [ms]:')
+    lines.append('')
+    for t in result['trials']:
+        s = t['methods']['toetune']
+        lines.append(f"- {t['trial']} (frame {t['frame_ms']} ms): heel strike "
+                     f"{s['heel_strike']['errors_ms']}, toe-off {s['toe_off']['errors_ms']}")
+    return '\n'.join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--rates', type=float, nargs='+', default=[60.0, 100.0, 120.0, 200.0])
+    ap.add_argument('--steps', type=int, default=8)
+    ap.add_argument('--methods', nargs='*', default=GAITKIT_METHODS)
+    ap.add_argument('--json', help='write the full result here')
+    ap.add_argument('--markdown', action='store_true', help='print the README tables')
+    a = ap.parse_args(argv)
+    try:
+        import gaitkit  # noqa: F401
+    except ImportError:
+        print('warning: gaitkit not installed (pip install gaitkit==1.5.0): ToeTune only',
+              file=sys.stderr)
+        a.methods = []
+    res = run(a.rates, a.steps, a.methods)
+    for t in res['trials']:
+        print(f"\n{t['trial']}  ({t['plate_events']} plate events, frame {t['frame_ms']} ms)")
+        print(f"  {'method':22s} {'event':12s} {'matched':>8s} {'in frame':>9s} "
+              f"{'bias ms':>8s} {'med|e| ms':>9s}  errors ms")
+        for m, sc in t['methods'].items():
+            if 'error' in sc:
+                print(f'  {m:22s} {sc["error"]}')
+                continue
+            for kind in EVENT_TYPES:
+                s = sc[kind]
+                print(f"  {m:22s} {kind:12s} {s['matched']:>3d}/{s['n']:<4d} "
+                      f"{100 * s['share_within_frame']:>8.0f}% {s['bias_ms']:>8.1f} "
+                      f"{s['median_abs_ms']:>9.1f}  {s['errors_ms']}")
+    if a.markdown:
+        print('\n' + markdown(res))
+    if a.json:
+        with open(a.json, 'w') as f:
+            json.dump(res, f, indent=1)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
