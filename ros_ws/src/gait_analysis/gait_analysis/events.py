@@ -312,6 +312,10 @@ def _transition(t, h, start: int, stop: int, low: float, high: float, rising: bo
             return None
         s0, s1 = a0 + _run_start(hs <= high, j), a0 + j
         t_ref = t[a0 + j]
+    if rising and s1 - s0 < 3:
+        # a fast lift crosses the band in fewer than three frames: the fit also takes the
+        # last samples at the contact level, where the rise starts
+        s0 = max(a0, s1 - 3)
     tt, hh = t[s0:s1], h[s0:s1]
     t0 = _quad_root(tt, hh, t_ref)
     if t0 is None:
@@ -380,7 +384,9 @@ def _lift_off(t, z, i0: int, i1: int, low: float, high: float, rise_speed: float
     slow = np.flatnonzero(~(seg[1:j + 1] - seg[:j] > rise_speed * dt))
     k = int(slow[-1]) + 1 if len(slow) else 0
     level = seg[k]
-    return _transition(t, z - level, i0 + k, i0 + j + 1, low, high, rising=True)
+    # searched to i1, not to j: the rise is measured from the running minimum, the fit from
+    # the level where the rise starts (higher by the noise): it may pass `high` a frame later
+    return _transition(t, z - level, i0 + k, i1, low, high, rising=True)
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,8 @@ point. Gaussian noise of chosen size is added. Event truth comes from the domain
 (``source_id`` 'domain'), plus, for each heel-off, the time the heel actually leaves the
 ground (``source_id`` 'heel_lift': the noise-free heel first rises ``LIFT_M`` above its
 contact height). The two differ: the optimal walker's heel rests unloaded on the ground for
-~20 ms after its contact force has gone, and a marker can only see the lift.
+a few ms (4 ms on the shipped reference) after its contact force has gone, and a marker can
+only see the lift.
 """
 from __future__ import annotations
 
