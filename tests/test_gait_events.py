@@ -180,8 +180,8 @@ def test_synthetic_marker_events_match_the_plates(rate):
     """Marker-only heel strikes and toe-offs against the plates' (20 N) on the walker's gait,
     which lands with an impact from a 1 cm clearance and lifts its toe from rest (unlike the
     shared human trial: a soft landing, a toe that rolls down before it lifts). Heel strikes
-    all within a marker frame; toe-offs all but one (at 200 Hz one of seven is 5.4 ms off,
-    against a 5 ms frame); no bias above 10 ms."""
+    all within a marker frame; toe-offs all but one per rate (this seed: one of seven 11.7 ms
+    off at 100 Hz, one 6.2 ms off at 200 Hz); no bias above 10 ms."""
     rec = _synthetic(steps=8, marker_rate_hz=rate, seed=int(rate))
     plates = [e for e in detect_events(rec.markers, rec.plates)[0]
               if e.source == 'force_plate']
