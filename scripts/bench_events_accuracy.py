@@ -37,7 +37,7 @@ EVENT_TYPES = ('heel_strike', 'toe_off')
 
 
 def _real_trial():
-    from gait_analysis.lab_data import read_mot, read_trc
+    from gait_analysis.io.lab_data import read_mot, read_trc
     shared = os.path.join(ROOT, '..', 'shared', 'data', 'opensim_walk')
     base = shared if os.path.isdir(shared) else os.path.join(ROOT, 'tests', 'fixtures',
                                                              'opensim_walk')
@@ -46,7 +46,7 @@ def _real_trial():
 
 
 def _synthetic_trial(rate: float, steps: int):
-    from gait_analysis.synthetic import synthesize
+    from gait_analysis.events.synthetic import synthesize
     from toe_opt.gait_domains import domains_for
     from toe_opt.reference import load_reference
     from toe_opt.walker import Walker
@@ -57,7 +57,7 @@ def _synthetic_trial(rate: float, steps: int):
 
 
 def _plate_reference(markers, plates):
-    from gait_analysis.events import detect_events
+    from gait_analysis.events.offline import detect_events
     events, _ = detect_events(markers, plates)        # markers only assign plates to feet
     return [e for e in events if e.source == 'force_plate' and e.type in EVENT_TYPES
             and markers.t[0] < e.time_s < markers.t[-1]]
@@ -65,7 +65,7 @@ def _plate_reference(markers, plates):
 
 def _pig_markers(markers) -> dict[str, np.ndarray]:
     """Plug-in Gait label -> (n, 3) positions [m] for gaitkit, from the recognised set."""
-    from gait_analysis.marker_sets import recognise
+    from gait_analysis.io.marker_sets import recognise
     choice = recognise(markers.names)
     out = {}
     for side, s in (('left', 'L'), ('right', 'R')):
@@ -118,14 +118,14 @@ def _gaitkit_events(markers, method: str, c3d_path: str):
 
 
 def _toetune_events(markers):
-    from gait_analysis.events import detect_events
+    from gait_analysis.events.offline import detect_events
     events, _ = detect_events(markers, [])
     return [e for e in events if e.source == 'markers']
 
 
 def score(reference, events, frame_s: float) -> dict:
     """Per event type: matched, within one frame, bias, median |error|, every error [ms]."""
-    from gait_analysis.events import match_events
+    from gait_analysis.events.offline import match_events
     out = {}
     for kind in EVENT_TYPES:
         ref = [e for e in reference if e.type == kind]

@@ -27,8 +27,8 @@ def _tiled(minutes: float, n_markers: int):
     """``minutes`` of walking: 20 steps of the optimal 9-link gait synthesized once (markers
     100 Hz, plates 1 kHz), then repeated forward in time and space (the two-step gait is
     periodic), with ``n_markers`` markers as a full lab marker set has."""
-    from gait_analysis.lab_data import MarkerData, PlateData
-    from gait_analysis.synthetic import synthesize
+    from gait_analysis.io.lab_data import MarkerData, PlateData
+    from gait_analysis.events.synthetic import synthesize
     from toe_opt.gait_domains import domains_for
     from toe_opt.reference import load_reference
     from toe_opt.walker import Walker
@@ -57,8 +57,8 @@ def _tiled(minutes: float, n_markers: int):
 
 
 def offline(minutes: float, n_markers: int, storages: list[str], repeat: int = 1) -> None:
-    from gait_analysis.bag_io import read_lab_bag, typestore, write_lab_bag
-    from gait_analysis.events import detect_events
+    from gait_analysis.io.bag_io import read_lab_bag, typestore, write_lab_bag
+    from gait_analysis.events.offline import detect_events
     m, plates = _tiled(minutes, n_markers)
     typestore()                                  # built once per process (not per bag)
     d = tempfile.mkdtemp(prefix='toetune-bench-')
@@ -107,8 +107,8 @@ def _live_markers(node, got, seconds: float) -> None:
     """Mocap frames of the synthetic walk at 100 Hz into the node; the frame that decides
     each marker event is known from running the same causal detector here."""
     from geometry_msgs.msg import Point
-    from gait_analysis.live_events import FootStream
-    from gait_analysis.marker_sets import recognise
+    from gait_analysis.events.live import FootStream
+    from gait_analysis.io.marker_sets import recognise
 
     def _names(m, side):
         c = recognise(m.names)

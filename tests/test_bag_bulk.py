@@ -5,9 +5,11 @@ import numpy as np
 import pytest
 from rosbags.rosbag2 import Writer
 
-from gait_analysis import bag_io, bulk_read, cdr_rows
-from gait_analysis.bulk_read import BulkReadError, read_fixed
-from gait_analysis.lab_data import MarkerData, PlateData
+from gait_analysis.io import bag_io
+from gait_analysis.io import bulk_read
+from gait_analysis.io import cdr_rows
+from gait_analysis.io.bulk_read import BulkReadError, read_fixed
+from gait_analysis.io.lab_data import MarkerData, PlateData
 
 
 def _recording(n_frames=250, n_markers=7, seed=1):

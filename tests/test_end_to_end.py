@@ -213,8 +213,8 @@ def test_run_pipeline_starts_the_launch_file_executables(tmp_path, client):
 def test_replay_of_the_real_trial(tmp_path, client):
     """The shared real trial, converted to a bag and replayed: live force-plate events equal
     the offline ones, and the optimizer answers each with a setpoint."""
-    from gait_analysis.events import detect_events
-    from gait_analysis.lab_data import read_mot, read_trc
+    from gait_analysis.events.offline import detect_events
+    from gait_analysis.io.lab_data import read_mot, read_trc
     fix = os.path.join(REPO_ROOT, 'tests', 'fixtures', 'opensim_walk')
     trc, mot = (os.path.join(fix, f) for f in ('subject01_walk1.trc',
                                                'subject01_walk1_grf.mot'))

@@ -10,10 +10,10 @@ import pytest
 from rosbags.rosbag2 import Writer
 from rosbags.typesys import Stores, get_typestore
 
-from gait_analysis.bag_io import BagError, read_lab_bag, typestore, write_lab_bag
-from gait_analysis.events import DetectionConfig, detect_events, match_events, plate_contacts
-from gait_analysis.lab_data import LabDataError, read_mot, read_trc
-from gait_analysis.synthetic import synthesize
+from gait_analysis.io.bag_io import BagError, read_lab_bag, typestore, write_lab_bag
+from gait_analysis.events.offline import DetectionConfig, detect_events, match_events, plate_contacts
+from gait_analysis.io.lab_data import LabDataError, read_mot, read_trc
+from gait_analysis.events.synthetic import synthesize
 from ros_helpers import REPO_ROOT
 
 FIX = os.path.join(REPO_ROOT, 'tests', 'fixtures', 'opensim_walk')
@@ -212,7 +212,7 @@ def test_synthetic_heel_off_within_a_frame(synth):
 
 
 def test_plate_contact_hysteresis_merges_dips():
-    from gait_analysis.lab_data import PlateData
+    from gait_analysis.io.lab_data import PlateData
     t = np.arange(0, 1, 0.001)
     fz = np.where((t > 0.1) & (t < 0.7), 600.0, 0.0)
     fz[(t > 0.4) & (t < 0.42)] = 10.0                # a 20 ms dip below threshold
@@ -275,7 +275,7 @@ def test_synth_bag_cli_writes_bag_and_truth(tmp_path):
 
 def test_sources_are_merged_before_strides():
     from gait_analysis.gait_event import GaitEvent
-    from gait_analysis.spatiotemporal import merge_sources, strides
+    from gait_analysis.study.spatiotemporal import merge_sources, strides
     ev = []
     for k in range(3):
         t0 = 1.2 * k
@@ -296,7 +296,7 @@ def test_sources_are_merged_before_strides():
 def test_levels_are_learnt_from_the_trial_noise():
     """The touch-down / lift levels follow the trial's own marker noise (4 sigma, at least
     1 mm); an explicit value wins."""
-    from gait_analysis.events import learn_thresholds, zeni_events, _stances
+    from gait_analysis.events.offline import learn_thresholds, zeni_events, _stances
     for noise, low in ((0.0005, 0.002), (0.0001, 0.001)):
         rec = _synthetic(steps=6, marker_noise_m=noise)
         m = rec.markers

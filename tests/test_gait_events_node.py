@@ -10,8 +10,8 @@ from geometry_msgs.msg import Point, Vector3
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import ForcePlate, GaitEvent, MarkerFrame
 
-from gait_analysis.events import detect_events
-from gait_analysis.lab_data import read_mot, read_trc
+from gait_analysis.events.offline import detect_events
+from gait_analysis.io.lab_data import read_mot, read_trc
 from ros_helpers import REPO_ROOT, Launched, RosClient, wait_for
 
 FIX = os.path.join(REPO_ROOT, 'tests', 'fixtures', 'opensim_walk')

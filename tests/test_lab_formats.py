@@ -7,7 +7,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from gait_analysis.lab_data import OPENSIM_TO_ROS, LabDataError, plate_side, read_mot, read_trc
+from gait_analysis.io.lab_data import OPENSIM_TO_ROS, LabDataError, plate_side, read_mot, read_trc
 from ros_helpers import REPO_ROOT
 
 FIX = os.path.join(REPO_ROOT, 'tests', 'fixtures', 'formats')

@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from gait_analysis.events import match_events
-from gait_analysis.live_events import FootStream, PlateStream
-from gait_analysis.marker_sets import recognise
+from gait_analysis.events.offline import match_events
+from gait_analysis.events.live import FootStream, PlateStream
+from gait_analysis.io.marker_sets import recognise
 from test_gait_events import MOT, TRC, _synthetic, read_mot, read_trc
-from gait_analysis.events import detect_events
+from gait_analysis.events.offline import detect_events
 
 
 def _names(markers, side):

@@ -5,9 +5,9 @@ import os
 
 import pytest
 
-from gait_analysis.events import DetectionConfig, detect_events
-from gait_analysis.lab_data import MarkerData, read_mot, read_trc
-from gait_analysis.marker_sets import MarkerSetError, recognise
+from gait_analysis.events.offline import DetectionConfig, detect_events
+from gait_analysis.io.lab_data import MarkerData, read_mot, read_trc
+from gait_analysis.io.marker_sets import MarkerSetError, recognise
 from ros_helpers import REPO_ROOT
 
 FIX = os.path.join(REPO_ROOT, 'tests', 'fixtures', 'opensim_walk')

@@ -47,3 +47,52 @@ def test_no_private_names_across_packages(package):
            if top in PACKAGES and top != package
            and any(n.startswith('_') for n in names)]
     assert not bad, bad
+
+
+# gait_analysis's layers: the shared foundation, then io <- events, and study; the nodes and
+# CLIs (top-level modules) may import any of them, no layer imports a node or a CLI
+GA_LAYERS = {'foundation': {'foundation'}, 'io': {'foundation', 'io'},
+             'events': {'foundation', 'io', 'events'}, 'study': {'foundation', 'study'}}
+GA_FOUNDATION = {'gait_event', 'json_safe'}
+
+
+def _ga_layer(parts: list[str]) -> str:
+    """Layer of a gait_analysis module given its path parts below the package."""
+    if len(parts) > 1:
+        return parts[0]
+    return 'foundation' if parts[0] in GA_FOUNDATION else 'top'
+
+
+def test_gait_analysis_layers_import_downwards():
+    root = os.path.join(SRC, 'gait_analysis', 'gait_analysis')
+    bad, seen = [], set()
+    for dirpath, _, files in os.walk(root):
+        for name in files:
+            if not name.endswith('.py') or name == '__init__.py':
+                continue
+            path = os.path.join(dirpath, name)
+            parts = os.path.relpath(path, root)[:-3].split(os.sep)
+            layer = _ga_layer(parts)
+            seen.add(layer)
+            if layer == 'top':
+                continue
+            tree = ast.parse(open(path, encoding='utf-8').read(), path)
+            for node in ast.walk(tree):
+                if not isinstance(node, ast.ImportFrom):
+                    continue
+                if node.level:                      # resolve the relative import
+                    base = parts[:-1][:len(parts) - node.level] if node.level > 1 else parts[:-1]
+                    target = base + (node.module.split('.') if node.module else [])
+                elif node.module and node.module.split('.')[0] == 'gait_analysis':
+                    target = node.module.split('.')[1:]
+                else:
+                    continue
+                targets = [target] if target and (len(target) > 1 or target[0] in GA_FOUNDATION
+                                                  or not node.names) else \
+                    [target + [a.name] for a in node.names]
+                for t in targets:
+                    t_layer = _ga_layer(t) if t else 'top'
+                    if t_layer not in GA_LAYERS[layer]:
+                        bad.append((os.path.relpath(path, root), '.'.join(t)))
+    assert seen == {'foundation', 'io', 'events', 'study', 'top'}, seen
+    assert not bad, bad

@@ -8,8 +8,8 @@ import sqlite3
 import pytest
 
 from gait_analysis.gait_event import GaitEvent, events_from_json, events_to_json
-from gait_analysis.preferences import PreferenceError, PreferenceStore
-from gait_analysis.spatiotemporal import strides, summarize
+from gait_analysis.study.preferences import PreferenceError, PreferenceStore
+from gait_analysis.study.spatiotemporal import strides, summarize
 
 
 def test_record_validates_and_never_overwrites_silently(tmp_path):

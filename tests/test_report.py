@@ -3,8 +3,8 @@ import json
 import os
 import subprocess
 
-from gait_analysis.bag_io import write_lab_bag
-from gait_analysis.lab_data import read_mot, read_trc
+from gait_analysis.io.bag_io import write_lab_bag
+from gait_analysis.io.lab_data import read_mot, read_trc
 from ros_helpers import REPO_ROOT
 
 FIX = os.path.join(REPO_ROOT, 'tests', 'fixtures')

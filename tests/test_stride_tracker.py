@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from gait_analysis.gait_event import GaitEvent
-from gait_analysis.preferences import PreferenceError, PreferenceStore
-from gait_analysis.spatiotemporal import strides
-from gait_analysis.stride_tracker import StrideTracker
+from gait_analysis.study.preferences import PreferenceError, PreferenceStore
+from gait_analysis.study.spatiotemporal import strides
+from gait_analysis.study.stride_tracker import StrideTracker
 
 
 def _session(n_strides=40, seed=1):

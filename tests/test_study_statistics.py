@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gait_analysis import statistics as st
+from gait_analysis.study import statistics as st
 from toe_study.study_data import (GROUP_SHORT, GROUP_TALL, StudyDataError, load_preferences,
                                       load_spatiotemporal, load_study)
 

@@ -30,13 +30,13 @@ from toe_msgs.msg import GaitEvent as GaitEventMsg
 from toe_msgs.msg import StrideTiming
 from toe_msgs.srv import GetStatistics, RecordPreference
 
-from . import statistics as st
+from .study import statistics as st
 from toe_study.conditions import CONDITIONS, canonical
 from .json_safe import json_safe
 from .msg_convert import event_from_msg, stride_to_msg
-from .preferences import PreferenceError, PreferenceStore, complete_subjects
-from .spatiotemporal import summarize
-from .stride_tracker import StrideTracker
+from .study.preferences import PreferenceError, PreferenceStore, complete_subjects
+from .study.spatiotemporal import summarize
+from .study.stride_tracker import StrideTracker
 
 SETTLE_S = 0.5
 

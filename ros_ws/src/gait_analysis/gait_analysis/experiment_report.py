@@ -15,7 +15,7 @@ import sys
 
 import pandas as pd
 
-from . import statistics as st
+from .study import statistics as st
 from toe_study.conditions import CONDITIONS, display
 from .json_safe import write_json
 from toe_study.study_data import GROUP_SHORT, GROUP_TALL, StudyData, StudyDataError, load_study

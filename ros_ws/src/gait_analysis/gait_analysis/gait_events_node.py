@@ -36,12 +36,12 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import WriterError
 from toe_msgs.msg import ForcePlate, GaitEvent as GaitEventMsg, MarkerFrame
 
-from .bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag, write_events_bag
-from .events import DetectionConfig, detect_events, parse_plate_sides
-from .marker_sets import MarkerSetError, recognise
+from .io.bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag, write_events_bag
+from .events.offline import DetectionConfig, detect_events, parse_plate_sides
+from .io.marker_sets import MarkerSetError, recognise
 from .gait_event import GaitEvent, events_to_csv, events_to_json
 from .json_safe import write_text
-from .live_events import FootStream, PlateStream
+from .events.live import FootStream, PlateStream
 from .msg_convert import event_to_msg, stamp_to_s
 
 
@@ -64,7 +64,7 @@ class GaitEventsNode(Node):
         self.declare_parameter('plate_topics', ['/force_plates/plate_0', '/force_plates/plate_1'])
         self.declare_parameter('plate_sides', [''])          # e.g. ['plate_0=right']
         self.declare_parameter('threshold_n', 20.0)
-        # marker names: empty = recognised from the recording's marker set (marker_sets.py)
+        # marker names: empty = recognised from the recording's marker set (io/marker_sets.py)
         self.declare_parameter('heel_marker', '')
         self.declare_parameter('toe_marker', '')
         self.declare_parameter('pelvis_markers', [''])

@@ -161,7 +161,7 @@ def plot_comparison(rows: list[dict], out: str) -> str:
 
 def section_experiment(data_dir: str, out: str) -> str:
     from .experiment_report import GROUP_TITLES, GROUPS, PARAMETERS, analyse, plot
-    from . import statistics as st
+    from .study import statistics as st
     from toe_study.conditions import CONDITIONS
     from toe_study.study_data import load_study
     study = load_study(data_dir)
@@ -204,8 +204,8 @@ def section_experiment(data_dir: str, out: str) -> str:
 
 
 def section_bag(bag: str, out: str) -> str:
-    from .bag_io import read_lab_bag
-    from .events import detect_events
+    from .io.bag_io import read_lab_bag
+    from .events.offline import detect_events
     lab = read_lab_bag(bag)
     events, warnings = detect_events(lab.markers, lab.plates)
     fig, ax = plt.subplots(figsize=(9, 3.2))

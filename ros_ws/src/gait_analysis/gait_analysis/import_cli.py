@@ -10,8 +10,8 @@ import sys
 
 import numpy as np
 
-from .bag_io import DEFAULT_MOCAP_TOPIC, DEFAULT_PLATE_PREFIX, BagError, write_lab_bag
-from .lab_data import LabDataError, MarkerData, PlateData, read_mot, read_trc
+from .io.bag_io import DEFAULT_MOCAP_TOPIC, DEFAULT_PLATE_PREFIX, BagError, write_lab_bag
+from .io.lab_data import LabDataError, MarkerData, PlateData, read_mot, read_trc
 
 
 def _progress(k, n):

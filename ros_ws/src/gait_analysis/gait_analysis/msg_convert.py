@@ -5,7 +5,7 @@ from toe_msgs.msg import GaitEvent as GaitEventMsg
 from toe_msgs.msg import StrideTiming
 
 from .gait_event import GaitEvent
-from .spatiotemporal import Stride
+from .study.spatiotemporal import Stride
 
 _SIDE = {GaitEventMsg.SIDE_LEFT: 'left', GaitEventMsg.SIDE_RIGHT: 'right'}
 _TYPE = {GaitEventMsg.HEEL_STRIKE: 'heel_strike', GaitEventMsg.FOOT_FLAT: 'foot_flat',

@@ -11,7 +11,7 @@ import sys
 
 from .gait_event import events_from_json
 from .json_safe import write_json
-from .spatiotemporal import strides, summarize
+from .study.spatiotemporal import strides, summarize
 
 
 def main(argv=None) -> int:

@@ -9,10 +9,10 @@ import argparse
 import math
 import sys
 
-from .bag_io import BagError, write_lab_bag
+from .io.bag_io import BagError, write_lab_bag
 from .gait_event import events_to_json
 from .json_safe import write_text
-from .synthetic import synthesize
+from .events.synthetic import synthesize
 
 
 def _bounded(kind, lo, hi):

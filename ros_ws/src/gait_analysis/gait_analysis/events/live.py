@@ -23,9 +23,9 @@ from dataclasses import replace
 import numpy as np
 from scipy.signal import butter, group_delay, sos2tf, sosfilt, sosfilt_zi
 
-from .events import (DetectionConfig, _crossings, _impact_time, _lift_off,
+from .offline import (DetectionConfig, _crossings, _impact_time, _lift_off,
                      _percentile)
-from .gait_event import GaitEvent
+from ..gait_event import GaitEvent
 
 LIVE_LOW_M = 0.002                   # touch-down / lift level over the contact height
 LIVE_HIGH_M = 0.015                  # a lift has risen this far

@@ -18,7 +18,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from . import cdr_rows
 from .bulk_read import BulkReadError, read_fixed
-from .gait_event import SIDES, SOURCES, TYPES, sort_events
+from ..gait_event import SIDES, SOURCES, TYPES, sort_events
 from .lab_data import MarkerData, PlateData
 
 MARKER_TYPE = 'toe_msgs/msg/MarkerFrame'
@@ -41,7 +41,7 @@ def _msg_dir() -> str:
     except Exception:                                     # noqa: BLE001 - source tree
         pass
     here = os.path.dirname(os.path.abspath(__file__))
-    return os.path.join(here, '..', '..', 'toe_msgs', 'msg')
+    return os.path.join(here, '..', '..', '..', 'toe_msgs', 'msg')      # src/toe_msgs/msg
 
 
 _STORE = None

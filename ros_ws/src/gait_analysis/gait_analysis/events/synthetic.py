@@ -20,8 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
-from .gait_event import GaitEvent
-from .lab_data import MarkerData, PlateData
+from ..gait_event import GaitEvent
+from ..io.lab_data import MarkerData, PlateData
 
 # domain-closing event code -> (side of the unswapped step, event type)
 _EVENT = {'RHO': ('right', 'heel_off'), 'LHS': ('left', 'heel_strike'),

@@ -15,7 +15,7 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-from .gait_event import GaitEvent
+from ..gait_event import GaitEvent
 
 #: heel_x(side, time_s) -> forward heel position [m], or None when markers are unknown.
 HeelPosition = Callable[[str, float], float]

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from .gait_event import GaitEvent
+from ..gait_event import GaitEvent
 from .spatiotemporal import SOURCE_PRIORITY, Stride, strides
 
 SIDES = ('left', 'right')

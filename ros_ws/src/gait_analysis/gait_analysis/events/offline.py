@@ -24,9 +24,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.signal import butter, filtfilt, find_peaks, lfilter
 
-from .gait_event import GaitEvent, sort_events
-from .lab_data import MarkerData, PlateData
-from .marker_sets import MarkerSetError, recognise
+from ..gait_event import GaitEvent, sort_events
+from ..io.lab_data import MarkerData, PlateData
+from ..io.marker_sets import MarkerSetError, recognise
 
 SIDE_PREFIX = {'left': 'L.', 'right': 'R.'}
 
@@ -48,7 +48,7 @@ class DetectionConfig:
     heel_rise_low_m: float | None = None
     heel_rise_high_m: float | None = None
     impact_speed_m_s: float | None = None    # faster into the last heel_rise_low_m: impact
-    # marker names: None = recognised from the recording's marker set (marker_sets.py);
+    # marker names: None = recognised from the recording's marker set (io/marker_sets.py);
     # heel / toe after the side prefix ('Heel' for 'R.Heel') or 'RHEE,LHEE'; pelvis averaged
     heel: str | None = None
     toe: str | None = None
