@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Marker-only gait events against the force plates: ToeTune and gaitkit's methods.
 
-Usage: scripts/run_pipeline python scripts/bench_events_accuracy.py [--json OUT]
-       [--rates 60 100 120 200] [--steps 8] [--methods zeni oconnor ...] [--markdown]
+Usage: python scripts/bench_events_accuracy.py [--json OUT] [--plot PNG] [--markdown]
+       [--rates 60 100 120 200] [--steps 8] [--seeds N] [--methods zeni oconnor ...]
+(after `source scripts/env.sh`).
 
 Trials: the shared real walking trial (60 Hz markers, 600 Hz plates; the repository's copy if
 ../shared is absent) and synthetic trials of the 9-link optimal gait at each rate (8 steps,
@@ -45,14 +46,14 @@ def _real_trial():
             read_mot(os.path.join(base, 'subject01_walk1_grf.mot')))
 
 
-def _synthetic_trial(rate: float, steps: int):
+def _synthetic_trial(rate: float, steps: int, seed: int):
     from gait_analysis.events.synthetic import synthesize
     from toe_opt.gait_domains import domains_for
     from toe_opt.reference import load_reference
     from toe_opt.walker import Walker
     sol = load_reference('9link')
     rec = synthesize(sol, Walker(sol.params), [d.contacts for d in domains_for('9link')],
-                     steps=steps, marker_rate_hz=rate, seed=int(rate), leg_markers=True)
+                     steps=steps, marker_rate_hz=rate, seed=seed, leg_markers=True)
     return rec.markers, rec.plates
 
 
@@ -139,9 +140,15 @@ def score(reference, events, frame_s: float) -> dict:
     return out
 
 
-def run(rates, steps: int, methods) -> dict:
+def seeds_for(rate: float, n: int) -> list[int]:
+    """Noise seeds of the synthetic trials at one rate (the first is the tests' seed)."""
+    return [int(rate) + 1000 * k for k in range(n)]
+
+
+def run(rates, steps: int, methods, n_seeds: int = 1) -> dict:
     trials = [('real (shared trial)', *_real_trial())]
-    trials += [(f'synthetic {r:g} Hz', *_synthetic_trial(r, steps)) for r in rates]
+    trials += [(f'synthetic {r:g} Hz' + (f', seed {sd}' if n_seeds > 1 else ''),
+                *_synthetic_trial(r, steps, sd)) for r in rates for sd in seeds_for(r, n_seeds)]
     result = {'trials': []}
     with tempfile.TemporaryDirectory() as tmp:
         for name, markers, plates in trials:
@@ -173,42 +180,122 @@ def run(rates, steps: int, methods) -> dict:
 def _cell(s: dict) -> str:
     if s['n'] == 0:
         return '-'
-    return (f"{s['within_frame']}/{s['n']} ({100 * s['share_within_frame']:.0f} %), "
-            f"bias {s['bias_ms']:+.1f}" if s['matched'] else f"0/{s['n']}")
+    if not s['matched']:
+        return f"0/{s['n']}, none found"
+    miss = s['n'] - s['matched']
+    return (f"{s['within_frame']}/{s['n']}, {s['bias_ms']:+.1f} ms"
+            + (f", {miss} not found" if miss else ''))
+
+
+def pooled(result: dict) -> list[dict]:
+    """Trials with the same name before ', seed' pooled: counts summed, errors joined."""
+    out: dict[str, dict] = {}
+    for t in result['trials']:
+        name = t['trial'].split(', seed')[0]
+        p = out.setdefault(name, {'trial': name, 'frame_ms': t['frame_ms'], 'methods': {},
+                                  'trials': 0})
+        p['trials'] += 1
+        for m, sc in t['methods'].items():
+            if 'error' in sc:
+                p['methods'][m] = sc
+                continue
+            pm = p['methods'].setdefault(m, {k: {'n': 0, 'matched': 0, 'within_frame': 0,
+                                                 'errors_ms': []} for k in EVENT_TYPES})
+            if 'error' in pm:
+                continue
+            for k in EVENT_TYPES:
+                for f in ('n', 'matched', 'within_frame'):
+                    pm[k][f] += sc[k][f]
+                pm[k]['errors_ms'] += sc[k]['errors_ms']
+    for p in out.values():
+        for sc in p['methods'].values():
+            for k in EVENT_TYPES:
+                if k not in sc:
+                    continue
+                s = sc[k]
+                e = s['errors_ms']
+                s['share_within_frame'] = s['within_frame'] / s['n'] if s['n'] else float('nan')
+                s['bias_ms'] = float(np.mean(e)) if e else float('nan')
+                s['median_abs_ms'] = float(np.median(np.abs(e))) if e else float('nan')
+    return list(out.values())
 
 
 def markdown(result: dict) -> str:
-    lines = []
-    methods = list(result['trials'][0]['methods'])
-    lines.append('| method | ' + ' | '.join(
-        f"{t['trial']} HS | {t['trial']} TO" for t in result['trials']) + ' |')
-    lines.append('|---' * (1 + 2 * len(result['trials'])) + '|')
-    for m in methods:
-        cells = []
-        for t in result['trials']:
-            s = t['methods'].get(m, {})
-            if 'error' in s or not s:
-                cells += ['error', 'error']
+    """README table: per trial (seeds pooled) and event, ToeTune and gaitkit's best method."""
+    lines = ['| trial (frame) | event | ToeTune: in frame, bias | '
+             'gaitkit, best method: in frame, bias |', '|---|---|---|---|']
+    for t in pooled(result):
+        for k, label in (('heel_strike', 'heel strike'), ('toe_off', 'toe-off')):
+            s = t['methods']['toetune'][k]
+            g = [(m, v[k]) for m, v in t['methods'].items()
+                 if m != 'toetune' and 'error' not in v]
+            cells = [_cell(s)]
+            if g:
+                m, b = max(g, key=lambda x: (x[1]['within_frame'], -abs(x[1]['bias_ms'])))
+                cells.append(f"{m.split(':')[1]}: {_cell(b)}")
             else:
-                cells += [_cell(s['heel_strike']), _cell(s['toe_off'])]
-        lines.append(f'| {m} | ' + ' | '.join(cells) + ' |')
-    lines.append('')
-    lines.append('Per-event errors of ToeTune, marker minus plate [ms]:')
-    lines.append('')
+                cells.append('-')
+            seeds = f", {t['trials']} trials" if t['trials'] > 1 else ''
+            lines.append(f"| {t['trial']} ({t['frame_ms']:.3g} ms{seeds}) | {label} | "
+                         + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
+
+
+def per_event_text(result: dict) -> str:
+    """ToeTune's per-event errors [ms], every trial (README text)."""
+    out = []
     for t in result['trials']:
         s = t['methods']['toetune']
-        lines.append(f"- {t['trial']} (frame {t['frame_ms']} ms): heel strike "
-                     f"{s['heel_strike']['errors_ms']}, toe-off {s['toe_off']['errors_ms']}")
-    return '\n'.join(lines)
+        fmt = lambda v: ', '.join(f'{x:g}' for x in v) or 'none'   # noqa: E731
+        out.append(f"{t['trial']}: heel strike {fmt(s['heel_strike']['errors_ms'])}; "
+                   f"toe-off {fmt(s['toe_off']['errors_ms'])}")
+    return '. '.join(out) + '.'
+
+
+def plot(result: dict, path: str) -> None:
+    """Error distributions (marker - plate) per pooled trial and event: ToeTune and gaitkit's
+    best method for that row, the one-frame band shaded."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    rows = pooled(result)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 0.6 + 0.55 * len(rows)), sharey=True)
+    for ax, (k, label) in zip(axes, (('heel_strike', 'heel strike'), ('toe_off', 'toe-off'))):
+        for i, t in enumerate(rows):
+            y = len(rows) - 1 - i
+            f = t['frame_ms']
+            ax.fill_betweenx([y - 0.4, y + 0.4], -f, f, color='0.9', lw=0)
+            e = t['methods']['toetune'][k]['errors_ms']
+            ax.plot(e, np.full(len(e), y + 0.12), '|', color='C0', ms=9, mew=1.5,
+                    label='ToeTune' if i == 0 else None)
+            g = [(m, v[k]) for m, v in t['methods'].items()
+                 if m != 'toetune' and 'error' not in v]
+            if g:
+                m, b = max(g, key=lambda x: (x[1]['within_frame'], -abs(x[1]['bias_ms'])))
+                ax.plot(b['errors_ms'], np.full(len(b['errors_ms']), y - 0.12), '|',
+                        color='C3', ms=9, mew=1.5,
+                        label="gaitkit's best method per row" if i == 0 else None)
+        ax.axvline(0, color='k', lw=0.6)
+        ax.set_xlim(-60, 60)
+        ax.set_xlabel(f'{label}: marker - plate [ms] (grey: one marker frame)')
+    axes[0].set_yticks(range(len(rows)))
+    axes[0].set_yticklabels([t['trial'] for t in reversed(rows)])
+    axes[0].legend(loc='lower left', fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--rates', type=float, nargs='+', default=[60.0, 100.0, 120.0, 200.0])
     ap.add_argument('--steps', type=int, default=8)
+    ap.add_argument('--seeds', type=int, default=1,
+                    help='synthetic trials per rate (noise seeds), pooled in --markdown')
     ap.add_argument('--methods', nargs='*', default=GAITKIT_METHODS)
     ap.add_argument('--json', help='write the full result here')
     ap.add_argument('--markdown', action='store_true', help='print the README tables')
+    ap.add_argument('--plot', help='write the error-distribution figure (PNG) here')
     a = ap.parse_args(argv)
     try:
         import gaitkit  # noqa: F401
@@ -216,7 +303,7 @@ def main(argv=None) -> int:
         print('warning: gaitkit not installed (pip install gaitkit==1.5.0): ToeTune only',
               file=sys.stderr)
         a.methods = []
-    res = run(a.rates, a.steps, a.methods)
+    res = run(a.rates, a.steps, a.methods, a.seeds)
     for t in res['trials']:
         print(f"\n{t['trial']}  ({t['plate_events']} plate events, frame {t['frame_ms']} ms)")
         print(f"  {'method':22s} {'event':12s} {'matched':>8s} {'in frame':>9s} "
@@ -231,7 +318,9 @@ def main(argv=None) -> int:
                       f"{100 * s['share_within_frame']:>8.0f}% {s['bias_ms']:>8.1f} "
                       f"{s['median_abs_ms']:>9.1f}  {s['errors_ms']}")
     if a.markdown:
-        print('\n' + markdown(res))
+        print('\n' + markdown(res) + '\n\n' + per_event_text(res))
+    if a.plot:
+        plot(res, a.plot)
     if a.json:
         with open(a.json, 'w') as f:
             json.dump(res, f, indent=1)
