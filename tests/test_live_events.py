@@ -39,20 +39,10 @@ def test_live_marker_events_are_causal(synth):
     assert lag.min() >= -frame and lag.max() < 0.25, lag
 
 
-SLOW_LIFT = pytest.mark.xfail(strict=True, reason=(
-    'on the verified 9-link gait the trailing foot lifts slowly from the 1 cm swing clearance '
-    'and the live lift rule misses the toe-off; a detector that holds across foot '
-    'trajectories is issue #15'))
-
-
-LATE_STRIKE = pytest.mark.xfail(strict=True, reason=(
-    'on the verified 9-link gait the live heel strike median is 10.5 ms (6-13 ms, 10 steps), '
-    'just over one 10 ms frame: the heel lands from the 1 cm swing clearance slowly; issue #15'))
-
-
-@pytest.mark.parametrize('kind', [pytest.param('heel_strike', marks=LATE_STRIKE), 'heel_off',
-                                  pytest.param('toe_off', marks=SLOW_LIFT)])
+@pytest.mark.parametrize('kind', ['heel_strike', 'heel_off', 'toe_off'])
 def test_live_marker_events_within_a_frame(synth, kind):
+    """After the first stance of each foot (fixed levels until then; learnt from the past
+    stances and swings after it), the live events fall within a frame of the truth."""
     rec, decided = synth
     frame = 0.01
     events = [e for e, _ in decided]

@@ -11,7 +11,9 @@
   heel stops descending. Heel-off / toe-off: at the frame the marker has risen
   ``heel_rise_high_m`` above its running minimum, the time extrapolated back from the rise.
   Contact levels: the lowest heights of the first ``learn_s``, then the 10th percentile of
-  each stance (as offline).
+  each stance (as offline). The touch-down / lift levels and the impact speed start fixed
+  (``LIVE_*``) and, unless configured, are learnt from each stance and swing just ended by
+  the offline rules (:func:`events.offline.learn_thresholds`): the past only.
 
 Times are the stream's stamps [s]; each ``push`` returns the events it decided.
 """
@@ -23,8 +25,8 @@ from dataclasses import replace
 import numpy as np
 from scipy.signal import butter, group_delay, sos2tf, sosfilt, sosfilt_zi
 
-from .offline import (DetectionConfig, _crossings, _impact_time, _lift_off,
-                     _percentile)
+from .offline import (HIGH_PER_LOW, IMPACT_FRACTION, MIN_LOW_M, NOISE_LOW, DetectionConfig,
+                      _crossings, _impact_time, _lift_off, _noise_sigma, _percentile)
 from ..gait_event import GaitEvent
 
 LIVE_LOW_M = 0.002                   # touch-down / lift level over the contact height
@@ -90,7 +92,10 @@ class FootStream:
         """``names``: (heel, toe) marker names, as marker_sets.recognise chose them; the
         caller (the node) sets them from the first frame when not given."""
         cfg = cfg or DetectionConfig()
-        # the causal detector keeps fixed levels (it must decide before a trial is known)
+        # levels not configured start fixed (nothing of the trial is known yet) and are then
+        # learnt from its past stances and swings
+        self._learn_levels = cfg.heel_rise_low_m is None and cfg.heel_rise_high_m is None
+        self._learn_impact = cfg.impact_speed_m_s is None
         cfg = replace(cfg, heel_rise_low_m=cfg.heel_rise_low_m or LIVE_LOW_M,
                       heel_rise_high_m=cfg.heel_rise_high_m or LIVE_HIGH_M,
                       impact_speed_m_s=cfg.impact_speed_m_s or LIVE_IMPACT_M_S)
@@ -100,6 +105,8 @@ class FootStream:
         self.t: list[float] = []                             # filtered samples
         self.zh: list[float] = []
         self.zt: list[float] = []
+        self.rh: list[float] = []                            # raw heights (noise)
+        self.rt: list[float] = []
         self.sos = None
         self.delay_s = 0.0                  # filter group delay subtracted from times
         self.levels = None                  # contact heights (heel, toe) [m]
@@ -107,6 +114,7 @@ class FootStream:
         self._i_phase = 0                   # sample where the phase began
         self._landed = None                 # index where a landing came near the ground
         self._stance_start = 0
+        self._swing_start = None            # sample where the current swing began
         self._struck = False                # this stance began with a detected heel strike
 
     # ---------------------------------------------------------------- input
@@ -147,6 +155,8 @@ class FootStream:
         self.t.append(t)
         self.zh.append(self._filter(0, heel_z))
         self.zt.append(self._filter(1, toe_z))
+        self.rh.append(heel_z)
+        self.rt.append(toe_z)
         self._trim()
         n = len(self.t) - 1
         if self.levels is None:
@@ -164,6 +174,7 @@ class FootStream:
             if lifted:
                 if ho is not None:
                     out.append(self._event(ho[0], 'heel_off', ho[1], self.heel_name))
+                self._learn_noise(int(np.searchsorted(self.t, ho[0])) if ho else n)
                 self._enter('heel_up', n)
         elif self.phase == 'heel_up':
             lifted, to = self._lift(self.zt, n)
@@ -172,6 +183,7 @@ class FootStream:
                     out.append(self._event(to[0], 'toe_off', to[1], self.toe_name))
                 self._stance_levels(n)
                 self._enter('swing', n)
+                self._swing_start = n
         return out
 
     def _lift(self, z: list[float], n: int):
@@ -214,6 +226,7 @@ class FootStream:
 
     def _strike(self, t0: float, conf: float, n: int) -> list[GaitEvent]:
         self._landed = None
+        self._swing_impact(n)
         i_hs = int(np.searchsorted(self.t, t0))
         self._stance_start = min(i_hs, n)
         self._struck = True
@@ -242,6 +255,30 @@ class FootStream:
             self.levels = (_percentile(np.asarray(self.zh[a:n + 1]), 10),
                            _percentile(np.asarray(self.zt[a:n + 1]), 10))
 
+    def _learn_noise(self, n: int) -> None:
+        """Touch-down / lift levels (unless configured) from the raw heel heights of the
+        stance so far, heel strike to heel-off, where the heel is still: the offline rule
+        (``NOISE_LOW`` sigmas, at least ``MIN_LOW_M``; lift height ``HIGH_PER_LOW`` times)."""
+        a = self._stance_start
+        if not (self._learn_levels and self._struck and n - a > 6):
+            return
+        sig = _noise_sigma(np.asarray(self.rh[a:n + 1]))
+        if math.isfinite(sig):
+            low = max(NOISE_LOW * sig, MIN_LOW_M)
+            self.cfg = replace(self.cfg, heel_rise_low_m=low, heel_rise_high_m=HIGH_PER_LOW * low)
+
+    def _swing_impact(self, n: int) -> None:
+        """Impact speed from the swing that this heel strike ends (unless configured):
+        ``IMPACT_FRACTION`` of the heel's peak descent speed in it."""
+        a = self._swing_start
+        self._swing_start = None
+        if not self._learn_impact or a is None or n - a < 3:
+            return
+        tt, zz = np.asarray(self.t[a:n + 1]), np.asarray(self.zh[a:n + 1])
+        peak = -float(np.min(np.diff(zz) / np.diff(tt)))
+        if math.isfinite(peak) and peak > 0:
+            self.cfg = replace(self.cfg, impact_speed_m_s=IMPACT_FRACTION * peak)
+
     def _trim(self) -> None:
         """Keep the last KEEP_S of samples (trimmed once they span twice that). Indices held
         by the state shift with them; a phase older than that (a subject standing still)
@@ -251,8 +288,10 @@ class FootStream:
         k = int(np.searchsorted(self.t, self.t[-1] - self.KEEP_S))
         if k <= 0:
             return
-        del self.t[:k], self.zh[:k], self.zt[:k]
+        del self.t[:k], self.zh[:k], self.zt[:k], self.rh[:k], self.rt[:k]
         self._i_phase = max(self._i_phase - k, 0)
         self._stance_start = max(self._stance_start - k, 0)
         if self._landed is not None:
             self._landed = max(self._landed - k, 0)
+        if self._swing_start is not None:
+            self._swing_start = max(self._swing_start - k, 0)

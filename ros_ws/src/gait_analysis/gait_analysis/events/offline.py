@@ -299,7 +299,12 @@ def _transition(t, h, start: int, stop: int, low: float, high: float, rising: bo
         m = hs > high
         j = int(np.argmax(m))
         if not m[j]:
-            return None
+            # the window ends before the rise passes `high` over this level (a live stream
+            # decides at the frame the rise passes it over the running minimum, which lies
+            # lower by the noise): the band ends at the last sample, if it is above `low`
+            j = len(hs) - 1
+            if not hs[j] > low:
+                return None
         lo = _run_start(hs > low, j)
         if lo == 0 and hs[0] > low:
             return None                      # never near the ground in the window
