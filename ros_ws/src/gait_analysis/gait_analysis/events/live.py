@@ -25,8 +25,8 @@ from dataclasses import replace
 import numpy as np
 from scipy.signal import butter, group_delay, sos2tf, sosfilt, sosfilt_zi
 
-from .offline import (HIGH_PER_LOW, IMPACT_FRACTION, MIN_LOW_M, NOISE_LOW, DetectionConfig,
-                      _crossings, _impact_time, _lift_off, _noise_sigma, _percentile)
+from .offline import (DetectionConfig, _crossings, _impact_time, _lift_off, _noise_sigma,
+                      _percentile, impact_speed_from, levels_from_noise)
 from ..gait_event import GaitEvent
 
 LIVE_LOW_M = 0.002                   # touch-down / lift level over the contact height
@@ -105,8 +105,7 @@ class FootStream:
         self.t: list[float] = []                             # filtered samples
         self.zh: list[float] = []
         self.zt: list[float] = []
-        self.rh: list[float] = []                            # raw heights (noise)
-        self.rt: list[float] = []
+        self.rh: list[float] = []                            # raw heel heights (noise)
         self.sos = None
         self.delay_s = 0.0                  # filter group delay subtracted from times
         self.levels = None                  # contact heights (heel, toe) [m]
@@ -156,7 +155,6 @@ class FootStream:
         self.zh.append(self._filter(0, heel_z))
         self.zt.append(self._filter(1, toe_z))
         self.rh.append(heel_z)
-        self.rt.append(toe_z)
         self._trim()
         n = len(self.t) - 1
         if self.levels is None:
@@ -257,19 +255,19 @@ class FootStream:
 
     def _learn_noise(self, n: int) -> None:
         """Touch-down / lift levels (unless configured) from the raw heel heights of the
-        stance so far, heel strike to heel-off, where the heel is still: the offline rule
-        (``NOISE_LOW`` sigmas, at least ``MIN_LOW_M``; lift height ``HIGH_PER_LOW`` times)."""
+        stance so far, heel strike to heel-off, where the heel is still, by the offline
+        rule (:func:`levels_from_noise`)."""
         a = self._stance_start
         if not (self._learn_levels and self._struck and n - a > 6):
             return
         sig = _noise_sigma(np.asarray(self.rh[a:n + 1]))
         if math.isfinite(sig):
-            low = max(NOISE_LOW * sig, MIN_LOW_M)
-            self.cfg = replace(self.cfg, heel_rise_low_m=low, heel_rise_high_m=HIGH_PER_LOW * low)
+            low, high = levels_from_noise(sig)
+            self.cfg = replace(self.cfg, heel_rise_low_m=low, heel_rise_high_m=high)
 
     def _swing_impact(self, n: int) -> None:
-        """Impact speed from the swing that this heel strike ends (unless configured):
-        ``IMPACT_FRACTION`` of the heel's peak descent speed in it."""
+        """Impact speed from the swing that this heel strike ends (unless configured), by
+        the offline rule (:func:`impact_speed_from` its heel's peak descent speed)."""
         a = self._swing_start
         self._swing_start = None
         if not self._learn_impact or a is None or n - a < 3:
@@ -277,7 +275,7 @@ class FootStream:
         tt, zz = np.asarray(self.t[a:n + 1]), np.asarray(self.zh[a:n + 1])
         peak = -float(np.min(np.diff(zz) / np.diff(tt)))
         if math.isfinite(peak) and peak > 0:
-            self.cfg = replace(self.cfg, impact_speed_m_s=IMPACT_FRACTION * peak)
+            self.cfg = replace(self.cfg, impact_speed_m_s=impact_speed_from(peak))
 
     def _trim(self) -> None:
         """Keep the last KEEP_S of samples (trimmed once they span twice that). Indices held
@@ -288,7 +286,7 @@ class FootStream:
         k = int(np.searchsorted(self.t, self.t[-1] - self.KEEP_S))
         if k <= 0:
             return
-        del self.t[:k], self.zh[:k], self.zt[:k], self.rh[:k], self.rt[:k]
+        del self.t[:k], self.zh[:k], self.zt[:k], self.rh[:k]
         self._i_phase = max(self._i_phase - k, 0)
         self._stance_start = max(self._stance_start - k, 0)
         if self._landed is not None:

@@ -418,6 +418,18 @@ def _noise_sigma(z: np.ndarray) -> float:
     return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / np.sqrt(6.0))
 
 
+def levels_from_noise(noise_m: float) -> tuple[float, float]:
+    """(low, high) levels [m] for a marker height noise sigma [m]: ``NOISE_LOW`` sigmas, at
+    least ``MIN_LOW_M``; high ``HIGH_PER_LOW`` times low. (Offline and live share it.)"""
+    low = max(NOISE_LOW * noise_m, MIN_LOW_M)
+    return low, HIGH_PER_LOW * low
+
+
+def impact_speed_from(peak_descent_m_s: float) -> float:
+    """Impact speed [m/s] for a heel's peak descent speed in swing [m/s]."""
+    return IMPACT_FRACTION * max(peak_descent_m_s, 0.0)
+
+
 def learn_thresholds(t, heel_z, toe_z, stances, fs: float,
                      cfg: DetectionConfig) -> LearntThresholds:
     """Levels of one foot, learnt from its own trial (values set in ``cfg`` win).
@@ -432,17 +444,17 @@ def learn_thresholds(t, heel_z, toe_z, stances, fs: float,
         a = t[0] if not np.isfinite(a) else a
         b = t[-1] if not np.isfinite(b) else b
         inside |= (t >= a) & (t <= b)
+    cuts = np.flatnonzero(np.diff(inside.astype(int))) + 1       # stance / swing runs
+    in_stance = [run[0] for run in np.split(inside, cuts)]
     sig = []
     for z in (heel_z, toe_z):
-        runs = np.split(z, np.flatnonzero(np.diff(inside.astype(int))) + 1)
-        flags = np.split(inside, np.flatnonzero(np.diff(inside.astype(int))) + 1)
-        parts = [r for r, f in zip(runs, flags) if f[0] and len(r) > 6]
-        vals = [_noise_sigma(r) for r in parts]
+        vals = [_noise_sigma(r) for r, f in zip(np.split(z, cuts), in_stance)
+                if f and len(r) > 6]
         vals = [v for v in vals if np.isfinite(v)]
         if vals:
             sig.append(float(np.median(vals)))
     noise = max(sig) if sig else 0.0
-    low = cfg.heel_rise_low_m or max(NOISE_LOW * noise, MIN_LOW_M)
+    low = cfg.heel_rise_low_m or levels_from_noise(noise)[0]
     high = cfg.heel_rise_high_m or HIGH_PER_LOW * low
     if cfg.impact_speed_m_s:
         impact = cfg.impact_speed_m_s
@@ -454,7 +466,7 @@ def learn_thresholds(t, heel_z, toe_z, stances, fs: float,
             if sw.sum() >= 3:
                 peaks.append(-float(np.nanmin(v[sw])))
         peak = float(np.median(peaks)) if peaks else -float(np.nanmin(v))
-        impact = IMPACT_FRACTION * max(peak, 0.0) if np.isfinite(peak) else 0.5
+        impact = impact_speed_from(peak) if np.isfinite(peak) else 0.5
     return LearntThresholds(noise, low, high, impact)
 
 
@@ -476,9 +488,7 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
     zh_all, zt_all = lowpass(heel[:, 2], fs, fc), lowpass(toe[:, 2], fs, fc)
     vz_all = np.gradient(zh_all, t_all)
     learnt = learn_thresholds(t_all, heel[:, 2], toe[:, 2], stances, fs, cfg)
-    cfg = replace(cfg, heel_rise_low_m=learnt.low_m, heel_rise_high_m=learnt.high_m,
-                  impact_speed_m_s=learnt.impact_speed_m_s)
-    lo, hi = cfg.heel_rise_low_m, cfg.heel_rise_high_m
+    lo, hi, impact = learnt.low_m, learnt.high_m, learnt.impact_speed_m_s
     out = []
     win = int(round(0.2 * fs))
     last_base = None
@@ -496,7 +506,7 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
         base_h = _percentile(zh[i_a:i_b], 10)
         hh = zh - base_h
         hs = None if open_start else _touch_down(t, hh, i_a - win, i_a + win, lo,
-                                                 cfg.impact_speed_m_s, vz)
+                                                 impact, vz)
         if hs is not None:
             out.append(GaitEvent(hs[0], side, 'heel_strike', 'markers', hs[1], p + cfg.heel))
         i_hs = np.searchsorted(t, hs[0]) if hs is not None else i_a
@@ -528,7 +538,7 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
             # last stance (the heights of one marker differ from stance to stance)
             level = min(last_base, float(np.nanmin(zh_all[i0:])))
             hs = _touch_down(t_all, zh_all - level, i0, len(t_all), lo,
-                             cfg.impact_speed_m_s, vz_all)
+                             impact, vz_all)
             if hs is not None and hs[0] > stances[-1][1] + cfg.min_contact_s:
                 out.append(GaitEvent(hs[0], side, 'heel_strike', 'markers', 0.8 * hs[1],
                                      p + cfg.heel))
