@@ -66,27 +66,27 @@ def _plate_reference(markers, plates):
 
 def _pig_markers(markers) -> dict[str, np.ndarray]:
     """Plug-in Gait label -> (n, 3) positions [m] for gaitkit, from the recognised set."""
-    from gait_analysis.io.marker_sets import recognise
+    from gait_analysis.io.marker_sets import ASIS, find_marker, recognise
     choice = recognise(markers.names)
+    pelvis = np.nanmean(np.stack([markers.marker(n) for n in choice.pelvis]), axis=0)
     out = {}
     for side, s in (('left', 'L'), ('right', 'R')):
         out[f'{s}HEE'] = markers.marker(choice.heel[side])
         out[f'{s}TOE'] = markers.marker(choice.toe[side])
+        asis = find_marker(markers.names, ASIS, side)
+        out[f'{s}ASI'] = markers.marker(asis) if asis else pelvis
         pre = choice.heel[side][:len(choice.heel[side]) - len(choice.heel[side].lstrip('RL.'))]
         names = [n for n in markers.names if n.startswith(pre)]
-        asis = [n for n in names if 'ASI' in n.upper()]
         knee = [n for n in names if 'KNE' in n.upper()] or \
             [n for n in names if 'SHANK.UPPER' in n.upper()]
         ankle = [n for n in names if 'ANK' in n.upper()] or sorted(
             (n for n in names if 'SHANK' in n.upper()),
             key=lambda n: float(np.nanmean(markers.marker(n)[:, 2])))[:1]
-        pelvis = np.nanmean(np.stack([markers.marker(n) for n in choice.pelvis]), axis=0)
-        out[f'{s}ASI'] = markers.marker(asis[0]) if asis else pelvis
         if knee:
             out[f'{s}KNE'] = markers.marker(knee[0])
         if ankle:
             out[f'{s}ANK'] = markers.marker(ankle[0])
-    out['SACR'] = np.nanmean(np.stack([markers.marker(n) for n in choice.pelvis]), axis=0)
+    out['SACR'] = pelvis
     return out
 
 

@@ -48,7 +48,9 @@ def _bare(name: str) -> str:
     return name.rsplit(':', 1)[-1].strip().lower()
 
 
-def _find(names: list[str], stems, side: str | None = None) -> str | None:
+def find_marker(names: list[str], stems, side: str | None = None) -> str | None:
+    """The first of ``names`` matching one of ``stems`` (in order; ``{S}`` is the side's
+    letter or word, subject prefixes and case ignored), or None."""
     index = {}
     for n in names:
         index.setdefault(_bare(n), n)
@@ -86,7 +88,7 @@ def recognise(names: list[str], heel: str | None = None, toe: str | None = None,
                     missing.append(f'{side} {role} {" or ".join(cands)}')
                     continue
             else:
-                hit = _find(names, stems, side)
+                hit = find_marker(names, stems, side)
                 if hit is None:
                     shown_stems = ', '.join(st.replace('{S}', letters[0]) for st in stems[:4])
                     missing.append(f'{side} {role} (none of {shown_stems}, ...)')
@@ -97,12 +99,12 @@ def recognise(names: list[str], heel: str | None = None, toe: str | None = None,
         if None in pel:
             missing.append('pelvis ' + ', '.join(p for p, h in zip(pelvis, pel) if h is None))
     else:
-        sac = _find(names, SACRUM)
+        sac = find_marker(names, SACRUM)
         pel = (sac,) if sac else ()
         for group in (PSIS, ASIS):
             if pel:
                 break
-            pair = tuple(_find(names, group, s) for s in SIDES)
+            pair = tuple(find_marker(names, group, s) for s in SIDES)
             if all(pair):
                 pel = pair
         if not pel:
