@@ -1,6 +1,7 @@
 """Test-session wide settings: isolate ROS 2 traffic of this run."""
 import os
 import random
+import sqlite3
 
 import pytest
 
@@ -28,3 +29,14 @@ def shared_dir():
     if not os.path.isdir(SHARED):
         pytest.skip('../shared is not beside this checkout')
     return SHARED
+
+
+@pytest.fixture
+def foreign_sqlite(tmp_path):
+    """An SQLite file that is not ours (a rosbag2 ``.db3`` look-alike) [path]."""
+    path = tmp_path / 'walk_0.db3'
+    con = sqlite3.connect(path)
+    con.execute('CREATE TABLE messages (id INTEGER PRIMARY KEY, data BLOB)')
+    con.commit()
+    con.close()
+    return path

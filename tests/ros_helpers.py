@@ -9,8 +9,12 @@ import time
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+# the QoS of the nodes' latched topics (schedules, impedance states)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class Launched:
@@ -88,3 +92,15 @@ def wait_for(pred, timeout: float = 20.0, period: float = 0.05) -> bool:
             return True
         time.sleep(period)
     return False
+
+
+class Latest:
+    """Subscriber (on a RosClient's node) keeping every message of a topic."""
+
+    def __init__(self, client, msg_type, topic, qos=LATCHED):
+        self.msgs = []
+        client.node.create_subscription(msg_type, topic, self.msgs.append, qos)
+
+    @property
+    def last(self):
+        return self.msgs[-1] if self.msgs else None

@@ -9,17 +9,15 @@ import threading
 import time
 
 import pytest
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import GaitEvent, StiffnessSchedule, StiffnessSetpoint, StrideTiming
 from toe_msgs.srv import GetStiffness
 
-from ros_helpers import REPO_ROOT, Launched, RosClient, wait_for
+from ros_helpers import LATCHED, REPO_ROOT, Launched, RosClient, wait_for
 
 pytestmark = pytest.mark.slow
 RUN = os.path.join(REPO_ROOT, 'scripts', 'run')
 RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 TYPE = {0: 'heel_strike', 1: 'foot_flat', 2: 'heel_off', 3: 'toe_off', 4: 'toe_strike',
         5: 'toe_joint_off'}
 

@@ -8,7 +8,6 @@ Promises checked:
   that subject's preferences.
 """
 import json
-import sqlite3
 
 import pytest
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
@@ -35,12 +34,8 @@ def client():
     c.close()
 
 
-def test_bad_start_up_values_exit_2_and_leave_foreign_files_alone(tmp_path):
-    bag = tmp_path / 'walk_0.db3'
-    con = sqlite3.connect(bag)
-    con.execute('CREATE TABLE messages (id INTEGER PRIMARY KEY, data BLOB)')
-    con.commit()
-    con.close()
+def test_bad_start_up_values_exit_2_and_leave_foreign_files_alone(tmp_path, foreign_sqlite):
+    bag = foreign_sqlite
     before = bag.read_bytes()
     cases = [(('condition:=banana', f'db_path:={tmp_path / "p.sqlite"}'),
               "unknown stiffness condition 'banana'"),

@@ -22,17 +22,14 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.action import ActionClient
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.action import OptimizeStiffness
 from toe_msgs.msg import StiffnessSchedule, Subject
 from toe_msgs.srv import GetStiffness, SetSubject
 
-from ros_helpers import Launched, RosClient, wait_for
+from ros_helpers import Latest, Launched, RosClient, wait_for
 
 pytestmark = pytest.mark.slow
 NODE = '/toe_optimizer'
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 @pytest.fixture(scope='module')
@@ -40,12 +37,6 @@ def client():
     c = RosClient('optimizer_faults_client')
     yield c
     c.close()
-
-
-class Topic:
-    def __init__(self, client, msg_type, name, qos=LATCHED):
-        self.msgs = []
-        client.node.create_subscription(msg_type, name, self.msgs.append, qos)
 
 
 def _start(tmp_path, *params):
@@ -93,7 +84,7 @@ def test_bad_start_up_input_is_one_line_and_exit_2(tmp_path, param, text):
 def node(tmp_path_factory, client):
     tmp = tmp_path_factory.mktemp('faults')
     n = _start(tmp)                       # nominal subject: answered by the shipped references
-    sched = Topic(client, StiffnessSchedule, f'{NODE}/stiffness_schedule')
+    sched = Latest(client, StiffnessSchedule, f'{NODE}/stiffness_schedule')
     try:
         assert wait_for(lambda: sched.msgs, timeout=60), n.output()
         yield n, sched
@@ -196,7 +187,7 @@ def test_killed_solver_fails_its_goal_restarts_and_work_completes(node, client):
 def test_use_sim_time_without_clock_keeps_the_node_working(tmp_path, client):
     n = _start(tmp_path, 'use_sim_time:=true')
     try:
-        diag = Topic(client, DiagnosticArray, '/diagnostics', 10)
+        diag = Latest(client, DiagnosticArray, '/diagnostics', 10)
         assert wait_for(lambda: len([m for m in diag.msgs if any(
             s.name == 'toe_optimizer: solver' for s in m.status)]) >= 2, timeout=60), n.output()
         g = client.call(GetStiffness, f'{NODE}/get_stiffness',

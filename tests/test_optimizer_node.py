@@ -10,31 +10,16 @@ import time
 import pytest
 from action_msgs.msg import GoalStatus
 from rclpy.action import ActionClient
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.action import OptimizeStiffness
 from toe_msgs.msg import GaitEvent, ImpedanceSchedule, StiffnessSchedule, StiffnessSetpoint
 from toe_msgs.srv import GetStiffness, SetSubject
 
-from ros_helpers import Launched, RosClient, wait_for
+from ros_helpers import Latest, Launched, RosClient, wait_for
 
 pytestmark = pytest.mark.slow
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 NODE = '/toe_optimizer'
 START_HEIGHT = 1.78          # not the reference's subject, so the node really solves
 DEG = math.pi / 180
-
-
-class Latest:
-    """Subscriber keeping every message of a topic."""
-
-    def __init__(self, client, msg_type, topic, qos=LATCHED):
-        self.msgs = []
-        client.node.create_subscription(msg_type, topic, self.msgs.append, qos)
-
-    @property
-    def last(self):
-        return self.msgs[-1] if self.msgs else None
 
 
 @pytest.fixture(scope='module')

@@ -1,6 +1,5 @@
 """Incremental strides (StrideTracker) against the batch computation, and the preference
 store's refusals (oversized subjects, databases that are not ours)."""
-import sqlite3
 
 import numpy as np
 import pytest
@@ -63,7 +62,8 @@ def test_tracker_state_stays_small_and_restarts_on_a_new_recording():
     assert again > 0
 
 
-def test_preference_store_refuses_oversized_subjects_and_foreign_databases(tmp_path):
+def test_preference_store_refuses_oversized_subjects_and_foreign_databases(tmp_path,
+                                                                       foreign_sqlite):
     store = PreferenceStore(str(tmp_path / 'p.sqlite'))
     with pytest.raises(PreferenceError, match='at most 64'):
         store.record('x' * 65, '0.98', 3)
@@ -72,15 +72,11 @@ def test_preference_store_refuses_oversized_subjects_and_foreign_databases(tmp_p
     store.record('S1', '0.98', 3)
     store.close()
     assert PreferenceStore(str(tmp_path / 'p.sqlite')).table().shape[0] == 1   # ours: reused
-    bag = tmp_path / 'bag.db3'
-    con = sqlite3.connect(bag)
-    con.execute('CREATE TABLE messages (id INTEGER, data BLOB)')
-    con.commit()
-    con.close()
+    bag = foreign_sqlite
     before = bag.read_bytes()
     with pytest.raises(PreferenceError, match='not a ToeTune preference database'):
         PreferenceStore(str(bag))
-    assert bag.read_bytes() == before and not (tmp_path / 'bag.db3-wal').exists()
+    assert bag.read_bytes() == before and not (tmp_path / 'walk_0.db3-wal').exists()
     with pytest.raises(PreferenceError, match='directory'):
         PreferenceStore(str(tmp_path))
     (tmp_path / 'text.sqlite').write_text('not a database at all ' * 100)
