@@ -39,8 +39,10 @@ def client():
     c.close()
 
 
-def _start(tmp_path, *params):
+def _start(tmp_path, *params, name=None):
     args = ['--ros-args', '-p', f'cache_dir:={tmp_path / "cache"}']
+    if name:                  # a second node beside the module's own: its own name
+        args += ['-r', f'__node:={name}']
     for p in params:
         args += ['-p', p]
     return Launched('toe_opt', 'optimizer', *args, log_path=str(tmp_path / 'node.log'))
@@ -92,8 +94,8 @@ def node(tmp_path_factory, client):
         n.stop()
 
 
-def _goal(client, **kw):
-    ac = ActionClient(client.node, OptimizeStiffness, f'{NODE}/optimize')
+def _goal(client, node=NODE, **kw):
+    ac = ActionClient(client.node, OptimizeStiffness, f'{node}/optimize')
     assert ac.wait_for_server(timeout_sec=10)
     feedback = []
     fut = ac.send_goal_async(OptimizeStiffness.Goal(**kw),
@@ -127,7 +129,12 @@ def test_goal_mesh_does_not_leak_and_second_goal_is_rejected(node, client):
     assert r.success and r.cached, r.message
     _, c, _ = _goal(client, subject=_subject(1.83, 80.0), model='9link')
     assert c.accepted                                # the slot is free again
-    assert _result(c).result.success
+    done = _result(c, timeout=30)
+    # a goal whose solution is cached is answered from the cache, not re-solved (a cold
+    # re-solve once took over 60 s in CI: solver set-up for the mesh, then k*)
+    assert done.status == GoalStatus.STATUS_SUCCEEDED
+    assert done.result.success and done.result.message == 'cached solution'
+    assert done.result.schedule.solution_id == r.solution_id
 
 
 def test_parameters_report_the_subject_and_damping_is_republished(node, client):
@@ -185,20 +192,26 @@ def test_killed_solver_fails_its_goal_restarts_and_work_completes(node, client):
 
 
 def test_use_sim_time_without_clock_keeps_the_node_working(tmp_path, client):
-    n = _start(tmp_path, 'use_sim_time:=true')
+    name = 'toe_optimizer_sim_time'          # the module's node may still be running
+    n = _start(tmp_path, 'use_sim_time:=true', name=name)
     try:
         diag = Latest(client, DiagnosticArray, '/diagnostics', 10)
         assert wait_for(lambda: len([m for m in diag.msgs if any(
-            s.name == 'toe_optimizer: solver' for s in m.status)]) >= 2, timeout=60), n.output()
-        g = client.call(GetStiffness, f'{NODE}/get_stiffness',
+            s.name == f'{name}: solver' for s in m.status)]) >= 2, timeout=60), n.output()
+        g = client.call(GetStiffness, f'/{name}/get_stiffness',
                         GetStiffness.Request(selector=1, phase=0.5))
         assert g.success
-        _, gh, _ = _goal(client, subject=_subject(1.83, 80.0), model='9link')
-        # the goal is answered (before: its wait loop ran on a ROS-time timer that never
+        # an uncached subject, so the goal's wait loop runs: it relays feedback, passes the
+        # cancel and ends the goal (before: the loop ran on a ROS-time timer that never
         # fired). Its result status with sim time stuck at 0 once came back UNKNOWN in CI
         # (rclpy's goal bookkeeping stamps with the node clock), so only the answer is checked
+        _, gh, fb = _goal(client, f'/{name}', subject=_subject(1.80, 80.0), model='9link')
         assert gh.accepted
-        _result(gh, timeout=120)
+        assert wait_for(lambda: fb, timeout=180), n.output()
+        cf = gh.cancel_goal_async()
+        assert wait_for(cf.done, timeout=10)
+        res = _result(gh, timeout=60)
+        assert not res.result.success and 'cancelled' in res.result.message
     finally:
         n.stop()
     time.sleep(0.5)

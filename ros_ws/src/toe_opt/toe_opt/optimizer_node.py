@@ -170,7 +170,7 @@ class OptimizerNode(Node):
                                       daemon=True)
         self._pump.start()
         self.get_logger().info(f'solutions cache {self._cache.directory}')
-        if not self._adopt_cached(self._request):
+        if self._adopt_cached(self._request) is None:
             self._start_job(self._request, warm_from=None)
 
     # ------------------------------------------------------------------ validation
@@ -252,18 +252,19 @@ class OptimizerNode(Node):
         self.get_logger().info(f'seeded the cache with the shipped {toe} reference solution')
         return self._cache.load(key)
 
-    def _adopt_cached(self, req: Request) -> bool:
+    def _adopt_cached(self, req: Request) -> Schedule | None:
+        """Publish the cached answer to ``req``; its schedule, or None when not cached."""
         key, pkey = req.key(), req.passive_key()
         sol = self._cached(key, req.model, req.options.toe)
         passive = self._cached(pkey, req.model, 'passive') if pkey else None
         if sol is None or (pkey and passive is None):
-            return False
-        self._adopt(sol, key, self._cache.path(key), passive)
+            return None
+        sched = self._adopt(sol, key, self._cache.path(key), passive)
         self.get_logger().info(f'loaded cached solution {key}')
-        return True
+        return sched
 
     def _adopt(self, sol: StepSolution, key: str, path: str,
-               passive: StepSolution | None = None) -> None:
+               passive: StepSolution | None = None) -> Schedule:
         for s in (sol, passive):
             if s is not None and s.verification is None:    # an entry saved without its check
                 s.verify()
@@ -273,6 +274,7 @@ class OptimizerNode(Node):
             self._schedule, self._schedule_path = sched, path
             self._state = 'idle'
         self._publish_schedule(sched)
+        return sched
 
     def _start_job(self, req: Request, warm_from: str | None) -> JobState:
         job = SolveJob(next(self._ids), req.key(), req.model, req.height_m, req.mass_kg,
@@ -401,7 +403,7 @@ class OptimizerNode(Node):
     def _publish_diagnostics(self) -> None:
         with self._lock:
             sched, state = self._schedule, self._state
-        st = DiagnosticStatus(name='toe_optimizer: solver', hardware_id='toe_opt')
+        st = DiagnosticStatus(name=f'{self.get_name()}: solver', hardware_id='toe_opt')
         if state == 'worker died':
             st.level, st.message = DiagnosticStatus.ERROR, f'solver process died; {state}'
         elif sched is None:
@@ -496,7 +498,7 @@ class OptimizerNode(Node):
         self._request = r
         self._report_subject(r)
         res.solution_id = r.key()
-        if self._adopt_cached(r):
+        if self._adopt_cached(r) is not None:
             res.success, res.cached, res.message = True, True, 'cached solution published'
             return res
         self._start_job(r, self._warm_path(r))
@@ -548,6 +550,14 @@ class OptimizerNode(Node):
                                g.toe_model)
         self._request = r
         self._report_subject(r)
+        cached = self._adopt_cached(r)
+        if cached is not None:
+            # the same subject, model and options were solved before: the answer is that
+            # solution (a re-solve from the same start would repeat it)
+            result.success, result.message = True, 'cached solution'
+            result.schedule = self._schedule_msg(cached)
+            goal_handle.succeed()
+            return result
         state = self._start_job(r, self._warm_path(r) if g.warm_start else None)
         sent = 0
         cancel_sent = False
