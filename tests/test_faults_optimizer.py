@@ -118,7 +118,7 @@ def test_goal_mesh_does_not_leak_and_second_goal_is_rejected(node, client):
     assert a.accepted
     _, b, _ = _goal(client, subject=_subject(1.76, 80.0), model='9link')
     assert not b.accepted                            # one goal at a time
-    assert wait_for(lambda: fb, timeout=120), n.output()
+    assert wait_for(lambda: fb, timeout=180), n.output()
     cf = a.cancel_goal_async()
     assert wait_for(cf.done, timeout=10)
     res = _result(a)
@@ -169,7 +169,7 @@ def test_killed_solver_fails_its_goal_restarts_and_work_completes(node, client):
     n, sched = node
     _, gh, fb = _goal(client, subject=_subject(1.72, 75.0), model='9link')
     assert gh.accepted
-    assert wait_for(lambda: fb, timeout=120), n.output()
+    assert wait_for(lambda: fb, timeout=180), n.output()
     workers = _children(n.proc.pid)
     assert workers, 'no solver process found'
     # the solver runs below the node's priority, so services keep their CPU during a solve

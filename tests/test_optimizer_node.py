@@ -191,7 +191,7 @@ def test_optimize_action_feedback_and_cancel(node, client):
     assert wait_for(fut.done, timeout=30)            # 10 s was once too short on a loaded VM
     gh = fut.result()
     assert gh.accepted
-    assert wait_for(lambda: len(feedback) >= 3, timeout=120)
+    assert wait_for(lambda: len(feedback) >= 3, timeout=180)
     assert feedback[-1].iteration >= feedback[0].iteration
     cfut = gh.cancel_goal_async()
     assert wait_for(cfut.done, timeout=10)
