@@ -194,6 +194,12 @@ def main(args=None):
         rclpy.spin(node)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
+    except RuntimeError:
+        # Ctrl-C while a message is being taken: rclpy reports the context it has just shut
+        # down as a RuntimeError from take_message (as in ros/joint_state_publisher#117).
+        # That is a clean stop; any other RuntimeError is not
+        if rclpy.ok():
+            raise
     finally:
         node._store.close()
         node.destroy_node()

@@ -608,6 +608,12 @@ def main(args=None) -> int:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # Ctrl-C while a message is being taken: rclpy reports the context it has just shut
+        # down as a RuntimeError from take_message (as in ros/joint_state_publisher#117).
+        # That is a clean stop; any other RuntimeError is not
+        if rclpy.ok():
+            raise
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
