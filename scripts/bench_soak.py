@@ -169,7 +169,12 @@ def main() -> int:
             t0 = time.perf_counter()
             subprocess.run([RUN, 'gait_analysis', 'replay', bag, '--rate', '4'], check=True,
                            capture_output=True)
-            time.sleep(1.0)
+            # the node may still work through its queue: wait until no event came for 3 s
+            last, still = len(gait_events), 0
+            while still < 6:
+                time.sleep(0.5)
+                still = still + 1 if len(gait_events) == last else 0
+                last = len(gait_events)
             counts.append(len(gait_events) - before)
             rss.append(rss_mb(gait.pid))
             print(f'gait_events replay: {counts[-1]} events in {time.perf_counter() - t0:.1f} s, '

@@ -124,7 +124,7 @@ def test_live_node_parameters_replay_twice_and_bounded_plates(tmp_path, client, 
         counts = []
         for _ in range(2):
             before = len(got)
-            r = subprocess.run([RUN, 'gait_analysis', 'replay', bag, '--rate', '2'],
+            r = subprocess.run([RUN, 'gait_analysis', 'replay', bag, '--rate', '4'],
                                capture_output=True, text=True, timeout=180)
             assert r.returncode == 0, r.stderr
             last, still = len(got), 0         # the node may lag the replay: wait until
@@ -135,11 +135,12 @@ def test_live_node_parameters_replay_twice_and_bounded_plates(tmp_path, client, 
                 if still >= 6:
                     break
             counts.append(len(got) - before)
-        # events come again (before: none after the first replay). Equal counts are not
-        # asserted: under CPU load the node serves the mocap and plate subscriptions out of
-        # time order and the live counts vary by a few events (closing note of the issue)
-        assert counts[0] >= 6 and counts[1] >= 0.5 * counts[0], (counts, n.output())
-        assert 'a new recording, detectors restarted' in n.output()
+        # the same events come again (before: none after the first replay; then, with one
+        # restart for every source, a few were lost when the node lagged and served the
+        # plates and markers out of time order: 94 events in a first 4x replay, 74-82 after)
+        assert counts[0] >= 6 and counts[1] == counts[0], (counts, n.output())
+        assert 'a new recording, marker detectors restarted' in n.output()
+        assert 'a new recording, plate detector restarted' in n.output()
         # a stream of new plate names is bounded
         pp = client.node.create_publisher(ForcePlate, '/force_plates/plate_0', RELIABLE)
         assert wait_for(lambda: pp.get_subscription_count() > 0, timeout=10)

@@ -14,8 +14,11 @@ written to ``events_json`` / ``events_csv`` / ``events_bag``, published once a s
 the bag cannot be read, 1 when an output cannot be written. Bad live input (wrong message
 type, NaN samples, an empty frame, a sample out of order) is logged and the node keeps
 running; a mocap or plate stamp more than ``NEW_RECORDING_S`` before the previous one is a
-new recording (a replayed or looped bag, a restarted mocap system): the detectors start
-afresh and say so once. Detection parameters (``threshold_n``,
+new recording (a replayed or looped bag, a restarted mocap system): that source's detectors
+start afresh and say so once. Each source restarts on its own, because a node that lags
+serves its subscriptions out of time order (the plates may be in the new recording while the
+markers finish the old one); a plate event waits for the marker frames of its own recording
+to tell the foot. Detection parameters (``threshold_n``,
 ``plate_sides``, marker names, ``learn_s``, ``window_s``) can be changed at run time and
 restart the detectors; topics and offline outputs are read at start-up and a change is refused.
 """
@@ -47,6 +50,7 @@ from .msg_convert import event_to_msg, stamp_to_s
 
 NEW_RECORDING_S = 1.0  # a stamp this far back starts a new recording (less: out of order)
 MAX_PLATES = 16        # distinct plate names kept (a stream of new names is not unbounded state)
+MAX_PENDING = 256      # plate events waiting for marker frames to tell the foot
 SIDES = ('left', 'right')
 LIVE_PARAMS = ('threshold_n', 'plate_sides', 'heel_marker', 'toe_marker', 'pelvis_markers',
                'learn_s', 'window_s')
@@ -113,15 +117,25 @@ class GaitEventsNode(Node):
             plate_sides=parse_plate_sides(p['plate_sides']))
 
     def _reset(self) -> None:
-        """Fresh detectors: a new recording or a new configuration."""
+        """Fresh detectors for every source: a new configuration."""
         self._plates: dict[str, PlateStream] = {}
+        self._plate_recording: dict[str, int] = {}
         self._pending_plate: list = []
+        self._ignored_plates: set[str] = set()
+        self._mocap_recording = 0
+        self._reset_markers()
+
+    def _reset_markers(self) -> None:
+        """Fresh marker detectors (the plates keep theirs)."""
         self._frames: deque = deque()
         self._names: list[str] | None = None
         self._last_frame_t = -math.inf
         self._feet = {side: FootStream(side, self.cfg, self._learn) for side in SIDES}
         self._foot_idx: dict[str, tuple[int, int]] | None = None
-        self._ignored_plates: set[str] = set()
+
+    def _new_plate(self, name: str) -> PlateStream:
+        return PlateStream(name, self.cfg.contact_on_n, self.cfg.contact_off_n,
+                           self.cfg.min_flight_s)
 
     def _on_params(self, params) -> SetParametersResult:
         if self.get_parameter('bag').value:
@@ -190,17 +204,19 @@ class GaitEventsNode(Node):
                 self.get_logger().warning(f'more than {MAX_PLATES} plate names; samples of '
                                           f'{name!r} (and later new names) ignored')
             return
-        ps = self._plates.setdefault(name, PlateStream(name, self.cfg.contact_on_n,
-                                                       self.cfg.contact_off_n,
-                                                       self.cfg.min_flight_s))
+        ps = self._plates.get(name)
+        if ps is None:
+            ps = self._plates[name] = self._new_plate(name)
+            self._plate_recording.setdefault(name, 0)
         t = stamp_to_s(msg.header.stamp)
         if ps.last is not None and t < ps.last[0] - NEW_RECORDING_S:
+            # this source only: when the node lags, the other streams may still be in the
+            # recording before (they are served out of time order)
             self.get_logger().warning(f'{name}: stamp {t:.3f} s before the previous sample '
-                                      f'({ps.last[0]:.3f} s): a new recording, detectors '
-                                      'restarted')
-            self._reset()
-            self._on_plate(topic, msg)
-            return
+                                      f'({ps.last[0]:.3f} s): a new recording, plate '
+                                      'detector restarted')
+            ps = self._plates[name] = self._new_plate(name)
+            self._plate_recording[name] += 1
         if ps.last is not None and ps.period and t - ps.last[0] > 5 * ps.period:
             self.get_logger().warning(f'{name}: {1e3 * (t - ps.last[0]):.1f} ms without samples '
                                       f'before {t:.3f} s (dropped?)', throttle_duration_sec=1.0)
@@ -215,19 +231,34 @@ class GaitEventsNode(Node):
             if side is not None:
                 self._publish(GaitEvent(tc, side, kind, 'force_plate', 1.0, name))
             else:                   # the foot on the plate: decided by the markers at tc
-                self._pending_plate.append((kind, tc, name, ps.cop))
+                if len(self._pending_plate) >= MAX_PENDING:
+                    dropped = self._pending_plate.pop(0)
+                    self.get_logger().warning(f'{dropped[2]}: contact event at '
+                                              f'{dropped[1]:.3f} s not assigned to a foot '
+                                              '(no marker frames came; set plate_sides)',
+                                              throttle_duration_sec=1.0)
+                self._pending_plate.append((kind, tc, name, ps.cop,
+                                            self._plate_recording[name]))
         self._assign_pending()
 
     def _assign_pending(self) -> None:
         """Plate events waiting for a marker frame at their time to tell the foot."""
         keep = []
-        for kind, tc, name, cop in self._pending_plate:
+        for kind, tc, name, cop, rec in self._pending_plate:
+            if rec < self._mocap_recording:       # the markers have moved on to a newer one
+                self.get_logger().warning(f'{name}: contact event at {tc:.3f} s not assigned '
+                                          'to a foot (the markers restarted first)')
+                continue
+            if rec > self._mocap_recording:       # the markers are still in the one before
+                keep.append((kind, tc, name, cop, rec))
+                continue
             if not self._frames or self._frames[-1][0] < tc:
-                if self._plates[name].last[0] - tc > self._window:   # still no frame
+                if self._plate_recording[name] == rec and \
+                        self._plates[name].last[0] - tc > self._window:   # still no frame
                     self.get_logger().warning(f'{name}: no marker frames at {tc:.3f} s; event '
                                               'not assigned to a foot (set plate_sides)')
                     continue
-                keep.append((kind, tc, name, cop))
+                keep.append((kind, tc, name, cop, rec))
                 continue
             side = self._side_near(cop, tc)
             if side is None:
@@ -272,8 +303,9 @@ class GaitEventsNode(Node):
         if t < self._last_frame_t:
             self.get_logger().warning(f'mocap stamp {t:.3f} s before the previous frame '
                                       f'({self._last_frame_t:.3f} s): a new recording, '
-                                      'detectors restarted')
-            self._reset()
+                                      'marker detectors restarted')
+            self._reset_markers()
+            self._mocap_recording += 1
         names = list(msg.marker_names)
         if self._names is None:
             self._names = names

@@ -2,7 +2,11 @@
 recorded timing (or R times faster), for machines without ``ros2 bag play``.
 
 Messages are published as recorded (their serialized CDR bytes), on their own topics and
-types; ``--topics`` selects some. Reliable, keep-all QoS (a slow subscriber slows the replay rather than losing samples). Prints progress every second.
+types; ``--topics`` selects some. Reliable, keep-all QoS (a slow subscriber slows the replay
+rather than losing samples). Prints progress every second. Before it exits it waits (up to
+``--drain-timeout``) until every subscriber has acknowledged every message: a lagging
+subscriber would otherwise lose the tail of the bag with the replay's process. Exit 1 with
+one line when that wait times out.
 """
 from __future__ import annotations
 
@@ -12,6 +16,7 @@ import sys
 import time
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import Reader
 
@@ -28,9 +33,15 @@ def main(argv=None) -> int:
     ap.add_argument('--topics', nargs='*', help='only these topics')
     ap.add_argument('--wait-subscribers', type=float, default=5.0,
                     help='wait up to this long [s] for a subscriber on every topic')
+    ap.add_argument('--drain-timeout', type=float, default=60.0,
+                    help='wait up to this long [s] for the subscribers to acknowledge the '
+                         'last messages')
     args = ap.parse_args(argv)
     if not args.rate > 0:
         print('replay: --rate must be > 0', file=sys.stderr)
+        return 2
+    if not args.drain_timeout >= 0:
+        print('replay: --drain-timeout must be >= 0', file=sys.stderr)
         return 2
     try:
         reader = Reader(args.bag)
@@ -73,9 +84,15 @@ def main(argv=None) -> int:
                 print(f'  {n}/{total} messages', file=sys.stderr, flush=True)
                 last_report = time.monotonic()
         print(f'replayed {n} messages from {args.bag}')
-        end = time.monotonic() + 0.5                     # let the middleware deliver
-        while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
+        # reliable samples not yet acknowledged die with this process: wait for them
+        end = time.monotonic() + args.drain_timeout
+        behind = [t for t, p in pubs.items() if not p.wait_for_all_acked(
+            Duration(seconds=max(0.0, end - time.monotonic())))]
+        if behind:
+            print(f'replay: subscribers of {", ".join(behind)} did not acknowledge the last '
+                  f'messages within {args.drain_timeout:g} s; they may have missed them',
+                  file=sys.stderr)
+            return 1
     except KeyboardInterrupt:
         pass
     finally:
