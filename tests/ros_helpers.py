@@ -62,6 +62,29 @@ class RosClient:
         self._thread = threading.Thread(target=self.executor.spin, daemon=True)
         self._thread.start()
 
+    def on_executor(self, fn, *args, timeout: float = 30.0, **kwargs):
+        """``fn(*args, **kwargs)`` run on the executor's thread; its return value.
+
+        For action clients: rclpy's ActionClient records a request only after sending it, so
+        a reply the executor thread handles in between is dropped as "unexpected" and the
+        future never completes (ros2/rclpy#1123, no lock in the pinned rclpy 7.1). A request
+        sent from the executor's own thread cannot interleave with its replies."""
+        done, box = threading.Event(), {}
+
+        def run():
+            try:
+                box['value'] = fn(*args, **kwargs)
+            except BaseException as exc:           # noqa: BLE001 - re-raised in the caller
+                box['error'] = exc
+            finally:
+                done.set()
+        self.executor.create_task(run)
+        if not done.wait(timeout):
+            raise TimeoutError(f'{getattr(fn, "__name__", fn)} did not run within {timeout} s')
+        if 'error' in box:
+            raise box['error']
+        return box['value']
+
     def call(self, srv_type, name: str, request, timeout: float = 30.0,
              attempt_timeout: float = 3.0):
         """Call a service, retrying while no answer comes (e.g. a server that was just

@@ -98,15 +98,15 @@ def _goal(client, node=NODE, **kw):
     ac = ActionClient(client.node, OptimizeStiffness, f'{node}/optimize')
     assert ac.wait_for_server(timeout_sec=10)
     feedback = []
-    fut = ac.send_goal_async(OptimizeStiffness.Goal(**kw),
+    fut = client.on_executor(ac.send_goal_async, OptimizeStiffness.Goal(**kw),
                              feedback_callback=lambda fb: feedback.append(fb.feedback))
     assert wait_for(fut.done, timeout=30)
     return ac, fut.result(), feedback
 
 
-def _result(gh, timeout=60):
+def _result(client, gh, timeout=60):
     done = threading.Event()
-    rfut = gh.get_result_async()
+    rfut = client.on_executor(gh.get_result_async)
     rfut.add_done_callback(lambda _: done.set())
     assert done.wait(timeout), 'no goal result'
     return rfut.result()
@@ -119,9 +119,9 @@ def test_goal_mesh_does_not_leak_and_second_goal_is_rejected(node, client):
     _, b, _ = _goal(client, subject=_subject(1.76, 80.0), model='9link')
     assert not b.accepted                            # one goal at a time
     assert wait_for(lambda: fb, timeout=180), n.output()
-    cf = a.cancel_goal_async()
+    cf = client.on_executor(a.cancel_goal_async)
     assert wait_for(cf.done, timeout=10)
-    res = _result(a)
+    res = _result(client, a)
     assert res.status == GoalStatus.STATUS_CANCELED
     # the nominal subject on the node's own mesh is still answered from the cache
     r = client.call(SetSubject, f'{NODE}/set_subject',
@@ -129,7 +129,7 @@ def test_goal_mesh_does_not_leak_and_second_goal_is_rejected(node, client):
     assert r.success and r.cached, r.message
     _, c, _ = _goal(client, subject=_subject(1.83, 80.0), model='9link')
     assert c.accepted                                # the slot is free again
-    done = _result(c, timeout=30)
+    done = _result(client, c, timeout=30)
     # a goal whose solution is cached is answered from the cache, not re-solved (a cold
     # re-solve once took over 60 s in CI: solver set-up for the mesh, then k*)
     assert done.status == GoalStatus.STATUS_SUCCEEDED
@@ -178,7 +178,7 @@ def test_killed_solver_fails_its_goal_restarts_and_work_completes(node, client):
                for pid in workers)
     for pid in workers:
         os.kill(pid, signal.SIGKILL)
-    res = _result(gh, timeout=30)
+    res = _result(client, gh, timeout=30)
     assert res.status == GoalStatus.STATUS_ABORTED
     assert 'solver process died' in res.result.message
     assert wait_for(lambda: 'restarted the solver' in n.output(), timeout=10), n.output()
@@ -208,9 +208,9 @@ def test_use_sim_time_without_clock_keeps_the_node_working(tmp_path, client):
         _, gh, fb = _goal(client, f'/{name}', subject=_subject(1.80, 80.0), model='9link')
         assert gh.accepted
         assert wait_for(lambda: fb, timeout=180), n.output()
-        cf = gh.cancel_goal_async()
+        cf = client.on_executor(gh.cancel_goal_async)
         assert wait_for(cf.done, timeout=10)
-        res = _result(gh, timeout=60)
+        res = _result(client, gh, timeout=60)
         assert not res.result.success and 'cancelled' in res.result.message
     finally:
         n.stop()

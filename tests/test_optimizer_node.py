@@ -187,15 +187,16 @@ def test_optimize_action_feedback_and_cancel(node, client):
     goal = OptimizeStiffness.Goal(subject=_subject(1.70, 80.0), model='9link',
                                   warm_start=False)
     done = threading.Event()
-    fut = ac.send_goal_async(goal, feedback_callback=lambda fb: feedback.append(fb.feedback))
+    fut = client.on_executor(ac.send_goal_async, goal,
+                             feedback_callback=lambda fb: feedback.append(fb.feedback))
     assert wait_for(fut.done, timeout=30)            # 10 s was once too short on a loaded VM
     gh = fut.result()
     assert gh.accepted
     assert wait_for(lambda: len(feedback) >= 3, timeout=180)
     assert feedback[-1].iteration >= feedback[0].iteration
-    cfut = gh.cancel_goal_async()
+    cfut = client.on_executor(gh.cancel_goal_async)
     assert wait_for(cfut.done, timeout=10)
-    rfut = gh.get_result_async()
+    rfut = client.on_executor(gh.get_result_async)
     rfut.add_done_callback(lambda _: done.set())
     assert done.wait(60)
     res = rfut.result()
@@ -203,7 +204,8 @@ def test_optimize_action_feedback_and_cancel(node, client):
     assert not res.result.success and 'cancelled' in res.result.message
     r = _get(client, selector=0, domain_index=0)
     assert r.success and r.solution_id == kept          # last good schedule still served
-    bad = ac.send_goal_async(OptimizeStiffness.Goal(subject=_subject(0.5, 80.0), model='9link'))
+    bad = client.on_executor(ac.send_goal_async,
+                             OptimizeStiffness.Goal(subject=_subject(0.5, 80.0), model='9link'))
     assert wait_for(bad.done, timeout=10) and not bad.result().accepted
 
 
