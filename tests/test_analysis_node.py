@@ -1,6 +1,5 @@
 """The installed `gait_analysis analysis` executable, over ROS."""
 import json
-import os
 import sqlite3
 import time
 
