@@ -20,7 +20,7 @@ from .transcription import SolveOptions
 FORMULATION_VERSION = 5
 
 # Options that change how IPOPT reports, not which optimum it returns.
-_NOT_IN_KEY = ('print_level', 'max_iter', 'max_wall_time_s', 'expand')
+_NOT_IN_KEY = ('print_level', 'max_iter', 'max_wall_time_s', 'derivatives')
 
 
 def solution_key(params: Anthropometry, options: SolveOptions) -> str:

@@ -48,6 +48,8 @@ import numpy as np
 
 from .anthropometry import G, Anthropometry
 from .gait_domains import Domain, domains_for
+from .nlp_derivatives import Block, NlpDerivatives
+from .solver_cache import SolverCache, entry_key
 from .hermite_simpson import defects, interpolate, quadratic, simpson_weights
 from .toe_models import SpringSetting, ToeJoint
 from .walker import CONTACT_POINTS, SIDES, Walker
@@ -83,10 +85,10 @@ class SolveOptions:
     # the swinging foot clears the floor in the first domain (from its third point on):
     # without it the effort optimum drags the toe and glides the heel along z = 0 (a trip)
     swing_clearance_m: float = 0.01
-    # SX-expand the NLP: set-up of tens of seconds (symbolic Hessian of the whole NLP), but
-    # iterations ~10x faster than the MX graph (measured, 9-link at 11 points: ~1 s per
-    # MX iteration); 'auto' expands only for cold starts
-    expand: bool | str = True
+    # how the NLP's derivatives are made: 'blocks' (nlp_derivatives: each point and interval
+    # Function differentiated once, a few seconds) or 'casadi' (CasADi differentiates the
+    # whole SX-expanded NLP: the same numbers, about ten times the set-up)
+    derivatives: str = 'blocks'
     joint_bounds: dict = field(default_factory=lambda: {
         'pitch': (-0.6, 0.6), 'hip': (-1.2, 1.6), 'knee': (-2.2, 0.0),
         'ankle': (-0.9, 0.7), 'mtp': (-0.3, 1.2)})
@@ -312,6 +314,7 @@ class StepProblem:
         weights = ca.DM(simpson_weights(M)).T
         cost, penalty = 0, 0
         self.vars = []
+        self.blocks: list[Block] = []       # mapped point / interval calls (nlp_derivatives)
         names = sw.coord_names
         for d, dom in enumerate(self.domains):
             nc = dom.n_constraints
@@ -326,8 +329,10 @@ class StepProblem:
             dt = T / K
             # every point at once: one SX function per domain mapped over the mesh, so CasADi
             # differentiates one point and one interval rather than the whole NLP
-            dyn, acc, phi, vel, ineq = self._point_function(dom).map(M)(
-                V['q'], V['dq'], V['ddq'], V['u_s'], V['f_s'], S)
+            args = [V['q'], V['dq'], V['ddq'], V['u_s'], V['f_s'], S]
+            fn = self._point_function(dom)
+            dyn, acc, phi, vel, ineq = outs = fn.map(M)(*args)
+            self.blocks.append(Block(fn, M, args, list(outs)))
             ti.subject_to(ca.vec(dyn) == 0)
             ti.subject_to(ca.vec(acc) == 0)
             # point 0 inherits position and velocity (continuity, impact map or periodicity)
@@ -372,10 +377,12 @@ class StepProblem:
                           [opt.gamma_limit_m] * nc, [opt.gamma_limit_m_s] * nc]
             ti.subject_to(ti.bounded(-ca.repmat(g_lim, 1, K), V['gamma'], ca.repmat(g_lim, 1, K)))
             penalty += opt.gamma_weight * ca.sumsqr(V['gamma'])
-            e, clear = self._interval_function(dom).map(K)(
-                V['q'][:, 0:-1:2], V['dq'][:, 0:-1:2], V['ddq'][:, 0:-1:2],
-                V['q'][:, 1::2], V['dq'][:, 1::2], V['ddq'][:, 1::2],
-                V['q'][:, 2::2], V['dq'][:, 2::2], V['ddq'][:, 2::2], V['gamma'], dt, S)
+            args = [V['q'][:, 0:-1:2], V['dq'][:, 0:-1:2], V['ddq'][:, 0:-1:2],
+                    V['q'][:, 1::2], V['dq'][:, 1::2], V['ddq'][:, 1::2],
+                    V['q'][:, 2::2], V['dq'][:, 2::2], V['ddq'][:, 2::2], V['gamma'], dt, S]
+            fn = self._interval_function(dom)
+            e, clear = outs = fn.map(K)(*args)
+            self.blocks.append(Block(fn, K, args, list(outs)))
             ti.subject_to(ca.vec(e) == 0)
             if clear.shape[0]:
                 ti.subject_to(ca.vec(clear) >= 0)
@@ -451,20 +458,39 @@ class StepProblem:
                               'warm_start_mult_bound_push': 1e-9})
             ti = self.opti
             cb = _Progress(ti.nx, ti.ng, ti.np)
-            nlp = {'x': ti.x, 'p': ti.p, 'f': ti.f, 'g': ti.g}
-            expand = (not warm) if self.opt.expand == 'auto' else bool(self.opt.expand)
-            opts = {'expand': expand, 'print_time': False, 'ipopt': ipopt,
-                    'iteration_callback': cb}
-            twin = _SOLVERS.get((key[0], not warm))
-            if twin is not None and twin[2] == expand:
-                # the same NLP with other IPOPT options: reuse its derivative functions (their
-                # symbolic construction is most of the set-up time)
-                for name, fn in (('hess_lag', 'nlp_hess_l'), ('jac_g', 'nlp_jac_g'),
-                                 ('grad_f', 'nlp_grad_f')):
-                    opts[name] = twin[0].get_function(fn)
-            solver = ca.nlpsol('toe_step', 'ipopt', nlp, opts)
-            _SOLVERS[key] = (solver, cb, expand)
+            opts = {'print_time': False, 'ipopt': ipopt, 'iteration_callback': cb}
+            if self.opt.derivatives == 'casadi':
+                # CasADi differentiates the whole SX-expanded NLP (the reference path)
+                nlp = {'x': ti.x, 'p': ti.p, 'f': ti.f, 'g': ti.g}
+                twin = _SOLVERS.get((key[0], not warm))
+                if twin is not None:
+                    # the same NLP with other IPOPT options: reuse its derivative functions
+                    for name, fn in (('hess_lag', 'nlp_hess_l'), ('jac_g', 'nlp_jac_g'),
+                                     ('grad_f', 'nlp_grad_f')):
+                        opts[name] = twin[0].get_function(fn)
+                solver = ca.nlpsol('toe_step', 'ipopt', nlp, dict(opts, expand=True))
+            else:
+                fns = self.derivative_functions()
+                opts.update(grad_f=fns['grad_f'], jac_g=fns['jac_g'], hess_lag=fns['hess_lag'])
+                solver = ca.nlpsol('toe_step', 'ipopt', fns['nlp'], opts)
+            _SOLVERS[key] = (solver, cb)
         return _SOLVERS[key][:2]
+
+    def derivative_functions(self) -> dict:
+        """nlp (x, p) -> (f, g), grad_f, jac_g, hess_lag for nlpsol (built once per
+        structure and process)."""
+        key = ('derivatives', self._structure_key())
+        if key not in _SOLVERS:
+            ti = self.opti
+            fresh = ca.Function('fg', [ti.x, ti.p], [ti.f, ti.g])
+            cache, entry = SolverCache(), entry_key(self._structure_key())
+            fns = cache.load(entry, fresh, self.parameter_values)
+            self.derivatives_from = 'disk cache' if fns else 'built'
+            if fns is None:
+                fns = NlpDerivatives(ti.x, ti.p, ti.f, ti.g, self.blocks).functions()
+                cache.store(entry, fns)
+            _SOLVERS[key] = fns
+        return _SOLVERS[key]
 
     def prepare(self, warm: bool | None = None) -> float:
         """Build (or fetch) the solver now (default: the kind the current initial guess
