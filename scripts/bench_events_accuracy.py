@@ -48,9 +48,9 @@ def _real_trial():
 
 def _synthetic_trial(rate: float, steps: int, seed: int):
     from gait_analysis.events.synthetic import synthesize
-    from toe_opt.gait_domains import domains_for
-    from toe_opt.reference import load_reference
-    from toe_opt.walker import Walker
+    from toe_opt.model.gait_domains import domains_for
+    from toe_opt.solutions.reference import load_reference
+    from toe_opt.model.walker import Walker
     sol = load_reference('9link')
     rec = synthesize(sol, Walker(sol.params), [d.contacts for d in domains_for('9link')],
                      steps=steps, marker_rate_hz=rate, seed=seed, leg_markers=True)

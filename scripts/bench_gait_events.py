@@ -29,9 +29,9 @@ def _tiled(minutes: float, n_markers: int):
     periodic), with ``n_markers`` markers as a full lab marker set has."""
     from gait_analysis.io.lab_data import MarkerData, PlateData
     from gait_analysis.events.synthetic import synthesize
-    from toe_opt.gait_domains import domains_for
-    from toe_opt.reference import load_reference
-    from toe_opt.walker import Walker
+    from toe_opt.model.gait_domains import domains_for
+    from toe_opt.solutions.reference import load_reference
+    from toe_opt.model.walker import Walker
     sol = load_reference('9link')
     walker = Walker(sol.params)
     block = 20

@@ -6,7 +6,7 @@
 - a warm re-solve after a 5 % mass change and after a 5 % height change,
 - the generic interpolation guess,
 
-all at 11 points per domain, each result with its independent verification (toe_opt.verify).
+all at 11 points per domain, each result with its independent verification (toe_opt.verification.verify).
 Solver set-up (symbolic derivatives, SX-expanded NLP) is timed in this process (cold, and the
 warm twin that reuses the cold solver's derivative functions) and in a fresh process. Targets (issue #13, this 2-core machine): 9-link from the built-in
 guess for 1.70 m / 65 kg <= 5 s and <= 150 iterations; warm re-solve after a 5 % change <= 1 s;
@@ -23,10 +23,10 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, '..', 'ros_ws', 'src', 'toe_opt'))
 
-from toe_opt.anthropometry import Anthropometry  # noqa: E402
-from toe_opt.reference import builtin_guess  # noqa: E402
-from toe_opt.solution import StepSolution  # noqa: E402
-from toe_opt.transcription import SolveOptions, StepProblem  # noqa: E402
+from toe_opt.model.anthropometry import Anthropometry  # noqa: E402
+from toe_opt.solutions.reference import builtin_guess  # noqa: E402
+from toe_opt.solutions.solution import StepSolution  # noqa: E402
+from toe_opt.collocation.transcription import SolveOptions, StepProblem  # noqa: E402
 
 
 def row(label, pb, traj, st):

@@ -15,8 +15,8 @@ import re
 import sys
 import time
 
-from toe_opt.anthropometry import Anthropometry
-from toe_opt.spring_curve import DEFAULT_GRID_NM_PER_DEG, compute_curve, curve_json
+from toe_opt.model.anthropometry import Anthropometry
+from toe_opt.tuning.spring_curve import DEFAULT_GRID_NM_PER_DEG, compute_curve, curve_json
 
 
 def main() -> int:

@@ -23,10 +23,10 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, '..', 'ros_ws', 'src', 'toe_opt'))
 
-from toe_opt.anthropometry import Anthropometry  # noqa: E402
-from toe_opt.reference import load_reference  # noqa: E402
-from toe_opt.solution import StepSolution  # noqa: E402
-from toe_opt.transcription import SolveOptions, StepProblem  # noqa: E402
+from toe_opt.model.anthropometry import Anthropometry  # noqa: E402
+from toe_opt.solutions.reference import load_reference  # noqa: E402
+from toe_opt.solutions.solution import StepSolution  # noqa: E402
+from toe_opt.collocation.transcription import SolveOptions, StepProblem  # noqa: E402
 
 PAPER = {'7link': (0.61, 0.70), '9link': (0.68, 0.63)}     # Table 3: step length, time
 

@@ -5,7 +5,7 @@ interpolation guess.
 The step NLP has several local optima (the walker may spend the step mostly in single or
 mostly in double support), so every model is solved from a small grid of generic guesses
 (step length x step time) and the lowest-cost solution that converged *and* passed the
-independent verification (toe_opt.verify) is kept. Prints one line per start. Run: ``scripts/env.sh``-sourced python, or ``scripts/make_reference.py``.
+independent verification (toe_opt.verification.verify) is kept. Prints one line per start. Run: ``scripts/env.sh``-sourced python, or ``scripts/make_reference.py``.
 
 ``--toe passive`` / ``--toe per-domain`` make the spring-toe references (9-link) from the
 actuated one: the passive spring fixed at each of ``--springs`` (Nm/deg), then k freed from
@@ -26,11 +26,11 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, '..', 'ros_ws', 'src', 'toe_opt'))
 
-from toe_opt.anthropometry import Anthropometry  # noqa: E402
-from toe_opt.reference import load_reference, reference_path  # noqa: E402
-from toe_opt.stiffness import DEG  # noqa: E402
-from toe_opt.solution import StepSolution  # noqa: E402
-from toe_opt.transcription import SolveOptions, StepProblem  # noqa: E402
+from toe_opt.model.anthropometry import Anthropometry  # noqa: E402
+from toe_opt.solutions.reference import load_reference, reference_path  # noqa: E402
+from toe_opt.model.stiffness import DEG  # noqa: E402
+from toe_opt.solutions.solution import StepSolution  # noqa: E402
+from toe_opt.collocation.transcription import SolveOptions, StepProblem  # noqa: E402
 
 
 def main() -> int:

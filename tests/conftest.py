@@ -14,7 +14,7 @@ os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SHARED = os.path.join(os.path.dirname(REPO_ROOT), 'shared')
 # one solver build per test session: every test and every executable it starts shares the
-# derivative cache of this checkout (toe_opt.solver_cache)
+# derivative cache of this checkout (toe_opt.collocation.solver_cache)
 os.environ.setdefault('TOETUNE_SOLVER_CACHE', os.path.join(REPO_ROOT, '.cache', 'solvers'))
 
 

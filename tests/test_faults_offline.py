@@ -108,8 +108,8 @@ def test_temporary_files_never_follow_a_planted_symlink(walk, tmp_path):
     assert victim.read_text() == 'precious'
     assert out.is_file() and not out.is_symlink() and out.read_text().startswith('[')
     # the solution cache's files too
-    from toe_opt.reference import load_reference
-    from toe_opt.walker import Walker
+    from toe_opt.solutions.reference import load_reference
+    from toe_opt.model.walker import Walker
     sol = load_reference('7link')
     target = tmp_path / 'sol.json'
     for planted in ('sol.json.tmp', 'sol.tmp.npz', 'sol.npz.tmp'):

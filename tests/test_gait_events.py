@@ -147,9 +147,9 @@ def test_real_trial_plate_and_kinematic_events_agree(trial):
 
 
 def _synthetic(model='9link', **kw):
-    from toe_opt.gait_domains import domains_for
-    from toe_opt.reference import load_reference
-    from toe_opt.walker import Walker
+    from toe_opt.model.gait_domains import domains_for
+    from toe_opt.solutions.reference import load_reference
+    from toe_opt.model.walker import Walker
     sol = load_reference(model)
     return synthesize(sol, Walker(sol.params), [d.contacts for d in domains_for(model)], **kw)
 

@@ -96,3 +96,48 @@ def test_gait_analysis_layers_import_downwards():
                         bad.append((os.path.relpath(path, root), '.'.join(t)))
     assert seen == {'foundation', 'io', 'events', 'study', 'top'}, seen
     assert not bad, bad
+
+
+# toe_opt's layers, bottom to top: model <- collocation <- verification <- solutions <- tuning;
+# the node, its worker and the CLIs (top-level modules) may import any of them; errors and
+# atomic_file are the shared foundation
+TO_ORDER = ('foundation', 'model', 'collocation', 'verification', 'solutions', 'tuning')
+TO_FOUNDATION = {'errors', 'atomic_file'}
+
+
+def _to_layer(parts: list[str]) -> str:
+    if len(parts) > 1:
+        return parts[0]
+    return 'foundation' if parts[0] in TO_FOUNDATION else 'top'
+
+
+def test_toe_opt_layers_import_downwards():
+    root = os.path.join(SRC, 'toe_opt', 'toe_opt')
+    bad, seen = [], set()
+    for dirpath, _, files in os.walk(root):
+        for name in files:
+            if not name.endswith('.py') or name == '__init__.py':
+                continue
+            path = os.path.join(dirpath, name)
+            parts = os.path.relpath(path, root)[:-3].split(os.sep)
+            layer = _to_layer(parts)
+            seen.add(layer)
+            if layer == 'top':
+                continue
+            allowed = set(TO_ORDER[:TO_ORDER.index(layer) + 1])
+            tree = ast.parse(open(path, encoding='utf-8').read(), path)
+            for node in ast.walk(tree):
+                if not isinstance(node, ast.ImportFrom):
+                    continue
+                if node.level:
+                    base = parts[:-1][:len(parts) - node.level]
+                    target = base + (node.module.split('.') if node.module else [])
+                elif node.module and node.module.split('.')[0] == 'toe_opt':
+                    target = node.module.split('.')[1:]
+                else:
+                    continue
+                t_layer = _to_layer(target) if target else 'top'
+                if t_layer not in allowed:
+                    bad.append((os.path.relpath(path, root), '.'.join(target)))
+    assert seen == set(TO_ORDER) | {'top'}, seen
+    assert not bad, bad

@@ -5,13 +5,13 @@ import os
 import numpy as np
 import pytest
 
-from toe_opt.anthropometry import Anthropometry
-from toe_opt.gait_domains import NINE_LINK
-from toe_opt.schedule import build_schedule, load_springs, recommend_spring
-from toe_opt.solution import StepSolution
-from toe_opt.stiffness import DEG
-from toe_opt.transcription import Trajectory
-from toe_opt.walker import Walker
+from toe_opt.model.anthropometry import Anthropometry
+from toe_opt.model.gait_domains import NINE_LINK
+from toe_opt.tuning.schedule import build_schedule, load_springs, recommend_spring
+from toe_opt.solutions.solution import StepSolution
+from toe_opt.model.stiffness import DEG
+from toe_opt.collocation.transcription import Trajectory
+from toe_opt.model.walker import Walker
 
 SPRINGS = os.path.join(os.path.dirname(__file__), '..', 'ros_ws', 'src', 'toe_opt', 'config',
                        'springs.yaml')

@@ -1,4 +1,4 @@
-"""The spring curve J(k) (toe_opt.spring_curve): starts, verification, k*, the JSON fields
+"""The spring curve J(k) (toe_opt.tuning.spring_curve): starts, verification, k*, the JSON fields
 the issue names, and the CLI's one-line errors."""
 import math
 import os
@@ -6,9 +6,9 @@ import subprocess
 
 import pytest
 
-from toe_opt.anthropometry import Anthropometry
-from toe_opt.spring_curve import compute_curve, curve_json, nearest_tested
-from toe_opt.stiffness import DEG
+from toe_opt.model.anthropometry import Anthropometry
+from toe_opt.tuning.spring_curve import compute_curve, curve_json, nearest_tested
+from toe_opt.model.stiffness import DEG
 
 pytestmark = pytest.mark.slow
 RUN = os.path.join(os.path.dirname(__file__), '..', 'scripts', 'run')

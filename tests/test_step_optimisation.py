@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from toe_opt.anthropometry import Anthropometry
-from toe_opt.gait_domains import domains_for
-from toe_opt.hermite_simpson import defects, simpson_weights
-from toe_opt.solution import StepSolution
-from toe_opt.stiffness import DEG, domain_stiffness, profile
-from toe_opt.transcription import SolveOptions, StepProblem
-from toe_opt.walker import Walker
+from toe_opt.model.anthropometry import Anthropometry
+from toe_opt.model.gait_domains import domains_for
+from toe_opt.collocation.hermite_simpson import defects, simpson_weights
+from toe_opt.solutions.solution import StepSolution
+from toe_opt.model.stiffness import DEG, domain_stiffness, profile
+from toe_opt.collocation.transcription import SolveOptions, StepProblem
+from toe_opt.model.walker import Walker
 
 
 def test_simpson_weights_integrate_cubics_exactly():

@@ -10,12 +10,12 @@ import os
 import numpy as np
 import pytest
 
-from toe_opt.anthropometry import Anthropometry
+from toe_opt.model.anthropometry import Anthropometry
 from toe_opt.plots import plot_solution
-from toe_opt.reference import builtin_guess, load_reference
-from toe_opt.solution import StepSolution
-from toe_opt.solution_cache import CacheCorrupt, SolutionCache, solution_key
-from toe_opt.transcription import SolveOptions, StepProblem
+from toe_opt.solutions.reference import builtin_guess, load_reference
+from toe_opt.solutions.solution import StepSolution
+from toe_opt.solutions.solution_cache import CacheCorrupt, SolutionCache, solution_key
+from toe_opt.collocation.transcription import SolveOptions, StepProblem
 
 COARSE = SolveOptions(nodes_per_domain=11, max_iter=1000)
 

@@ -9,8 +9,8 @@ import pytest
 from dask.distributed import Client, LocalCluster
 
 from ros_helpers import REPO_ROOT
-from toe_opt.sweep import PointResult, parse_range, run_sweep, sensitivity, to_json
-from toe_opt.transcription import SolveOptions
+from toe_opt.tuning.sweep import PointResult, parse_range, run_sweep, sensitivity, to_json
+from toe_opt.collocation.transcription import SolveOptions
 
 
 @pytest.fixture(scope='module')

@@ -1,4 +1,4 @@
-"""Spring toe models in the step NLP (toe_opt.toe_models): the spring law holds at every
+"""Spring toe models in the step NLP (toe_opt.model.toe_models): the spring law holds at every
 point, springs are not charged as effort, the variable-stiffness device creates no energy,
 and every solution passes the independent physics check."""
 import math
@@ -6,14 +6,14 @@ import math
 import numpy as np
 import pytest
 
-from toe_opt.anthropometry import Anthropometry
-from toe_opt.gait_metrics import gait_metrics
-from toe_opt.hermite_simpson import simpson_weights
-from toe_opt.reference import load_reference
-from toe_opt.solution import StepSolution
-from toe_opt.stiffness import DEG
-from toe_opt.toe_models import SpringSetting, toe_rows
-from toe_opt.transcription import SolveOptions, StepProblem
+from toe_opt.model.anthropometry import Anthropometry
+from toe_opt.solutions.gait_metrics import gait_metrics
+from toe_opt.collocation.hermite_simpson import simpson_weights
+from toe_opt.solutions.reference import load_reference
+from toe_opt.solutions.solution import StepSolution
+from toe_opt.model.stiffness import DEG
+from toe_opt.model.toe_models import SpringSetting, toe_rows
+from toe_opt.collocation.transcription import SolveOptions, StepProblem
 
 NOMINAL = Anthropometry.from_subject(1.83, 80.0, '9link')
 

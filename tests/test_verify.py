@@ -1,4 +1,4 @@
-"""Independent verification of solved steps (toe_opt.verify and `toe_opt verify`).
+"""Independent verification of solved steps (toe_opt.verification.verify and `toe_opt verify`).
 
 The fixture ``tests/fixtures/leaky_reference/9link.*`` is the 9-link reference the earlier
 transcription shipped: converged, but with free manifold corrections that put 1.6 m/s of
@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 from toe_opt.errors import SolutionFileError
-from toe_opt.reference import load_reference
-from toe_opt.solution import StepSolution
-from toe_opt.verify import Limits, verify_solution
+from toe_opt.solutions.reference import load_reference
+from toe_opt.solutions.solution import StepSolution
+from toe_opt.verification.verify import Limits, verify_solution
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 LEAKY = os.path.join(HERE, 'fixtures', 'leaky_reference', '9link.json')

@@ -5,9 +5,9 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from toe_opt.anthropometry import G, Anthropometry
-from toe_opt.urdf import to_urdf
-from toe_opt.walker import Walker
+from toe_opt.model.anthropometry import G, Anthropometry
+from toe_opt.model.urdf import to_urdf
+from toe_opt.model.walker import Walker
 
 MODELS = ('7link', '9link')
 

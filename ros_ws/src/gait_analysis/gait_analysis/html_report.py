@@ -40,8 +40,8 @@ def _fmt(v, nd=3):
 
 def section_solution(path: str, out: str) -> str:
     from toe_opt.plots import plot_solution
-    from toe_opt.solution import StepSolution
-    from toe_opt.walker import Walker
+    from toe_opt.solutions.solution import StepSolution
+    from toe_opt.model.walker import Walker
     sol = StepSolution.load(path)
     w = Walker(sol.params)
     s = sol.summary(w)
@@ -89,7 +89,7 @@ def _rho(v):
 def section_spring_curve(path: str, out: str) -> str:
     """J(k), k*, the recommended spring and the predictions for the tested springs."""
     from toe_opt.plots import plot_spring_curve
-    from toe_opt.spring_curve import predictions
+    from toe_opt.tuning.spring_curve import predictions
     doc = json.load(open(path))
     fig = plot_spring_curve(doc, out)
     o = doc['optimum']

@@ -46,10 +46,10 @@ def main(argv=None) -> int:
     ap.add_argument('--storage', choices=('sqlite3', 'mcap'), default='sqlite3')
     ap.add_argument('--seed', type=int, default=0)
     args = ap.parse_args(argv)
-    from toe_opt.gait_domains import domains_for
-    from toe_opt.reference import load_reference
-    from toe_opt.solution import StepSolution
-    from toe_opt.walker import Walker
+    from toe_opt.model.gait_domains import domains_for
+    from toe_opt.solutions.reference import load_reference
+    from toe_opt.solutions.solution import StepSolution
+    from toe_opt.model.walker import Walker
     try:
         sol = StepSolution.load(args.solution) if args.solution else load_reference(args.model)
     except (OSError, ValueError, KeyError) as exc:

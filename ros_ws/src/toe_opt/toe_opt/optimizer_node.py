@@ -45,16 +45,16 @@ from toe_msgs.msg import DeviceSpring, GaitEvent, ImpedanceSchedule, ImpedanceSt
 from toe_msgs.msg import StiffnessSchedule, StiffnessSetpoint
 from toe_msgs.srv import GetStiffness, SetSubject
 
-from .anthropometry import MODELS, Anthropometry
+from .model.anthropometry import MODELS, Anthropometry
 from .errors import ToeOptError
-from .reference import load_reference
-from .schedule import Schedule, build_schedule, default_springs_path, load_springs
-from .solution import StepSolution
-from .solution_cache import CacheCorrupt, SolutionCache, solution_key
+from .solutions.reference import load_reference
+from .tuning.schedule import Schedule, build_schedule, default_springs_path, load_springs
+from .solutions.solution import StepSolution
+from .solutions.solution_cache import CacheCorrupt, SolutionCache, solution_key
 from .solve_worker import SolveJob, SolveWorker, job_options
-from .toe_models import TOE_MODELS
-from .transcription import SolveOptions
-from .walker import Walker
+from .model.toe_models import TOE_MODELS
+from .collocation.transcription import SolveOptions
+from .model.walker import Walker
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

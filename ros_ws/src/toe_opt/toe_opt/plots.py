@@ -11,8 +11,8 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .solution import StepSolution  # noqa: E402
-from .stiffness import DEG, profile  # noqa: E402
+from .solutions.solution import StepSolution  # noqa: E402
+from .model.stiffness import DEG, profile  # noqa: E402
 
 
 def _cycle(sol: StepSolution):
@@ -106,7 +106,7 @@ def plot_solution(sol: StepSolution, walker, out_dir: str) -> list[str]:
 
 
 def plot_sweep(doc: dict, out_dir: str) -> list[str]:
-    """Figures of a sweep document (toe_opt.sweep.to_json): cost, gait and push-off k
+    """Figures of a sweep document (toe_opt.tuning.sweep.to_json): cost, gait and push-off k
     against height and mass, and the per-subject push-off k with the preferred spring."""
     os.makedirs(out_dir, exist_ok=True)
     pts = doc['points']
@@ -160,10 +160,10 @@ def plot_sweep(doc: dict, out_dir: str) -> list[str]:
 
 
 def plot_spring_curve(doc: dict, out_dir: str) -> str:
-    """J(k) of a spring-curve document (toe_opt.spring_curve.curve_json) with the tested
+    """J(k) of a spring-curve document (toe_opt.tuning.spring_curve.curve_json) with the tested
     springs marked, and heel-off / stance against k (PNG)."""
     import math
-    from .spring_curve import TESTED_NM_PER_DEG
+    from .tuning.spring_curve import TESTED_NM_PER_DEG
     os.makedirs(out_dir, exist_ok=True)
     pts = [q for q in doc['points'] if q['cost'] is not None]
     finite = [q for q in pts if q['k_nm_per_deg'] != 'inf']

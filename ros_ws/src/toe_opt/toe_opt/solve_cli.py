@@ -1,7 +1,7 @@
 """``ros2 run toe_opt solve``: optimise one walking step and report the toe stiffness.
 
 Prints IPOPT progress, a summary like the paper's Table 3, the per-domain stiffness and the
-independent verification of the solution (toe_opt.verify); ``--json PATH`` saves the solution
+independent verification of the solution (toe_opt.verification.verify); ``--json PATH`` saves the solution
 (JSON + .npz arrays), ``--plot DIR`` writes the figures.
 Exit status 0 when IPOPT converged and the solution is verified, 1 otherwise, 2 on bad
 arguments.
@@ -11,13 +11,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .anthropometry import Anthropometry
-from .reference import builtin_guess, load_reference
-from .toe_models import TOE_MODELS
-from .solution import StepSolution
-from .stiffness import DEG
-from .transcription import SolveOptions, StepProblem
-from .verify import Verification
+from .model.anthropometry import Anthropometry
+from .solutions.reference import builtin_guess, load_reference
+from .model.toe_models import TOE_MODELS
+from .solutions.solution import StepSolution
+from .model.stiffness import DEG
+from .collocation.transcription import SolveOptions, StepProblem
+from .verification.verify import Verification
 
 
 def main(argv=None) -> int:

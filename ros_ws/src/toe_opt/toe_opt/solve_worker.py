@@ -48,12 +48,12 @@ def _run(jobs, events, cancel_id, cache_dir: str):
     except OSError:                                          # not permitted: run as is
         pass
     # imported here: the parent process need not load casadi
-    from .anthropometry import Anthropometry
+    from .model.anthropometry import Anthropometry
     from .errors import ToeOptError
-    from .reference import builtin_guess, load_reference
-    from .solution import StepSolution
-    from .solution_cache import SolutionCache
-    from .transcription import SolveOptions, StepProblem
+    from .solutions.reference import builtin_guess, load_reference
+    from .solutions.solution import StepSolution
+    from .solutions.solution_cache import SolutionCache
+    from .collocation.transcription import SolveOptions, StepProblem
 
     cache = SolutionCache(cache_dir)
     problems: dict = {}

@@ -2,7 +2,7 @@
 
 Computes J(k), the optimal effort of a step with a passive toe spring of stiffness k, on a
 grid (default 0 ... 5 Nm/deg and the locked toe; the study's five springs always included),
-each point from several starts (see toe_opt.spring_curve), then the free-k optimum k*, the
+each point from several starts (see toe_opt.tuning.spring_curve), then the free-k optimum k*, the
 nearest tested spring and the model's predictions for the five tested springs. With
 ``--study DIR`` (the study's published data) the predicted trends are compared with the
 experiment (Spearman rho per quantity and group).
@@ -22,14 +22,14 @@ import argparse
 import math
 import sys
 
-from .anthropometry import Anthropometry
+from .model.anthropometry import Anthropometry
 from .errors import ToeOptError
-from .gait_domains import domains_for
+from .model.gait_domains import domains_for
 from .plots import plot_spring_curve
-from .solution_cache import write_json_atomic
-from .spring_curve import (DEFAULT_GRID_NM_PER_DEG, TESTED_NM_PER_DEG, compute_curve,
+from .solutions.solution_cache import write_json_atomic
+from .tuning.spring_curve import (DEFAULT_GRID_NM_PER_DEG, TESTED_NM_PER_DEG, compute_curve,
                            curve_json, nearest_tested, predictions)
-from .transcription import SolveOptions
+from .collocation.transcription import SolveOptions
 
 
 def _grid(text: str) -> list[float]:

@@ -18,8 +18,8 @@ import time
 from dataclasses import asdict
 
 from .plots import plot_sweep
-from .sweep import parse_range, run_sweep, to_json
-from .transcription import SolveOptions
+from .tuning.sweep import parse_range, run_sweep, to_json
+from .collocation.transcription import SolveOptions
 
 
 def _subjects(path: str):
@@ -88,8 +88,8 @@ def main(argv=None) -> int:
               f'{r.solve_time_s:>7.1f}{r.cost:>9.4f}{r.step_length_m:>7.3f}{r.speed_m_s:>8.3f}'
               f'{k:>14}  {"yes" if r.verified else "NO":<8}  {r.role} {r.label}')
     if subjects:
-        from .schedule import default_springs_path, load_springs, recommend_spring
-        from .stiffness import DEG
+        from .tuning.schedule import default_springs_path, load_springs, recommend_spring
+        from .model.stiffness import DEG
         springs = load_springs(default_springs_path())
         print(f'\n{"subject":<8}{"k_po [Nm/deg]":>14}  {"spring":<7}preference (1-5) by condition')
         for r in results:
@@ -113,7 +113,7 @@ def main(argv=None) -> int:
                 f'{k} {v:.3f}' if v is not None else f'{k} n/a' for k, v in s.items()))
     print('paper (height): cost 0.36, step length 0.51, speed 0.73')
     if args.json:
-        from .solution_cache import write_json_atomic
+        from .solutions.solution_cache import write_json_atomic
         write_json_atomic(args.json, doc)
         print(f'wrote {args.json}')
     if args.plots:

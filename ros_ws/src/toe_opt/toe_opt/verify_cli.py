@@ -10,8 +10,8 @@ import argparse
 import sys
 
 from .errors import ToeOptError
-from .solution import StepSolution
-from .solution_cache import write_json_atomic
+from .solutions.solution import StepSolution
+from .solutions.solution_cache import write_json_atomic
 
 
 def main(argv=None) -> int:

@@ -1,7 +1,7 @@
 """J(k): the optimal effort of a step as a function of a passive toe spring, and k*.
 
 For each finite stiffness k of a grid (N m/rad) the 9-link passive-toe NLP
-(:mod:`toe_opt.toe_models`) is solved from several starts, because the landscape has several
+(:mod:`toe_opt.model.toe_models`) is solved from several starts, because the landscape has several
 local optima:
 
 1. continuation upward in k from the softest spring (each k warm from the previous k's
@@ -19,7 +19,7 @@ it (IPOPT needs a few hundred iterations: the actuated toe torques are not a spr
 locked toe (``inf``) is the rigid foot: it is solved with
 the 7-link walker (same foot mass and length, see toe_models), from its shipped reference
 (and the interpolation guess with 4 starts); continuation does not apply across models. A point keeps the lowest cost among its converged *and
-verified* starts (toe_opt.verify) and counts the starts that reached it within
+verified* starts (toe_opt.verification.verify) and counts the starts that reached it within
 ``AGREE_TOL``. The free-k optimum k* is then solved with k a decision variable, warm from the
 best grid points, and checked against the spring part of the curve: it must not cost more
 than the lowest finite-k point and must lie next to it; otherwise the result says so. The
@@ -34,14 +34,14 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 
-from .anthropometry import Anthropometry
-from .gait_metrics import finite_or_none, gait_metrics
-from .reference import load_reference
-from .solution import StepSolution
-from .stiffness import DEG
-from .transcription import SolveOptions, StepProblem
-from .verify import verification_note
-from .walker import Walker
+from ..model.anthropometry import Anthropometry
+from ..solutions.gait_metrics import finite_or_none, gait_metrics
+from ..solutions.reference import load_reference
+from ..solutions.solution import StepSolution
+from ..model.stiffness import DEG
+from ..collocation.transcription import SolveOptions, StepProblem
+from ..verification.verify import verification_note
+from ..model.walker import Walker
 
 DEFAULT_GRID_NM_PER_DEG = (0.0, 0.1, 0.25, 0.56, 0.75, 0.98, 1.25, 1.4, 2.0, 3.0, 5.0, math.inf)
 TESTED_NM_PER_DEG = (0.0, 0.56, 0.98, 1.4, math.inf)     # the study's five conditions

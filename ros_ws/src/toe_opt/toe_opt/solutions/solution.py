@@ -9,15 +9,15 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .anthropometry import Anthropometry
-from .atomic_file import atomic_write, atomic_write_text
-from .errors import SolutionFileError
-from .gait_domains import domains_for
-from .hermite_simpson import simpson_weights
-from .stiffness import DomainStiffness, domain_stiffness, nm_per_rad_to_nm_per_deg
-from .transcription import StepProblem, Trajectory
-from .urdf import to_urdf
-from .verify import Limits, verify_solution
+from ..model.anthropometry import Anthropometry
+from ..atomic_file import atomic_write, atomic_write_text
+from ..errors import SolutionFileError
+from ..model.gait_domains import domains_for
+from ..collocation.hermite_simpson import simpson_weights
+from ..model.stiffness import DomainStiffness, domain_stiffness, nm_per_rad_to_nm_per_deg
+from ..collocation.transcription import StepProblem, Trajectory
+from ..model.urdf import to_urdf
+from ..verification.verify import Limits, verify_solution
 
 UNITS = {'t': 's', 'q': 'm (x, z), rad (angles)', 'dq': 'm/s, rad/s', 'ddq': 'm/s^2, rad/s^2',
          'u': 'N m (joint torques, joint order of coord_names[3:])',

@@ -10,11 +10,11 @@ import json
 import os
 from dataclasses import asdict
 
-from .anthropometry import Anthropometry
-from .errors import SolutionFileError
-from .atomic_file import atomic_write_text
+from ..model.anthropometry import Anthropometry
+from ..errors import SolutionFileError
+from ..atomic_file import atomic_write_text
 from .solution import StepSolution
-from .transcription import SolveOptions
+from ..collocation.transcription import SolveOptions
 
 # Bump when the transcription changes so that old cached answers are not served.
 FORMULATION_VERSION = 5

@@ -11,9 +11,10 @@ from __future__ import annotations
 import os
 
 from .solution import StepSolution
-from .transcription import StepProblem
+from ..collocation.transcription import StepProblem
 
-REFERENCE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'data', 'reference')
+REFERENCE_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'data',
+                             'reference')
 
 
 def reference_path(model: str, toe: str = 'actuated') -> str:

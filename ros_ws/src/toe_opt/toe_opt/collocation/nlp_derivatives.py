@@ -1,7 +1,7 @@
 """Exact NLP derivatives assembled from the derivatives of one collocation point or interval.
 
 The step NLP repeats a few small CasADi Functions over the mesh (one point function and one
-interval function per gait domain, :mod:`toe_opt.transcription`). Differentiating the whole
+interval function per gait domain, :mod:`toe_opt.collocation.transcription`). Differentiating the whole
 SX-expanded NLP repeats the symbolic work at every point (the 9-link Hessian had 5.5 million
 instructions and took most of a minute); here each small Function is differentiated once:
 

@@ -1,4 +1,4 @@
-"""On-disk cache of the step NLP's derivative Functions (:mod:`toe_opt.nlp_derivatives`).
+"""On-disk cache of the step NLP's derivative Functions (:mod:`toe_opt.collocation.nlp_derivatives`).
 
 Building the derivatives takes seconds (CSE and differentiation of every point and interval
 Function); loading their CasADi serialisation takes a fraction of that. An entry is keyed by
@@ -21,13 +21,14 @@ import os
 import casadi as ca
 import numpy as np
 
-from .atomic_file import atomic_write
+from ..atomic_file import atomic_write
 
 FORMAT = 1
 NAMES = ('nlp', 'grad_f', 'jac_g', 'hess_lag')
-# modules whose source defines the NLP and its derivatives
-_SOURCES = ('anthropometry', 'gait_domains', 'hermite_simpson', 'nlp_derivatives',
-            'toe_models', 'transcription', 'walker', 'solver_cache')
+# modules whose source defines the NLP and its derivatives (below the toe_opt package)
+_SOURCES = ('model/anthropometry', 'model/gait_domains', 'model/toe_models', 'model/walker',
+            'collocation/hermite_simpson', 'collocation/nlp_derivatives',
+            'collocation/transcription', 'collocation/solver_cache')
 
 
 def cache_dir() -> str | None:
@@ -41,7 +42,7 @@ def cache_dir() -> str | None:
 
 def _source_hash() -> str:
     h = hashlib.sha256()
-    here = os.path.dirname(os.path.abspath(__file__))
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     for name in _SOURCES:
         with open(os.path.join(here, f'{name}.py'), 'rb') as f:
             h.update(f.read())

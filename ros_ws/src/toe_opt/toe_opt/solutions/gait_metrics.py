@@ -14,9 +14,9 @@ import math
 
 import numpy as np
 
-from .hermite_simpson import simpson_weights
+from ..collocation.hermite_simpson import simpson_weights
 from .solution import StepSolution
-from .stiffness import DEG
+from ..model.stiffness import DEG
 
 
 def _event_time(sol: StepSolution, event: str) -> float:

@@ -38,7 +38,7 @@ class PointResult:
     warm_from: tuple | None          # (height, mass) of the solution it started from
     role: str = 'sweep'              # 'nominal', 'height', 'mass', 'subject'
     label: str = ''
-    verified: bool = False           # passed toe_opt.verify (independent physics check)
+    verified: bool = False           # passed toe_opt.verification.verify (independent physics check)
     verification: str = ''           # 'verified' or the failed checks
 
 
@@ -63,9 +63,9 @@ def solve_point(model: str, options: dict, height: float, mass: float, parent,
     neighbour task, or None for the nominal point (built-in guess). Returns
     (PointResult, warm source) where the warm source is this point's solution if it
     converged, else the one it inherited."""
-    from .anthropometry import Anthropometry
-    from .reference import builtin_guess
-    from .solution import StepSolution
+    from ..model.anthropometry import Anthropometry
+    from ..solutions.reference import builtin_guess
+    from ..solutions.solution import StepSolution
     params = Anthropometry.from_subject(height, mass, model)
     pb = _problem(model, options, params)
     source = parent[1] if parent is not None else None
@@ -76,7 +76,7 @@ def solve_point(model: str, options: dict, height: float, mass: float, parent,
     else:
         builtin_guess(pb)
         warm_from = None
-    from .verify import verification_note
+    from ..verification.verify import verification_note
     traj, stats = pb.solve()
     sol = StepSolution.from_problem(pb, traj, stats)
     s = sol.summary(pb.walker)
@@ -88,8 +88,8 @@ def solve_point(model: str, options: dict, height: float, mass: float, parent,
 
 
 def _problem(model: str, options: dict, params=None):
-    from .anthropometry import Anthropometry
-    from .transcription import SolveOptions, StepProblem
+    from ..model.anthropometry import Anthropometry
+    from ..collocation.transcription import SolveOptions, StepProblem
     params = params or Anthropometry.from_subject(*NOMINAL, model)
     opts = SolveOptions(**options)
     key = (model, repr(opts))
@@ -103,7 +103,7 @@ def _problem(model: str, options: dict, params=None):
 def prewarm(model: str, options: dict) -> float:
     """Build this worker's solvers (run on every worker before the points, so the set-up of
     all workers overlaps); returns the seconds it took."""
-    from .reference import load_reference
+    from ..solutions.reference import load_reference
     t0 = time.perf_counter()
     pb = _problem(model, options)
     pb.prepare(True)

@@ -24,10 +24,10 @@ from functools import cached_property
 import numpy as np
 import yaml
 
-from .errors import SpringCatalogueError
-from .verify import verification_note
-from .solution import PUSH_OFF_DOMAIN, StepSolution
-from .stiffness import DEG, domain_stiffness, profile
+from ..errors import SpringCatalogueError
+from ..verification.verify import verification_note
+from ..solutions.solution import PUSH_OFF_DOMAIN, StepSolution
+from ..model.stiffness import DEG, domain_stiffness, profile
 
 # GaitEvent.type codes (toe_msgs/GaitEvent) -> event suffix used in the domain names
 EVENT_TYPE_CODES = {0: 'HS', 1: 'TS', 2: 'HO', 3: 'TO', 4: 'TS', 5: 'TJO'}
@@ -156,7 +156,7 @@ def default_springs_path() -> str:
             return path
     except Exception:                                       # noqa: BLE001 - fall back
         pass
-    return os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'config',
+    return os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'config',
                         'springs.yaml')
 
 
@@ -236,7 +236,7 @@ def impedance_states(sol: StepSolution, setpoints: list[Setpoint],
 
 
 def _held_flat(model: str) -> list[bool]:
-    from .gait_domains import domains_for
+    from ..model.gait_domains import domains_for
     return [model == '9link' and 'r' in dom.flat_feet() for dom in domains_for(model)]
 
 

@@ -39,11 +39,11 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .anthropometry import G
-from .errors import VerificationError
-from .gait_domains import Domain, domains_for
-from .hermite_simpson import interpolate, quadratic, simpson_weights
-from .walker import SIDES, CONTACT_POINTS, Walker
+from ..model.anthropometry import G
+from ..errors import VerificationError
+from ..model.gait_domains import Domain, domains_for
+from ..collocation.hermite_simpson import interpolate, quadratic, simpson_weights
+from ..model.walker import SIDES, CONTACT_POINTS, Walker
 
 
 @dataclass(frozen=True)
@@ -216,7 +216,7 @@ def _matched_domains(sol) -> tuple[Domain, ...]:
 
 
 def verify_solution(sol, limits: Limits | None = None) -> Verification:
-    """Check a :class:`~toe_opt.solution.StepSolution`; see the module docstring."""
+    """Check a :class:`~toe_opt.solutions.solution.StepSolution`; see the module docstring."""
     lim = limits or Limits()
     doms = _matched_domains(sol)
     tr = sol.traj

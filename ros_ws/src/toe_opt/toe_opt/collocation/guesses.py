@@ -1,0 +1,105 @@
+"""Initial guesses of the step NLP: the generic interpolation guess and warm starts from an
+earlier solution (same mesh: primal-dual; otherwise resampled and scaled to the subject)."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..model.anthropometry import G, Anthropometry
+from .options import Trajectory
+
+
+class GuessMixin:
+    """Guesses for :class:`~toe_opt.collocation.transcription.StepProblem` (which it is mixed
+    into): they set ``_x0`` (the primal start), ``_warm`` and ``_lam0`` (dual start)."""
+
+    def _initial_x(self) -> np.ndarray:
+        return np.array(self.opti.debug.value(self.opti.x, self.opti.initial())).ravel()
+
+    def interpolation_guess(self, step_length: float = 0.6, step_time: float = 0.5):
+        """Generic guess: straight-line interpolation between a double-support-like start
+        pose and its leg-swapped, shifted copy; durations split evenly."""
+        self._warm, self._lam0 = False, None
+        w = self.walker
+        q0 = w.standing_pose()
+        i = w.index
+        q0[i('r_hip')], q0[i('r_knee')] = 0.15, -0.05
+        q0[i('l_hip')], q0[i('l_knee')], q0[i('l_ankle')] = -0.35, -0.3, 0.0
+        q0[i('r_ankle')] = -0.1
+        # put the right foot flat on the ground under the hip
+        heel = np.array(w.contact('r', 'heel')(q0, 0 * q0)[0]).ravel()
+        q0[0] -= heel[0]
+        q0[1] -= heel[1]
+        q1 = w.relabel() @ q0
+        q1[0] += step_length
+        n_dom = len(self.domains)
+        T = step_time / n_dom
+        M = self.opt.nodes_per_domain
+        for d, V in enumerate(self.vars):
+            s = (d + np.linspace(0, 1, M)) / n_dom
+            Q = q0[:, None] + (q1 - q0)[:, None] * s[None, :]
+            self.opti.set_initial(V['q'], Q)
+            self.opti.set_initial(V['dq'], np.repeat(((q1 - q0) / step_time)[:, None], M, 1))
+            self.opti.set_initial(V['ddq'], 0)
+            self.opti.set_initial(V['u_s'], 0)
+            self.opti.set_initial(V['gamma'], 0)
+            normal = [k for idx in self.domains[d].force_layout().values() for k in idx['z']]
+            f0 = np.zeros(self.domains[d].n_constraints)
+            f0[normal] = 1.0 / max(1, len(normal))          # weight shared evenly [m g]
+            self.opti.set_initial(V['f_s'], np.repeat(f0[:, None], M, 1))
+            self.opti.set_initial(V['T'], T)
+        for lam in self.impulses:
+            self.opti.set_initial(lam, 0)
+        self._x0 = self._initial_x()
+
+    def warm_start(self, traj: Trajectory, source: Anthropometry | None = None,
+                   dual: bool = True):
+        """Initial guess from an earlier solution of the same model.
+
+        On the same mesh the whole decision vector and the constraint multipliers are reused
+        (a primal-dual warm start). If the subject differs from ``source`` (the subject
+        ``traj`` was solved for) or the mesh differs, the trajectory is resampled onto this
+        mesh in normalised time and scaled to this subject: lengths with height, time and
+        velocities with sqrt(height) (dynamic similarity); forces and torques are already
+        stored per body weight. ``dual=False``: the primal guess only, with the cold solver
+        (for a start far from this problem's optimum, e.g. a different toe spring).
+        """
+        src = source or self.p
+        same_mesh = traj.x is not None and traj.x.size == self.opti.nx
+        self._warm = same_mesh and dual
+        self._lam0 = traj.lam_g if same_mesh and traj.lam_g is not None \
+            and traj.lam_g.size == self.opti.ng else None
+        if same_mesh and (src.height_m, src.mass_kg) == (self.p.height_m, self.p.mass_kg):
+            self._x0 = np.array(traj.x, float)
+            return
+        if same_mesh:
+            self.opti.set_initial(self.opti.x, traj.x)       # impulses, gamma as they were
+        lr = self.p.height_m / src.height_m
+        tr = np.sqrt(lr)
+        src_mg = src.total_mass * G
+        M = self.opt.nodes_per_domain
+        pos = np.ones(self.walker.nq)
+        pos[:2] = lr                                     # base x, z are lengths; rest angles
+        for d, V in enumerate(self.vars):
+            s_old = np.linspace(0, 1, traj.q[d].shape[1])
+            s_new = np.linspace(0, 1, M)
+            res = lambda a: np.array([np.interp(s_new, s_old, row) for row in a])  # noqa: E731
+            self.opti.set_initial(V['q'], res(traj.q[d]) * pos[:, None])
+            self.opti.set_initial(V['dq'], res(traj.dq[d]) * (pos / tr)[:, None])
+            self.opti.set_initial(V['ddq'], res(traj.ddq[d]) * (pos / lr)[:, None])
+            self.opti.set_initial(V['u_s'], res(traj.u[d]) / (0.1 * src_mg))
+            self.opti.set_initial(V['f_s'], res(traj.f[d]) / src_mg)
+            self.opti.set_initial(V['T'], traj.durations[d] * tr)
+        if self.toe.spring:
+            # k [N m/rad] scales with m g L; one value per k variable (mean if counts differ);
+            # from an actuated toe: the least-squares spring of its torque on its angle
+            k = traj.stiffness
+            if k is None or not len(k):
+                rows = list(self.toe.rows.values())
+                th = np.concatenate([q[[r + 3 for r in rows]].ravel() for q in traj.q])
+                tau = np.concatenate([u[rows].ravel() for u in traj.u])
+                k = [max(0.0, -float(th @ tau) / max(float(th @ th), 1e-12))]
+            k = np.asarray(k, float) * (self.u_scale / (0.1 * src_mg)) * lr
+            n = self.toe.k_s.shape[0]
+            self.opti.set_initial(self.toe.k_s, (k if k.size == n else np.full(n, k.mean()))
+                                  / self.u_scale)
+        self._x0 = self._initial_x()

@@ -1,0 +1,93 @@
+"""IPOPT solvers of the step NLP, built once per structure and process.
+
+A structure is the model, its overridden body parameters and every transcription option
+(the subject, the gait bounds and the toe spring are NLP parameters). Its derivative
+Functions come from the disk cache or are built (:mod:`toe_opt.collocation.solver_cache`,
+:mod:`toe_opt.collocation.nlp_derivatives`); a cold and a warm solver (other IPOPT start
+options) share them.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict
+
+import casadi as ca
+
+from .nlp_derivatives import NlpDerivatives
+from .progress import IterationCallback
+from .solver_cache import SolverCache, entry_key
+
+# (structure key, warm) -> (nlpsol Function, IterationCallback); ('derivatives', key) -> dict
+_SOLVERS: dict = {}
+
+
+def structure_key(pb) -> tuple:
+    """What makes a new NLP structure (a new solver): model, overrides, options."""
+    o = asdict(pb.opt)
+    for k in ('min_travel_m', 'max_step_time_s'):     # NLP parameters, not structure
+        o.pop(k)
+    o['joint_bounds'] = tuple(sorted((k, tuple(v)) for k, v in o['joint_bounds'].items()))
+    o['min_domain_times'] = tuple(sorted(o['min_domain_times'].items()))
+    return (pb.p.model, pb.overrides(pb.p), tuple(sorted(o.items())))
+
+
+def ipopt_options(opt, warm: bool) -> dict:
+    ipopt = {'max_iter': opt.max_iter, 'tol': opt.tol, 'print_level': opt.print_level,
+             'mu_strategy': 'adaptive', 'linear_solver': 'mumps', 'sb': 'yes'}
+    if opt.max_wall_time_s > 0:
+        ipopt['max_wall_time'] = float(opt.max_wall_time_s)
+    if warm:
+        # primal-dual start next to a solution: small barrier, no push off the bounds
+        ipopt.update({'warm_start_init_point': 'yes', 'mu_init': 1e-6,
+                      'warm_start_bound_push': 1e-9, 'warm_start_slack_bound_push': 1e-9,
+                      'warm_start_mult_bound_push': 1e-9})
+    return ipopt
+
+
+def derivative_functions(pb) -> dict:
+    """nlp (x, p) -> (f, g), grad_f, jac_g, hess_lag of ``pb``'s structure: from this
+    process, else the disk cache (checked against ``pb``'s NLP), else built and stored.
+    Sets ``pb.derivatives_from`` ('process', 'disk cache' or 'built')."""
+    key = ('derivatives', structure_key(pb))
+    if key in _SOLVERS:
+        pb.derivatives_from = 'process'
+        return _SOLVERS[key]
+    ti = pb.opti
+    fresh = ca.Function('fg', [ti.x, ti.p], [ti.f, ti.g])
+    cache, entry = SolverCache(), entry_key(structure_key(pb))
+    fns = cache.load(entry, fresh, pb.parameter_values)
+    pb.derivatives_from = 'disk cache' if fns else 'built'
+    if fns is None:
+        fns = NlpDerivatives(ti.x, ti.p, ti.f, ti.g, pb.blocks).functions()
+        cache.store(entry, fns)
+    _SOLVERS[key] = fns
+    return fns
+
+
+def solver_for(pb, warm: bool):
+    """(nlpsol Function, IterationCallback) for ``pb``'s structure, cold or warm start."""
+    key = (structure_key(pb), warm)
+    if key in _SOLVERS:
+        return _SOLVERS[key]
+    ti = pb.opti
+    cb = IterationCallback(ti.nx, ti.ng, ti.np)
+    opts = {'print_time': False, 'ipopt': ipopt_options(pb.opt, warm),
+            'iteration_callback': cb}
+    if pb.opt.derivatives == 'casadi':
+        # CasADi differentiates the whole SX-expanded NLP (the reference path)
+        nlp = {'x': ti.x, 'p': ti.p, 'f': ti.f, 'g': ti.g}
+        twin = _SOLVERS.get((key[0], not warm))
+        if twin is not None:
+            # the same NLP with other IPOPT options: reuse its derivative functions
+            for name, fn in (('hess_lag', 'nlp_hess_l'), ('jac_g', 'nlp_jac_g'),
+                             ('grad_f', 'nlp_grad_f')):
+                opts[name] = twin[0].get_function(fn)
+        solver = ca.nlpsol('toe_step', 'ipopt', nlp, dict(opts, expand=True))
+    elif pb.opt.derivatives == 'blocks':
+        fns = derivative_functions(pb)
+        opts.update(grad_f=fns['grad_f'], jac_g=fns['jac_g'], hess_lag=fns['hess_lag'])
+        solver = ca.nlpsol('toe_step', 'ipopt', fns['nlp'], opts)
+    else:
+        raise ValueError(f"derivatives must be 'blocks' or 'casadi', got "
+                         f"{pb.opt.derivatives!r}")
+    _SOLVERS[key] = (solver, cb)
+    return _SOLVERS[key]

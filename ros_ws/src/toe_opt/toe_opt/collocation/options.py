@@ -1,0 +1,63 @@
+"""Options of the step NLP and the numeric trajectory a solve returns (SI units)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class SolveOptions:
+    """Transcription and solver options (SI units)."""
+
+    nodes_per_domain: int = 11          # odd: 2K + 1 collocation points per domain
+    min_travel_m: float = 0.6           # d_min of Eq. 10 (COM travel over the step)
+    max_step_time_s: float = 0.7        # upper bound on the step duration
+    min_domain_time_s: float = 0.02
+    # per-domain minimum durations overriding min_domain_time_s, e.g. {'RHO_LHS': 0.1}
+    min_domain_times: dict = field(default_factory=dict)
+    friction: float = 0.8
+    torque_limit_nm: float = 400.0
+    max_iter: int = 3000
+    max_wall_time_s: float = 0.0        # IPOPT wall-clock limit per solve (0: none)
+    tol: float = 1e-6
+    print_level: int = 0                # IPOPT print level (progress comes via callback)
+    toe_stiffness_lock: bool = False    # 9-link: hold the toe joints at 0 (continuation)
+    toe: str = 'actuated'               # toe model: actuated / passive / per-domain
+    # manifold corrections gamma (see _interval_function): bounded by what Hermite-Simpson
+    # integration error can be, and charged in the cost so that the optimiser gains nothing
+    # from them (unbounded, they acted as free impulses)
+    gamma_limit_m: float = 1e-3         # position rows [m]
+    gamma_limit_m_s: float = 1e-3       # velocity rows [m/s]
+    gamma_weight: float = 1e3           # cost weight on sum gamma^2 (gamma in m, m/s)
+    # accelerations the mesh resolves (a 0.2 kg swing toe otherwise whips between points)
+    max_joint_accel_rad_s2: float = 300.0   # pitch and joint angles
+    max_base_accel_m_s2: float = 30.0       # hip point x, z
+    # the swinging foot clears the floor in the first domain (from its third point on):
+    # without it the effort optimum drags the toe and glides the heel along z = 0 (a trip)
+    swing_clearance_m: float = 0.01
+    # how the NLP's derivatives are made: 'blocks' (nlp_derivatives: each point and interval
+    # Function differentiated once, a few seconds) or 'casadi' (CasADi differentiates the
+    # whole SX-expanded NLP: the same numbers, about ten times the set-up)
+    derivatives: str = 'blocks'
+    joint_bounds: dict = field(default_factory=lambda: {
+        'pitch': (-0.6, 0.6), 'hip': (-1.2, 1.6), 'knee': (-2.2, 0.0),
+        'ankle': (-0.9, 0.7), 'mtp': (-0.3, 1.2)})
+
+
+@dataclass
+class Trajectory:
+    """Numeric solution, per domain arrays with one column per collocation point."""
+
+    t: list[np.ndarray]
+    q: list[np.ndarray]
+    dq: list[np.ndarray]
+    ddq: list[np.ndarray]
+    u: list[np.ndarray]
+    f: list[np.ndarray]
+    durations: np.ndarray
+    x: np.ndarray | None = None        # the whole NLP decision vector (for exact warm starts)
+    lam_g: np.ndarray | None = None    # constraint multipliers at the solution
+    gamma: list[np.ndarray] | None = None      # manifold corrections per domain (4 nc x K)
+    impulses: list[np.ndarray] | None = None   # per impact event, rows of the next domain [N s]
+    stiffness: np.ndarray | None = None   # spring toe models: k [N m/rad] (1 or per domain)

@@ -1,0 +1,331 @@
+"""Hybrid multi-domain direct collocation of one walking step (paper Eqs. 3-10), CasADi + IPOPT.
+
+Decision variables per domain: q, q', q'' and u at every collocation point, the forces of
+the domain's contact constraints, the domain duration and the manifold corrections of the
+Hermite-Simpson defects; impulses at contact-creating events. Constraints: Hermite-Simpson
+defects (Eq. 4), constrained dynamics (Eq. 7), friction cone and unilateral normal forces
+(Eq. 8), impact maps at LHS and LTS (Eq. 9), periodicity under the leg swap R and a minimum COM
+travel (Eq. 10), non-penetration of every contact point that is not held, joint, acceleration
+and torque bounds, and an upper bound on the step time.
+Cost: Simpson-weighted sum of squared joint torques over the step, divided by m g (Eqs. 5-6),
+plus a penalty on the manifold corrections (reported separately; the "cost" is the effort).
+
+What holds where:
+
+- **Exactly at every collocation point** (to IPOPT's tolerance): the equations of motion
+  ``M q'' + h = B u + J^T F`` (so Newton's law for the whole body), the held contacts at
+  position, velocity and acceleration level, the friction cone and ``F_n >= 0``, ground
+  clearance of the free contact points, the joint and acceleration bounds.
+- **To O(h^4) between the points**: the state follows the Hermite-Simpson cubic; the
+  dynamics hold there only as well as the cubic approximates the true motion. Each defect
+  has a correction ``J^T gamma`` normal to the contact manifold (projected collocation, Posa,
+  Kuindersma & Tedrake 2016) because a cubic cannot follow a curved manifold exactly; the
+  corrections are the local integration error. They are bounded (``gamma_limit_*``: 1 mm,
+  1 mm/s) and charged in the cost: unbounded and free, they acted as impulses and the
+  optimiser used them to carry the body (unexplained 1.6 m/s of whole-body velocity in one
+  interval of the earlier formulation). Accelerations are bounded (300 rad/s^2, 30 m/s^2:
+  above walking's, below the whip of a 0.2 kg swing toe the mesh cannot resolve), and the free
+  contact points are kept above the ground, and the contact forces (quadratic between the points)
+  inside the friction cone, at each interval's quarter points as well. The
+  swinging foot clears the floor by ``swing_clearance_m`` (1 cm) in the first domain from its
+  third point on; without that the optimum scuffed the toe back onto the floor after toe-off
+  and glided the heel along it before heel strike, which no foot can do without tripping.
+- **Checked, not assumed**: :mod:`toe_opt.verification.verify` re-simulates every interval and checks
+  momentum, energy and contacts between the points; a solution counts only if it passes.
+
+The subject's height and mass are NLP *parameters*: one IPOPT solver (whose set-up, the
+symbolic Hessian, is the expensive part) is built per model, mesh and options, cached in the
+process and reused for every subject. Forces and torques are optimised in units of body
+weight so that every decision variable is O(1).
+"""
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from ..model.anthropometry import G, Anthropometry
+from ..model.gait_domains import Domain, domains_for
+from ..model.toe_models import SpringSetting, ToeJoint
+from ..model.walker import CONTACT_POINTS, SIDES, Walker
+from .guesses import GuessMixin
+from .hermite_simpson import quadratic, simpson_weights
+from .ipopt_solver import derivative_functions, solver_for
+from .mesh_functions import contact_terms, interval_function, point_function, weight
+from .nlp_derivatives import Block
+from .options import SolveOptions, Trajectory
+
+__all__ = ['SolveOptions', 'StepProblem', 'Trajectory']
+
+
+class StepProblem(GuessMixin):
+    """The NLP of one periodic step for one walker model; the subject is a parameter."""
+
+    def __init__(self, params: Anthropometry, options: SolveOptions | None = None):
+        self.opt = options or SolveOptions()
+        if self.opt.nodes_per_domain < 3 or self.opt.nodes_per_domain % 2 == 0:
+            raise ValueError('nodes_per_domain must be odd and >= 3')
+        self.domains: tuple[Domain, ...] = domains_for(params.model)
+        self._subject = ca.SX.sym('subject', 2)            # [height m, mass kg]
+        self._template = params
+        self.sym_walker = Walker(params.symbolic(self._subject[0], self._subject[1]),
+                                 self._subject)
+        self.set_subject(params)
+        self._x0 = None
+        self._lam0 = None
+        self._warm = False
+        self.fix_gait()
+        self.fix_stiffness()
+        self._build()
+
+    # ------------------------------------------------------------------ subject
+    def overrides(self, params: Anthropometry) -> tuple:
+        table = Anthropometry.from_subject(params.height_m, params.mass_kg, params.model)
+        return tuple((k, v) for k, v in params.to_dict().items()
+                     if k not in ('height_m', 'mass_kg') and getattr(table, k) != v)
+
+    def set_subject(self, params: Anthropometry) -> None:
+        """Switch to another subject of the same model (same overridden fields)."""
+        if params.model != self._template.model or \
+                self.overrides(params) != self.overrides(self._template):
+            raise ValueError('set_subject: a different model or different overridden '
+                             'parameters need a new StepProblem')
+        self.p = params
+        self.walker = Walker(params)
+        mg = params.total_mass * G
+        self.f_scale, self.u_scale = mg, 0.1 * mg      # numeric, for guesses
+
+    @property
+    def subject_values(self) -> np.ndarray:
+        return np.array([self.p.height_m, self.p.mass_kg])
+
+    @property
+    def parameter_values(self) -> np.ndarray:
+        """NLP parameters: [height m, mass kg, travel lo, travel hi m, step time lo, hi s,
+        then the toe model's (toe_models.ToeJoint)]."""
+        return np.concatenate([self.subject_values, self._gait, self._toe])
+
+    def fix_stiffness(self, k_nm_per_rad: float | None = None) -> None:
+        """Spring toe models: hold k at a value [N m/rad], or None for k free in [0, K_MAX].
+        An NLP parameter: no new solver is built."""
+        self.spring = SpringSetting.at(k_nm_per_rad)
+        self._toe = ToeJoint.parameter_values(self.spring)
+
+    def fix_gait(self, travel_m: float | None = None, step_time_s: float | None = None):
+        """Hold the COM travel and / or the step time at a value (a cost-landscape point);
+        None restores the options' bounds (travel >= min_travel_m, time <= max_step_time_s).
+        Gait bounds are NLP parameters: no new solver is built."""
+        L_lo, L_hi = (self.opt.min_travel_m, 10.0) if travel_m is None else (travel_m,) * 2
+        T_lo, T_hi = (0.0, self.opt.max_step_time_s) if step_time_s is None \
+            else (step_time_s,) * 2
+        self._gait = np.array([L_lo, L_hi, T_lo, T_hi], float)
+
+    # ------------------------------------------------------------------ NLP
+    def _build(self):
+        sw, opt = self.sym_walker, self.opt
+        nq, nu, M = sw.nq, sw.nu, opt.nodes_per_domain
+        K = (M - 1) // 2
+        ti = ca.Opti()
+        self.opti = ti
+        # [height, mass, travel lo, hi, step time lo, hi, toe model's]
+        P = ti.parameter(6 + ToeJoint.N_PARAMS)
+        S = P[0:2]
+        self._S = S
+        mg = ca.Function('mg', [self._subject], [weight(self.sym_walker)])(S)
+        self.toe = toe = ToeJoint(opt.toe, sw.coord_names, len(self.domains), ti, P[6:], mg)
+        charged = toe.charged(nu)
+        weights = ca.DM(simpson_weights(M)).T
+        cost, penalty = 0, 0
+        self.vars = []
+        self.blocks: list[Block] = []       # mapped point / interval calls (nlp_derivatives)
+        names = sw.coord_names
+        for d, dom in enumerate(self.domains):
+            nc = dom.n_constraints
+            V = {'q': ti.variable(nq, M), 'dq': ti.variable(nq, M), 'ddq': ti.variable(nq, M),
+                 'u_s': ti.variable(nu, M), 'f_s': ti.variable(nc, M), 'T': ti.variable(),
+                 'gamma': ti.variable(4 * nc, K)}
+            V['u'], V['f'] = 0.1 * mg * V['u_s'], mg * V['f_s']
+            self.vars.append(V)
+            T = V['T']
+            ti.subject_to(ti.bounded(opt.min_domain_times.get(dom.name, opt.min_domain_time_s),
+                                     T, P[5]))
+            dt = T / K
+            # every point at once: one SX function per domain mapped over the mesh, so CasADi
+            # differentiates one point and one interval rather than the whole NLP
+            args = [V['q'], V['dq'], V['ddq'], V['u_s'], V['f_s'], S]
+            fn = point_function(sw, self._subject, opt, dom)
+            dyn, acc, phi, vel, ineq = outs = fn.map(M)(*args)
+            self.blocks.append(Block(fn, M, args, list(outs)))
+            ti.subject_to(ca.vec(dyn) == 0)
+            ti.subject_to(ca.vec(acc) == 0)
+            # point 0 inherits position and velocity (continuity, impact map or periodicity)
+            ti.subject_to(ca.vec(phi[:, 1:] - ca.repmat(phi[:, 0], 1, M - 1)) == 0)
+            ti.subject_to(ca.vec(vel[:, 1:]) == 0)
+            if ineq.shape[0]:
+                ti.subject_to(ca.vec(ineq) >= 0)
+            # contact forces vary quadratically between the points: normal force and friction
+            # cone hold at the quarter points too (linear in the forces; a stiff toe spring
+            # otherwise lets the toe-tip force swing negative between the points)
+            fa, fm, fb = V['f_s'][:, 0:-1:2], V['f_s'][:, 1::2], V['f_s'][:, 2::2]
+            for sq in (0.25, 0.75):
+                fq = quadratic(fa, fm, fb, sq)
+                for idx in dom.force_layout().values():
+                    if idx['z']:
+                        fz = sum(fq[k, :] for k in idx['z'])
+                        for k in idx['z']:
+                            ti.subject_to(ca.vec(fq[k, :]) >= 0)
+                        for k in idx['x']:
+                            ti.subject_to(ca.vec(opt.friction * fz - fq[k, :]) >= 0)
+                            ti.subject_to(ca.vec(opt.friction * fz + fq[k, :]) >= 0)
+            if d == 0 and opt.swing_clearance_m > 0:
+                swing = [sd for sd in SIDES if all(c.side != sd for c in dom.contacts)]
+                for sd in swing:
+                    for pt in CONTACT_POINTS:
+                        for j in range(2, M):
+                            z = sw.contact(sd, pt)(V['q'][:, j], V['dq'][:, j], S)[0][1]
+                            ti.subject_to(z >= opt.swing_clearance_m)
+            ti.subject_to(ti.bounded(-opt.torque_limit_nm, ca.vec(V['u']), opt.torque_limit_nm))
+            for i, n in enumerate(names[2:], start=2):
+                key = n.split('_', 1)[-1]
+                if key in opt.joint_bounds:
+                    lo, hi = opt.joint_bounds[key]
+                    ti.subject_to(ti.bounded(lo, V['q'][i, :].T, hi))
+                if opt.toe_stiffness_lock and key == 'mtp':
+                    ti.subject_to(V['q'][i, :].T == 0)
+            toe.constrain(ti, d, V['u_s'], V['q'])
+            cost += dt * ca.sum2(ca.sum1(V['u'][charged, :] ** 2) * weights) / mg
+            a_lim = np.r_[[opt.max_base_accel_m_s2] * 2, [opt.max_joint_accel_rad_s2] * (nq - 2)]
+            ti.subject_to(ti.bounded(-ca.repmat(a_lim, 1, M), V['ddq'], ca.repmat(a_lim, 1, M)))
+            g_lim = np.r_[[opt.gamma_limit_m] * nc, [opt.gamma_limit_m_s] * nc,
+                          [opt.gamma_limit_m] * nc, [opt.gamma_limit_m_s] * nc]
+            ti.subject_to(ti.bounded(-ca.repmat(g_lim, 1, K), V['gamma'], ca.repmat(g_lim, 1, K)))
+            penalty += opt.gamma_weight * ca.sumsqr(V['gamma'])
+            args = [V['q'][:, 0:-1:2], V['dq'][:, 0:-1:2], V['ddq'][:, 0:-1:2],
+                    V['q'][:, 1::2], V['dq'][:, 1::2], V['ddq'][:, 1::2],
+                    V['q'][:, 2::2], V['dq'][:, 2::2], V['ddq'][:, 2::2], V['gamma'], dt, S]
+            fn = interval_function(sw, self._subject, dom)
+            e, clear = outs = fn.map(K)(*args)
+            self.blocks.append(Block(fn, K, args, list(outs)))
+            ti.subject_to(ca.vec(e) == 0)
+            if clear.shape[0]:
+                ti.subject_to(ca.vec(clear) >= 0)
+        # events between domains
+        self.impulses = []
+        mtot = mg / G
+        for d, dom in enumerate(self.domains[:-1]):
+            A, Bv = self.vars[d], self.vars[d + 1]
+            q_minus, dq_minus = A['q'][:, -1], A['dq'][:, -1]
+            ti.subject_to(Bv['q'][:, 0] == q_minus)
+            if dom.impact:
+                for s, pt in dom.new_contacts:
+                    ti.subject_to(sw.contact(s, pt)(q_minus, dq_minus, S)[0][1] == 0)
+                nxt = self.domains[d + 1]
+                Jn = ca.Function('Jn', [sw._q, sw._dq, self._subject], [
+                    contact_terms(sw, self._subject, nxt, sw._q, sw._dq)[1]])(q_minus, dq_minus, S)
+                lam_s = ti.variable(nxt.n_constraints)          # in units of m x 1 m/s
+                lam = mtot * lam_s
+                self.impulses.append(lam_s)
+                ti.subject_to((sw.mass_matrix(q_minus, S) @ (Bv['dq'][:, 0] - dq_minus)
+                               - Jn.T @ lam) / mtot == 0)
+                ti.subject_to(Jn @ Bv['dq'][:, 0] == 0)
+                for idx in nxt.force_layout().values():
+                    for k in idx['z']:
+                        ti.subject_to(lam_s[k] >= 0)
+            else:
+                ti.subject_to(Bv['dq'][:, 0] == dq_minus)
+        # periodicity under leg swap, travel, step time
+        R = sw.relabel()
+        toe.no_energy_injection(ti, [V['q'][:, -1] for V in self.vars], R)
+        q0, dq0 = self.vars[0]['q'][:, 0], self.vars[0]['dq'][:, 0]
+        qe, dqe = self.vars[-1]['q'][:, -1], self.vars[-1]['dq'][:, -1]
+        ti.subject_to((R @ qe)[1:] == q0[1:])
+        ti.subject_to(R @ dqe == dq0)
+        ti.subject_to(q0[0] == 0)
+        travel = sw.com(qe, S)[0] - sw.com(q0, S)[0]
+        ti.subject_to(ti.bounded(P[2], travel, P[3]))
+        self.step_time = sum(V['T'] for V in self.vars)
+        ti.subject_to(ti.bounded(P[4], self.step_time, P[5]))
+        self.cost = cost
+        ti.minimize(cost + penalty)
+        # numeric accessors, evaluated on (x, p)
+        outs = []
+        for V in self.vars:
+            outs += [V['q'], V['dq'], V['ddq'], V['u'], V['f'], V['T'], V['gamma']]
+        outs += [mtot * lam for lam in self.impulses]
+        self._unpack = ca.Function('unpack', [ti.x, ti.p], outs + [toe.stiffness(), cost, penalty])
+        self._bounds = ca.Function('bounds', [ti.p], [ti.lbg, ti.ubg])
+
+    # ------------------------------------------------------------------ solver
+    def _solver(self, warm: bool):
+        """The cached IPOPT solver for this structure (ipopt_solver.solver_for)."""
+        return solver_for(self, warm)
+
+    def derivative_functions(self) -> dict:
+        """nlp, grad_f, jac_g, hess_lag of this structure (ipopt_solver)."""
+        return derivative_functions(self)
+
+    def prepare(self, warm: bool | None = None) -> float:
+        """Build (or fetch) the solver now (default: the kind the current initial guess
+        needs, cold or warm); returns the seconds it took."""
+        t0 = time.perf_counter()
+        self._solver(self._warm if warm is None else warm)
+        return time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, callback=None):
+        """Run IPOPT; returns (Trajectory, stats dict). Does not raise on failure.
+
+        ``callback(iteration, cost, infeasibility)`` is called every IPOPT iteration
+        (infeasibility: largest constraint violation); returning True stops the solve
+        (status ``User_Requested_Stop``).
+        """
+        if self._x0 is None:
+            raise RuntimeError('set an initial guess first (interpolation_guess / warm_start)')
+        t0 = time.perf_counter()
+        solver, cb = self._solver(self._warm)
+        setup = time.perf_counter() - t0
+        pv = self.parameter_values
+        if self.toe.spring and self.spring.fixed:
+            # start at the fixed spring (the rest of the guess as it is)
+            self.opti.set_initial(self.opti.x, self._x0)
+            self.opti.set_initial(self.toe.k_s, self.spring.k_lo / self.u_scale)
+            self._x0 = self._initial_x()
+        lbg, ubg = (np.array(b).ravel() for b in self._bounds(pv))
+        args = {'x0': self._x0, 'p': pv, 'lbg': lbg, 'ubg': ubg}
+        if self._warm and self._lam0 is not None:
+            args['lam_g0'] = self._lam0
+        cb.target, cb.iteration, cb.bounds = callback, -1, (lbg, ubg)
+        t1 = time.perf_counter()
+        try:
+            r = solver(**args)
+        finally:
+            cb.target = None
+        wall = time.perf_counter() - t1
+        stats = solver.stats()
+        x = np.array(r['x']).ravel()
+        out = [np.array(v) for v in self._unpack(x, pv)]
+        nd = len(self.domains)
+        per = [out[7 * d:7 * d + 7] for d in range(nd)]
+        impulses = [o.ravel() for o in out[7 * nd:-3]]
+        durations = np.array([float(np.ravel(p[5])[0]) for p in per])
+        M = self.opt.nodes_per_domain
+        t_start = np.concatenate([[0], np.cumsum(durations)[:-1]])
+        traj = Trajectory(
+            t=[ts + np.linspace(0, T, M) for ts, T in zip(t_start, durations)],
+            q=[p[0] for p in per], dq=[p[1] for p in per], ddq=[p[2] for p in per],
+            u=[p[3] for p in per], f=[p[4] for p in per], durations=durations,
+            x=x, lam_g=np.array(r['lam_g']).ravel(), gamma=[p[6] for p in per],
+            impulses=impulses, stiffness=out[-3].ravel() if self.toe.spring else None)
+        g = np.array(r['g']).ravel()
+        viol = float(np.max(np.concatenate([[0.0], lbg - g, g - ubg])))
+        return traj, {
+            'status': stats.get('return_status', 'unknown'),
+            'success': bool(stats.get('success', False)),
+            'iterations': int(stats.get('iter_count', -1)),
+            'solve_time_s': wall,
+            'setup_time_s': setup,
+            'cost': float(np.ravel(out[-2])[0]),
+            'correction_penalty': float(np.ravel(out[-1])[0]),
+            'max_constraint_violation': viol,
+        }

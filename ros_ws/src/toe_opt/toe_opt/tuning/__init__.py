@@ -1,0 +1,1 @@
+"""Device tuning on top of solutions: the spring curve J(k), subject sweeps, stiffness schedules."""

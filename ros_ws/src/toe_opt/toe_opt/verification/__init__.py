@@ -1,0 +1,1 @@
+"""Independent physics checks of a solution (forward simulation, momentum and energy balance)."""
