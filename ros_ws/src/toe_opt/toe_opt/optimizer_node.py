@@ -23,10 +23,9 @@ from __future__ import annotations
 
 import itertools
 import math
-import os
 import sys
 import threading
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -39,61 +38,22 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.task import Future
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.action import OptimizeStiffness
-from toe_msgs.msg import DeviceSpring, GaitEvent, ImpedanceSchedule, ImpedanceState
+from toe_msgs.msg import GaitEvent, ImpedanceSchedule, ImpedanceState
 from toe_msgs.msg import StiffnessSchedule, StiffnessSetpoint
 from toe_msgs.srv import GetStiffness, SetSubject
 
-from .model.anthropometry import MODELS, Anthropometry
 from .errors import ToeOptError
 from .solutions.reference import load_reference
 from .tuning.schedule import Schedule, build_schedule, default_springs_path, load_springs
 from .solutions.solution import StepSolution
 from .solutions.solution_cache import CacheCorrupt, SolutionCache, solution_key
 from .solve_worker import SolveJob, SolveWorker, job_options
-from .model.toe_models import TOE_MODELS
 from .collocation.transcription import SolveOptions
 from .model.walker import Walker
-
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-def _default_cache() -> str:
-    home = os.environ.get('ROS_HOME', os.path.join(os.path.expanduser('~'), '.ros'))
-    return os.path.join(home, 'toetune', 'solutions')
-
-
-@dataclass
-class Request:
-    """One requested optimisation (a subject for a model and mesh)."""
-
-    model: str
-    height_m: float
-    mass_kg: float
-    options: SolveOptions
-
-    def params(self) -> Anthropometry:
-        return Anthropometry.from_subject(self.height_m, self.mass_kg, self.model)
-
-    def key(self) -> str:
-        return solution_key(self.params(), self.options)
-
-    def passive_key(self) -> str | None:
-        """Cache key of the free-k passive spring solve that goes with this request."""
-        if self.model != '9link' or self.options.toe == 'passive':
-            return None
-        return solution_key(self.params(), replace(self.options, toe='passive'))
-
-
-@dataclass
-class JobState:
-    job: SolveJob
-    done: threading.Event = field(default_factory=threading.Event)
-    outcome: tuple | None = None
-    feedback: list = field(default_factory=list)    # (iteration, cost, infeasibility)
-
+from .optimizer_messages import LATCHED, schedule_msg, setpoint_msg
+from .optimizer_requests import (JobState, Request, checked_damping, default_cache, toe_for,
+                                 validate)
 
 class OptimizerNode(Node):
 
@@ -118,7 +78,7 @@ class OptimizerNode(Node):
         self._last_iteration = (0, math.nan, math.nan)
         self._jobs: dict[int, JobState] = {}
         self._ids = itertools.count(1)
-        self._damping = self._checked_damping(gp('damping_nm_s_per_rad'))
+        self._damping = checked_damping(gp('damping_nm_s_per_rad'))
         self._worker_restarts = 0
         self._goal_running = False
         self._own_param_update = False
@@ -126,9 +86,9 @@ class OptimizerNode(Node):
         model = str(gp('model'))
         opts = SolveOptions(nodes_per_domain=int(gp('nodes_per_domain')),
                             max_iter=int(gp('max_iter')),
-                            toe=self._toe_for(model, str(gp('toe_model'))))
+                            toe=toe_for(model, str(gp('toe_model'))))
         self._request = Request(model, float(gp('height_m')), float(gp('mass_kg')), opts)
-        self._validate(self._request)                      # raises ValueError: exit 2
+        validate(self._request)                      # raises ValueError: exit 2
         self._toe_default = str(gp('toe_model'))
         self._base_options = opts              # requests change the subject, never these
         topic = str(gp('events_topic'))
@@ -136,7 +96,7 @@ class OptimizerNode(Node):
             validate_full_topic_name(self.resolve_topic_name(topic))
         except Exception as exc:                           # noqa: BLE001 - rclpy's own types
             raise ValueError(f'events_topic {topic!r} is not a valid topic name') from exc
-        self._cache = SolutionCache(gp('cache_dir') or _default_cache())
+        self._cache = SolutionCache(gp('cache_dir') or default_cache())
         self._springs = load_springs(gp('spring_catalogue') or default_springs_path())
         self.add_on_set_parameters_callback(self._on_params)
 
@@ -173,30 +133,6 @@ class OptimizerNode(Node):
         if self._adopt_cached(self._request) is None:
             self._start_job(self._request, warm_from=None)
 
-    # ------------------------------------------------------------------ validation
-    @staticmethod
-    def _toe_for(model: str, toe: str) -> str:
-        """The toe model a request uses (the 7-link walker has no toe joint: actuated)."""
-        if toe not in TOE_MODELS:
-            raise ValueError(f'unknown toe model {toe!r}; expected one of {TOE_MODELS}')
-        return 'actuated' if model == '7link' else toe
-
-    @staticmethod
-    def _validate(req: Request) -> None:
-        if req.model not in MODELS:
-            raise ValueError(f'unknown model {req.model!r}; expected one of {MODELS}')
-        Anthropometry.from_subject(req.height_m, req.mass_kg, req.model)   # range checks
-        n = req.options.nodes_per_domain
-        if n < 3 or n % 2 == 0 or n > 51:
-            raise ValueError(f'nodes_per_domain must be odd, 3..51 (got {n})')
-
-    @staticmethod
-    def _checked_damping(value) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
-                not math.isfinite(value) or value < 0:
-            raise ValueError(f'damping_nm_s_per_rad must be a finite number >= 0, got {value!r}')
-        return float(value)
-
     def _on_params(self, params) -> SetParametersResult:
         fixed = {'model', 'toe_model', 'nodes_per_domain', 'max_iter', 'cache_dir',
                  'spring_catalogue', 'events_topic'}
@@ -210,7 +146,7 @@ class OptimizerNode(Node):
                     reason=f'{p.name} is read at start-up; change the subject with ~/set_subject')
             if p.name == 'damping_nm_s_per_rad':
                 try:
-                    damping = self._checked_damping(p.value)
+                    damping = checked_damping(p.value)
                 except ValueError as exc:
                     return SetParametersResult(successful=False, reason=str(exc))
         if damping is not None and damping != self._damping:
@@ -362,36 +298,8 @@ class OptimizerNode(Node):
                                 f'({self._worker_restarts}/{self.MAX_WORKER_RESTARTS})')
 
     # ------------------------------------------------------------------ publishing
-    def _schedule_msg(self, s: Schedule) -> StiffnessSchedule:
-        m = StiffnessSchedule()
-        m.header.stamp = self.get_clock().now().to_msg()
-        m.header.frame_id = 'toe_joint'
-        m.subject.height_m, m.subject.mass_kg = s.height_m, s.mass_kg
-        m.model, m.toe_model = s.model, s.toe_model
-        m.setpoints = [self._setpoint_msg(sp) for sp in s.setpoints]
-        m.push_off_stiffness = s.push_off_nm_per_rad
-        m.passive_stiffness, m.passive_verified = s.passive_nm_per_rad, s.passive_verified
-        if s.spring is not None:
-            m.recommended_spring = DeviceSpring(name=s.spring.name,
-                                                thickness_m=s.spring.thickness_m,
-                                                stiffness=s.spring.stiffness_nm_per_rad)
-        m.profile_phase = [float(v) for v in s.profile_phase]
-        m.profile_stiffness = [float(v) for v in s.profile_stiffness]
-        m.cost, m.solver_status, m.converged = s.cost, s.status, s.converged
-        m.verified, m.verification = s.verified, s.verification
-        m.solution_id = s.solution_id
-        return m
-
-    def _setpoint_msg(self, sp) -> StiffnessSetpoint:
-        return StiffnessSetpoint(domain_index=sp.index, domain_name=sp.name,
-                                 phase_start=sp.phase_start, phase_end=sp.phase_end,
-                                 stiffness=sp.stiffness_nm_per_rad,
-                                 equilibrium_angle=sp.equilibrium_angle_rad,
-                                 damping=self._damping, defined=sp.defined,
-                                 held_flat=sp.held_flat)
-
     def _publish_schedule(self, s: Schedule) -> None:
-        self._pub_schedule.publish(self._schedule_msg(s))
+        self._pub_schedule.publish(schedule_msg(s, self.get_clock().now().to_msg(), self._damping))
         imp = ImpedanceSchedule(solution_id=s.solution_id)
         imp.header.stamp = self.get_clock().now().to_msg()
         imp.states = [ImpedanceState(name=st.name, stiffness=st.stiffness_nm_per_rad,
@@ -440,7 +348,7 @@ class OptimizerNode(Node):
             self.get_logger().warning(f'ignored gait event: {exc}')
             return
         if sp is not None:
-            self._pub_active.publish(self._setpoint_msg(sp))
+            self._pub_active.publish(setpoint_msg(sp, self._damping))
 
     def _on_get(self, req: GetStiffness.Request, res: GetStiffness.Response):
         sched = self._schedule
@@ -465,7 +373,7 @@ class OptimizerNode(Node):
             f'no toe joint): sent the nearest defined domain\'s value')
         res.stiffness, res.equilibrium_angle = sp.stiffness_nm_per_rad, sp.equilibrium_angle_rad
         res.damping = self._damping
-        res.setpoint = self._setpoint_msg(sp)
+        res.setpoint = setpoint_msg(sp, self._damping)
         res.solution_id = sched.solution_id
         return res
 
@@ -475,9 +383,9 @@ class OptimizerNode(Node):
         model = model or self._request.model
         base = self._base_options
         opts = base if not nodes else replace(base, nodes_per_domain=int(nodes))
-        opts = replace(opts, toe=self._toe_for(model, toe or self._toe_default))
+        opts = replace(opts, toe=toe_for(model, toe or self._toe_default))
         req = Request(model, float(height), float(mass), opts)
-        self._validate(req)
+        validate(req)
         return req
 
     def _warm_path(self, req: Request) -> str | None:

@@ -64,7 +64,8 @@ def main(argv=None) -> int:
         guess = 'interpolation'
     print(f'{args.model} ({args.toe} toe): initial guess {guess}; building the IPOPT '
           f'solver ...', flush=True)
-    print(f'  solver ready in {pb.prepare():.1f} s', flush=True)
+    ready = pb.prepare(log=lambda s: print(s, flush=True))
+    print(f'  solver ready in {ready:.1f} s (derivatives: {pb.derivatives_from})', flush=True)
 
     def progress(it, cost, inf):
         if not args.quiet:

@@ -43,7 +43,7 @@ def ipopt_options(opt, warm: bool) -> dict:
     return ipopt
 
 
-def derivative_functions(pb) -> dict:
+def derivative_functions(pb, log=None) -> dict:
     """nlp (x, p) -> (f, g), grad_f, jac_g, hess_lag of ``pb``'s structure: from this
     process, else the disk cache (checked against ``pb``'s NLP), else built and stored.
     Sets ``pb.derivatives_from`` ('process', 'disk cache' or 'built')."""
@@ -57,14 +57,15 @@ def derivative_functions(pb) -> dict:
     fns = cache.load(entry, fresh, pb.parameter_values)
     pb.derivatives_from = 'disk cache' if fns else 'built'
     if fns is None:
-        fns = NlpDerivatives(ti.x, ti.p, ti.f, ti.g, pb.blocks).functions()
+        fns = NlpDerivatives(ti.x, ti.p, ti.f, ti.g, pb.blocks, log).functions()
         cache.store(entry, fns)
     _SOLVERS[key] = fns
     return fns
 
 
-def solver_for(pb, warm: bool):
-    """(nlpsol Function, IterationCallback) for ``pb``'s structure, cold or warm start."""
+def solver_for(pb, warm: bool, log=None):
+    """(nlpsol Function, IterationCallback) for ``pb``'s structure, cold or warm start;
+    ``log(str)`` gets progress lines while derivatives are built."""
     key = (structure_key(pb), warm)
     if key in _SOLVERS:
         return _SOLVERS[key]
@@ -82,8 +83,9 @@ def solver_for(pb, warm: bool):
                              ('grad_f', 'nlp_grad_f')):
                 opts[name] = twin[0].get_function(fn)
         solver = ca.nlpsol('toe_step', 'ipopt', nlp, dict(opts, expand=True))
+        pb.derivatives_from = 'casadi'
     elif pb.opt.derivatives == 'blocks':
-        fns = derivative_functions(pb)
+        fns = derivative_functions(pb, log)
         opts.update(grad_f=fns['grad_f'], jac_g=fns['jac_g'], hess_lag=fns['hess_lag'])
         solver = ca.nlpsol('toe_step', 'ipopt', fns['nlp'], opts)
     else:

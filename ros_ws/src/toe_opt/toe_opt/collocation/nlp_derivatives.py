@@ -157,7 +157,10 @@ class _LocalBlock:
 class NlpDerivatives:
     """``nlp`` (x, p) -> (f, g) and its derivatives ``grad_f``, ``jac_g``, ``hess_lag``."""
 
-    def __init__(self, x: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX, blocks: list[Block]):
+    def __init__(self, x: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX, blocks: list[Block],
+                 log=None):
+        """``log(str)``: a progress line per differentiated Function (None: quiet)."""
+        log = log or (lambda s: None)
         nx, ng = x.shape[0], g.shape[0]
         outs = [o for b in blocks for o in b.outputs]
         ys = [ca.MX.sym(f'y{i}', o.shape) for i, o in enumerate(outs)]
@@ -191,8 +194,10 @@ class NlpDerivatives:
         Ct = sps.csr_matrix(C.T)                             # y -> g rows
         y_all, jparts, hparts, jvals, hvals = [], [], [], [], []
         y_start = j_base = h_base = 0
-        for b in blocks:
+        log(f'  derivatives: rest of the NLP done, {len(blocks)} blocks to go')
+        for bi, b in enumerate(blocks):
             lb = _LocalBlock(b, x, p, xs, ps)
+            log(f'  derivatives: {b.fn.name()} ({bi + 1}/{len(blocks)})')
             y_all.append(lb.y_of(lb.fwd(*b.inputs)))
             inst = np.repeat(np.arange(b.n), lb.jac_sp.nnz())
             jo, ja = (np.tile(v, b.n) for v in _triplets(lb.jac_sp))

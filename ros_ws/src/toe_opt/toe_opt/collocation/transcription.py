@@ -74,6 +74,7 @@ class StepProblem(GuessMixin):
         self.set_subject(params)
         self._x0 = None
         self._lam0 = None
+        self.derivatives_from = 'not built'     # then 'built', 'disk cache' or 'process'
         self._warm = False
         self.fix_gait()
         self.fix_stiffness()
@@ -265,11 +266,12 @@ class StepProblem(GuessMixin):
         """nlp, grad_f, jac_g, hess_lag of this structure (ipopt_solver)."""
         return derivative_functions(self)
 
-    def prepare(self, warm: bool | None = None) -> float:
+    def prepare(self, warm: bool | None = None, log=None) -> float:
         """Build (or fetch) the solver now (default: the kind the current initial guess
-        needs, cold or warm); returns the seconds it took."""
+        needs, cold or warm); returns the seconds it took. ``log(str)``: progress lines
+        while derivatives are built (a cold disk cache)."""
         t0 = time.perf_counter()
-        self._solver(self._warm if warm is None else warm)
+        solver_for(self, self._warm if warm is None else warm, log)
         return time.perf_counter() - t0
 
     # ------------------------------------------------------------------ solve

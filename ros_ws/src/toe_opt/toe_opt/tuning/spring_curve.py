@@ -171,6 +171,8 @@ class _Runner:
     def __init__(self, params: Anthropometry, options: SolveOptions, log: Log):
         self.pb = StepProblem(params, options)
         self.params, self.log = params, log
+        t = self.pb.prepare(False, log)
+        log(f'  solver ready in {t:.1f} s (derivatives: {self.pb.derivatives_from})')
         self.ref = load_reference(params.model, 'passive') or load_reference(params.model)
         self.options = options
         self._rigid: StepProblem | None = None

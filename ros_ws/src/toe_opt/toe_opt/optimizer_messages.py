@@ -1,0 +1,40 @@
+"""toe_msgs messages of the optimizer node's results (SI units: N m/rad, rad, N m s/rad)."""
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from toe_msgs.msg import DeviceSpring, StiffnessSchedule, StiffnessSetpoint
+
+from .tuning.schedule import Schedule
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def schedule_msg(s: Schedule, stamp, damping: float) -> StiffnessSchedule:
+    """The schedule as toe_msgs/StiffnessSchedule (N m/rad, rad; frame toe_joint)."""
+    m = StiffnessSchedule()
+    m.header.stamp = stamp
+    m.header.frame_id = 'toe_joint'
+    m.subject.height_m, m.subject.mass_kg = s.height_m, s.mass_kg
+    m.model, m.toe_model = s.model, s.toe_model
+    m.setpoints = [setpoint_msg(sp, damping) for sp in s.setpoints]
+    m.push_off_stiffness = s.push_off_nm_per_rad
+    m.passive_stiffness, m.passive_verified = s.passive_nm_per_rad, s.passive_verified
+    if s.spring is not None:
+        m.recommended_spring = DeviceSpring(name=s.spring.name,
+                                            thickness_m=s.spring.thickness_m,
+                                            stiffness=s.spring.stiffness_nm_per_rad)
+    m.profile_phase = [float(v) for v in s.profile_phase]
+    m.profile_stiffness = [float(v) for v in s.profile_stiffness]
+    m.cost, m.solver_status, m.converged = s.cost, s.status, s.converged
+    m.verified, m.verification = s.verified, s.verification
+    m.solution_id = s.solution_id
+    return m
+
+def setpoint_msg(sp, damping: float) -> StiffnessSetpoint:
+    return StiffnessSetpoint(domain_index=sp.index, domain_name=sp.name,
+                             phase_start=sp.phase_start, phase_end=sp.phase_end,
+                             stiffness=sp.stiffness_nm_per_rad,
+                             equilibrium_angle=sp.equilibrium_angle_rad,
+                             damping=damping, defined=sp.defined,
+                             held_flat=sp.held_flat)
