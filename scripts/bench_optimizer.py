@@ -1,92 +1,152 @@
 #!/usr/bin/env python3
-"""Optimizer benchmark: NLP size, solver set-up, IPOPT iterations and wall time per model for
+"""Optimizer benchmark, before and after in one run on one machine (issue: fast enough to explore).
 
-- the built-in guess (shipped reference, scaled to the subject) for the nominal subject and
-  for another one (1.70 m / 65 kg),
-- a warm re-solve after a 5 % mass change and after a 5 % height change,
-- the generic interpolation guess,
+For each derivative path (``--paths``: ``casadi`` = CasADi differentiates the whole
+SX-expanded NLP, the code before the change; ``blocks`` = per-point and per-interval
+derivatives with the disk cache) it prints
 
-all at 11 points per domain, each result with its independent verification (toe_opt.verification.verify).
-Solver set-up (symbolic derivatives, SX-expanded NLP) is timed in this process (cold, and the
-warm twin that reuses the cold solver's derivative functions) and in a fresh process. Targets (issue #13, this 2-core machine): 9-link from the built-in
-guess for 1.70 m / 65 kg <= 5 s and <= 150 iterations; warm re-solve after a 5 % change <= 1 s;
-generic guess converges; set-up in a second process <= 5 s (not met: see README).
+- solver set-up in a *new process*: StepProblem (the NLP graph) + solver, with a cold and a
+  warm disk cache (the casadi path has no cache: every process builds);
+- one 9-link solve for 1.70 m / 65 kg from the built-in guess: iterations, seconds, seconds
+  per IPOPT iteration, cost and the verification verdict;
+- the nominal 1.83 m / 80 kg re-solve and a 7-link solve for 1.70 m / 65 kg;
+
+then compares the two paths' costs (same local optimum: within 1e-4 relative) and verdicts.
+``--spring-curve`` also times the 12-point, 3-start J(k) curve (blocks path) and compares every
+point with the curve in tests/fixtures/spring_curve_nominal.json (made before the change).
+The CPU model and core count are printed first. Run with the workspace sourced.
 """
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import os
+import platform
 import subprocess
 import sys
+import tempfile
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, '..', 'ros_ws', 'src', 'toe_opt'))
-
-from toe_opt.model.anthropometry import Anthropometry  # noqa: E402
-from toe_opt.solutions.reference import builtin_guess  # noqa: E402
-from toe_opt.solutions.solution import StepSolution  # noqa: E402
-from toe_opt.collocation.transcription import SolveOptions, StepProblem  # noqa: E402
+REPO = os.path.dirname(HERE)
 
 
-def row(label, pb, traj, st):
-    sol = StepSolution.from_problem(pb, traj, st)
-    print(f'  {label:<36}{st["status"]:<26}{st["iterations"]:>5} it {st["solve_time_s"]:>7.2f} s'
-          f'  cost {st["cost"]:.4f}  verified {sol.verified}', flush=True)
+def cpu_name() -> str:
+    try:
+        with open('/proc/cpuinfo') as f:
+            for line in f:
+                if line.startswith('model name'):
+                    return line.split(':', 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or 'unknown CPU'
 
 
-def setup_only(model: str, nodes: int) -> None:
+def child(path: str, model: str, height: float, mass: float) -> None:
+    """In a new process: set up, solve from the built-in guess, verify; print one JSON line."""
     t0 = time.perf_counter()
-    pb = StepProblem(Anthropometry.from_subject(1.83, 80.0, model),
-                     SolveOptions(nodes_per_domain=nodes))
+    from toe_opt.collocation.transcription import SolveOptions, StepProblem
+    from toe_opt.model.anthropometry import Anthropometry
+    from toe_opt.solutions.reference import builtin_guess
+    from toe_opt.solutions.solution import StepSolution
+    t_import = time.perf_counter() - t0
     t1 = time.perf_counter()
-    t2 = pb.prepare(True)
-    print(f'{t1 - t0:.2f} {t2:.2f}')
+    pb = StepProblem(Anthropometry.from_subject(1.83, 80.0, model),
+                     SolveOptions(derivatives=path))
+    t_graph = time.perf_counter() - t1
+    pb.set_subject(Anthropometry.from_subject(height, mass, model))
+    builtin_guess(pb)
+    t_solver = pb.prepare()
+    traj, st = pb.solve()
+    sol = StepSolution.from_problem(pb, traj, st)
+    print(json.dumps({'import_s': t_import, 'graph_s': t_graph, 'solver_s': t_solver,
+                      'derivatives_from': pb.derivatives_from, 'status': st['status'],
+                      'iterations': st['iterations'], 'solve_s': st['solve_time_s'],
+                      'cost': st['cost'], 'verified': bool(sol.verified),
+                      'nx': pb.opti.nx, 'ng': pb.opti.ng}))
+
+
+def run_child(path: str, model: str, height: float, mass: float, cache: str) -> dict:
+    env = dict(os.environ, TOETUNE_SOLVER_CACHE=cache)
+    out = subprocess.run([sys.executable, __file__, '--child', path, model, str(height),
+                          str(mass)], capture_output=True, text=True, env=env)
+    if out.returncode != 0:
+        raise SystemExit(f'child failed: {out.stderr.strip().splitlines()[-1:]}')
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def show(label: str, r: dict) -> None:
+    per_it = r['solve_s'] / max(r['iterations'], 1)
+    print(f'  {label:<34} set-up {r["graph_s"]:5.1f} s graph + {r["solver_s"]:5.1f} s solver '
+          f'({r["derivatives_from"]:<10}) | {r["iterations"]:4d} it {r["solve_s"]:6.2f} s '
+          f'({per_it * 1e3:4.0f} ms/it)  cost {r["cost"]:.6f}  verified {r["verified"]}',
+          flush=True)
+
+
+def spring_curve_check() -> None:
+    from toe_opt.model.anthropometry import Anthropometry
+    from toe_opt.tuning.spring_curve import DEFAULT_GRID_NM_PER_DEG, compute_curve, curve_json
+    t0 = time.perf_counter()
+    curve = compute_curve(Anthropometry.from_subject(1.83, 80.0, '9link'),
+                          DEFAULT_GRID_NM_PER_DEG, 3, log=lambda s: None)
+    wall = time.perf_counter() - t0
+    doc = curve_json(curve)
+    with open(os.path.join(REPO, 'tests', 'fixtures', 'spring_curve_nominal.json')) as f:
+        before = {str(p['k_nm_per_deg']): p for p in json.load(f)['points']}
+    print(f'\nspring curve, 12 points x 3 starts (blocks): wall {wall:.0f} s (target <= 90 s)')
+    print(f'  {"k [Nm/deg]":<11}{"before: cost":>14}{"verified":>10}{"after: cost":>14}'
+          f'{"verified":>10}  same optimum')
+    for p in doc['points']:
+        b = before.get(str(p['k_nm_per_deg']), {})
+        cb, ca_ = b.get('cost'), p.get('cost')
+        same = (cb is None and ca_ is None) or (cb is not None and ca_ is not None and
+                                                abs(ca_ - cb) <= 1e-4 * abs(cb))
+        fmt = (lambda c: f'{c:14.6f}' if c is not None and math.isfinite(c) else f'{"-":>14}')
+        print(f'  {str(p["k_nm_per_deg"]):<11}{fmt(cb)}{str(b.get("verified")):>10}'
+              f'{fmt(ca_)}{str(p["verified"]):>10}  {same}')
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--models', nargs='+', default=['9link', '7link'])
-    ap.add_argument('--nodes-per-domain', type=int, default=11)
-    ap.add_argument('--setup-only', metavar='MODEL', help=argparse.SUPPRESS)
+    ap.add_argument('--paths', nargs='+', default=['casadi', 'blocks'],
+                    choices=['casadi', 'blocks'])
+    ap.add_argument('--spring-curve', action='store_true')
+    ap.add_argument('--child', nargs=4, help=argparse.SUPPRESS)
     args = ap.parse_args()
-    if args.setup_only:
-        setup_only(args.setup_only, args.nodes_per_domain)
+    if args.child:
+        path, model, h, m = args.child
+        child(path, model, float(h), float(m))
         return 0
-    opts = SolveOptions(nodes_per_domain=args.nodes_per_domain)
-    for model in args.models:
-        nominal = Anthropometry.from_subject(1.83, 80.0, model)
-        t0 = time.perf_counter()
-        pb = StepProblem(nominal, opts)
-        build = time.perf_counter() - t0
-        print(f'{model}: {pb.opti.nx} variables, {pb.opti.ng} constraints, '
-              f'{len(pb.domains)} domains x {opts.nodes_per_domain} points; NLP graph {build:.1f} s',
-              flush=True)
-        cmd = [sys.executable, __file__, '--setup-only', model,
-               '--nodes-per-domain', str(opts.nodes_per_domain)]
-        print(f'  solver set-up here: cold {pb.prepare(False):.1f} s, warm twin '
-              f'{pb.prepare(True):.1f} s', flush=True)
-        fresh = subprocess.run(cmd, capture_output=True, text=True).stdout.split()
-        print(f'  solver set-up in a fresh process: NLP graph {fresh[0]} s + solver {fresh[1]} s',
-              flush=True)
-        used = builtin_guess(pb)
-        traj, st = pb.solve()
-        row(f'built-in guess ({used}), 1.83/80', pb, traj, st)
-        other = Anthropometry.from_subject(1.70, 65.0, model)
-        pb.set_subject(other)
-        used = builtin_guess(pb)
-        traj, st = pb.solve()
-        row(f'built-in guess ({used}), 1.70/65', pb, traj, st)
-        for h, m, label in ((1.70, 68.25, 'warm, mass +5 % (68.25 kg)'),
-                            (1.615, 65.0, 'warm, height -5 % (1.615 m)')):
-            pb.set_subject(Anthropometry.from_subject(h, m, model))
-            pb.warm_start(traj, other)
-            t2, st2 = pb.solve()
-            row(label, pb, t2, st2)
-        pb.set_subject(nominal)
-        pb.interpolation_guess()
-        traj, st = pb.solve()
-        row('generic interpolation guess', pb, traj, st)
+    print(f'machine: {os.cpu_count()} cores, {cpu_name()}; casadi derivative paths '
+          f'{args.paths}', flush=True)
+    results = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for path in args.paths:
+            print(f'\n{path}:', flush=True)
+            cache = os.path.join(tmp, path)
+            rows = [('9link 1.70/65, cold cache', '9link', 1.70, 65.0),
+                    ('9link 1.70/65, warm cache', '9link', 1.70, 65.0),
+                    ('9link 1.83/80, warm cache', '9link', 1.83, 80.0),
+                    ('7link 1.70/65', '7link', 1.70, 65.0),
+                    ('7link 1.70/65, warm cache', '7link', 1.70, 65.0)]
+            if path == 'casadi':                       # no cache: one of each
+                rows = [rows[0], rows[2], rows[3]]
+            for label, model, h, m in rows:
+                r = run_child(path, model, h, m, cache)
+                results[(path, label.split(',')[0])] = r
+                show(label if path == 'blocks' else label.replace(', cold cache', ''), r)
+    if len(args.paths) == 2:
+        print('\nsame local optimum (cost within 1e-4 relative) and verdict, before vs after:')
+        for key in sorted({k[1] for k in results}):
+            a, b = results.get(('casadi', key)), results.get(('blocks', key))
+            if a and b:
+                rel = abs(a['cost'] - b['cost']) / abs(a['cost'])
+                print(f'  {key:<16} cost {a["cost"]:.6f} vs {b["cost"]:.6f} '
+                      f'(rel {rel:.1e}: {"same" if rel <= 1e-4 else "DIFFERENT"}), '
+                      f'verified {a["verified"]} vs {b["verified"]}')
+    if args.spring_curve:
+        spring_curve_check()
     return 0
 
 

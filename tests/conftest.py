@@ -7,7 +7,12 @@ import pytest
 
 # One DDS domain per test run (not per test: executables launched by tests inherit it),
 # and discovery restricted to this host, so parallel runs and other machines never mix.
-os.environ.setdefault('ROS_DOMAIN_ID', str(random.Random(os.getpid()).randint(1, 100)))
+# Under pytest-xdist every worker gets its own domain: a base drawn from the run's id (shared
+# by its workers), plus the worker's number.
+_worker = os.environ.get('PYTEST_XDIST_WORKER', '')
+_run = os.environ.get('PYTEST_XDIST_TESTRUNUID') or str(os.getpid())
+os.environ.setdefault('ROS_DOMAIN_ID', str(random.Random(_run).randint(1, 90)
+                                           + (int(_worker[2:]) if _worker[2:].isdigit() else 0)))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
 

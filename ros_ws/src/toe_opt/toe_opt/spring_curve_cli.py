@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 
 from .model.anthropometry import Anthropometry
@@ -118,7 +119,9 @@ def main(argv=None) -> int:
                     'predicted trends with the experiment')
     ap.add_argument('--subjects', metavar='XLSX', help="the study's survey: tune every "
                     'subject and compare with their preferred condition')
-    ap.add_argument('--workers', type=int, default=2, help='--subjects: solver processes')
+    ap.add_argument('--workers', type=int, default=min(2, os.cpu_count() or 1),
+                    help='solver processes (one curve: its independent pieces; --subjects: '
+                         'one subject each); default min(2, cores)')
     ap.add_argument('--json', metavar='OUT', help='write the curve here')
     ap.add_argument('--plot', metavar='DIR', help='write spring_curve.png here')
     args = ap.parse_args(argv)
@@ -139,7 +142,7 @@ def main(argv=None) -> int:
               f'{len(set(args.stiffness) | set(TESTED_NM_PER_DEG))} stiffnesses x '
               f'{args.starts} starts', flush=True)
         curve = compute_curve(params, args.stiffness, args.starts, opts,
-                              log=lambda s: print(s, flush=True))
+                              log=lambda s: print(s, flush=True), workers=max(1, args.workers))
         doc = curve_json(curve)
         doc['experiment_comparison'] = None
         if study is not None:

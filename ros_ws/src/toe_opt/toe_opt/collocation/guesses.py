@@ -8,6 +8,9 @@ from ..model.anthropometry import G, Anthropometry
 from .options import Trajectory
 
 
+DUAL_HEIGHT_CHANGE = 0.10       # relative height change up to which duals are reused
+
+
 class GuessMixin:
     """Guesses for :class:`~toe_opt.collocation.transcription.StepProblem` (which it is mixed
     into): they set ``_x0`` (the primal start), ``_warm`` and ``_lam0`` (dual start)."""
@@ -65,7 +68,11 @@ class GuessMixin:
         """
         src = source or self.p
         same_mesh = traj.x is not None and traj.x.size == self.opti.nx
-        self._warm = same_mesh and dual
+        # multipliers of a much taller or shorter body mislead IPOPT: from the 1.83 m
+        # reference a primal-dual start took 302 iterations to 1.62 m, the primal one 58
+        # (24 vs 66 to 1.70 m, so the dual start is kept within DUAL_HEIGHT_CHANGE)
+        near = abs(self.p.height_m / src.height_m - 1.0) <= DUAL_HEIGHT_CHANGE
+        self._warm = same_mesh and dual and near
         self._lam0 = traj.lam_g if same_mesh and traj.lam_g is not None \
             and traj.lam_g.size == self.opti.ng else None
         if same_mesh and (src.height_m, src.mass_kg) == (self.p.height_m, self.p.mass_kg):

@@ -33,9 +33,10 @@ What holds where:
 - **Checked, not assumed**: :mod:`toe_opt.verification.verify` re-simulates every interval and checks
   momentum, energy and contacts between the points; a solution counts only if it passes.
 
-The subject's height and mass are NLP *parameters*: one IPOPT solver (whose set-up, the
-symbolic Hessian, is the expensive part) is built per model, mesh and options, cached in the
-process and reused for every subject. Forces and torques are optimised in units of body
+The subject's height and mass are NLP *parameters*: one IPOPT solver is built per model, mesh
+and options and reused for every subject. Its derivatives are assembled from the derivatives
+of the per-point and per-interval Functions (:mod:`.nlp_derivatives`, a few seconds) and kept
+on disk (:mod:`.solver_cache`); :mod:`.ipopt_solver` builds and caches the solvers. Forces and torques are optimised in units of body
 weight so that every decision variable is O(1).
 """
 from __future__ import annotations

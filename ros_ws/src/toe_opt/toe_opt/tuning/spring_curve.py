@@ -232,11 +232,52 @@ def _grid_rad(grid_nm_per_deg, include_tested: bool = True) -> list[float]:
     return [k / DEG for k in ks]
 
 
+def _solve_task(run: _Runner, task: tuple, chain_seed) -> list:
+    """One independent piece of the curve: ('chain', kind, ks) solves ks in order, each
+    warm from the last verified one; ('starts', kind, ks) solves each k from the reference
+    (or cold); ('locked', kinds) the 7-link locked toe. Returns [(k, Start, StepSolution)]."""
+    out = []
+    if task[0] == 'chain':
+        seed = chain_seed
+        for k in task[2]:
+            st, sol = run.solve(k, task[1], seed)
+            out.append((k, st, sol))
+            if st.converged and st.verified:
+                seed = sol
+    elif task[0] == 'starts':
+        for k in task[2]:
+            st, sol = run.solve(k, task[1], run.ref if task[1] == 'reference' else None)
+            out.append((k, st, sol))
+    else:
+        for kind in task[1]:
+            st, sol = run.solve(math.inf, kind, load_reference('7link')
+                                if kind == 'reference' else None)
+            out.append((math.inf, st, sol))
+    return out
+
+
+_WORKER_RUNNER: dict = {}
+
+
+def _pool_task(args) -> list:
+    """A task in a pool process; the process keeps its _Runner (and solvers) between tasks.
+    Log lines go to this process's stdout."""
+    params, options, task, chain_seed = args
+    key = (params.height_m, params.mass_kg, repr(options))
+    run = _WORKER_RUNNER.get(key)
+    if run is None:
+        run = _WORKER_RUNNER[key] = _Runner(params, options, lambda s: print(s, flush=True))
+    return _solve_task(run, task, chain_seed)
+
+
 def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG,
                   starts: int = 3, options: SolveOptions | None = None,
-                  log: Log = print, include_tested: bool = True) -> SpringCurve:
+                  log: Log = print, include_tested: bool = True,
+                  workers: int = 1) -> SpringCurve:
     """J(k) over the grid (with the five tested springs unless ``include_tested`` is False)
-    and k*."""
+    and k*. ``workers`` > 1 runs the independent pieces (the two continuation chains, the
+    reference starts, the locked toe) in that many solver processes; every piece is the same
+    sequence of solves as in one process, so the curve is the same."""
     import time
     t0 = time.perf_counter()
     if not 1 <= starts <= len(START_KINDS):
@@ -247,33 +288,33 @@ def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG
     ks = _grid_rad(grid_nm_per_deg, include_tested)
     finite = [k for k in ks if math.isfinite(k)]
     points = {k: CurvePoint(k) for k in ks}
-    chains = [('continuation-up', finite), ('continuation-down', finite[::-1])]
     chain_seed = run.ref
     if run.ref.toe_model != 'passive':
         st, sol = run.solve(None, 'chain seed', run.ref)
         chain_seed = sol if st.converged and st.verified else run.ref
-    for kind, order in chains[:starts]:
-        seed = chain_seed
-        for k in order:
-            st, sol = run.solve(k, kind, seed)
-            points[k].consider(st, sol)
-            if st.converged and st.verified:
-                seed = sol
+    tasks = [('chain', kind, order) for kind, order in
+             [('continuation-up', finite), ('continuation-down', finite[::-1])][:starts]]
     # a chain's first point already started from the reference: not solved twice
     chain_starts = set()
     if chain_seed is run.ref:
         chain_starts = {finite[0], finite[-1]} if starts >= 2 else {finite[0]}
     for kind in START_KINDS[2:starts]:
-        for k in finite:
-            if kind == 'reference' and k in chain_starts:
-                continue
-            st, sol = run.solve(k, kind, run.ref if kind == 'reference' else None)
-            points[k].consider(st, sol)
+        ks_kind = [k for k in finite if not (kind == 'reference' and k in chain_starts)]
+        half = (len(ks_kind) + 1) // 2 if workers > 1 else len(ks_kind)
+        tasks += [('starts', kind, part) for part in (ks_kind[:half], ks_kind[half:]) if part]
     if math.inf in points:
-        for kind in ('reference', 'interpolation')[:1 if starts < 4 else 2]:
-            st, sol = run.solve(math.inf, kind, load_reference('7link')
-                                if kind == 'reference' else None)
-            points[math.inf].consider(st, sol)
+        tasks.append(('locked', ('reference', 'interpolation')[:1 if starts < 4 else 2]))
+    if workers > 1:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+        log(f'  {len(tasks)} independent pieces in {workers} solver processes')
+        with ProcessPoolExecutor(workers, mp_context=mp.get_context('spawn')) as pool:
+            results = list(pool.map(_pool_task, [(params, opt, t, chain_seed) for t in tasks]))
+    else:
+        results = [_solve_task(run, t, chain_seed) for t in tasks]
+    for res in results:
+        for k, st, sol in res:
+            points[k].consider(st, sol)
     curve = SpringCurve(params, [points[k] for k in ks], None)
     curve.optimum = _free_optimum(run, curve)
     curve.wall_time_s = time.perf_counter() - t0
