@@ -11,8 +11,12 @@ import pytest
 # by its workers), plus the worker's number.
 _worker = os.environ.get('PYTEST_XDIST_WORKER', '')
 _run = os.environ.get('PYTEST_XDIST_TESTRUNUID') or str(os.getpid())
-os.environ.setdefault('ROS_DOMAIN_ID', str(random.Random(_run).randint(1, 90)
-                                           + (int(_worker[2:]) if _worker[2:].isdigit() else 0)))
+# (the controller process loads this file too, before it starts the workers: a worker
+# replaces the domain it inherited)
+if _worker[2:].isdigit():
+    os.environ['ROS_DOMAIN_ID'] = str(random.Random(_run).randint(1, 90) + int(_worker[2:]))
+else:
+    os.environ.setdefault('ROS_DOMAIN_ID', str(random.Random(_run).randint(1, 90)))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
 

@@ -82,9 +82,11 @@ def test_sensitivity_coefficient_definition():
 
 @pytest.mark.slow
 def test_sweep_cli_on_a_local_cluster(tmp_path):
+    # the CLI's plumbing on a coarse mesh (5 points per domain: the solves converge, the
+    # physics checks refuse them at this mesh, so the exit status is 1; 11 points took 136 s)
     out = str(tmp_path / 'sweep.json')
     r = subprocess.run([os.path.join(REPO_ROOT, 'scripts', 'run'), 'toe_opt', 'sweep',
-                        '--model', '7link', '--nodes-per-domain', '11', '--heights', '1.75,1.83',
+                        '--model', '7link', '--nodes-per-domain', '5', '--heights', '1.75,1.83',
                         '--masses', '82', '--workers', '2', '--json', out, '--subjects',
                         os.path.join(REPO_ROOT, 'tests', 'fixtures', 'toe_experiment',
                                      '01. Preference.xlsx'),

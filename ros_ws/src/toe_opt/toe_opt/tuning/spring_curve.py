@@ -50,6 +50,7 @@ AGREE_TOL = 1e-3
 # per solve: a start that needs more is reported as not converged (the other starts go on)
 MAX_ITER = 500
 MAX_WALL_TIME_S = 60.0
+HEARTBEAT_S = 8.0              # a long solve logs its progress this often
 
 
 def nm_per_deg_label(k: float):
@@ -199,8 +200,22 @@ class _Runner:
             pb.interpolation_guess()
         else:
             pb.warm_start(seed.traj, seed.params, dual=near)
-        traj, stats = pb.solve()
+        traj, stats = pb.solve(self._heartbeat(k, kind))
         return self._report(pb, traj, stats, k, kind)
+
+    def _heartbeat(self, k, kind):
+        """IPOPT callback: a progress line when a solve has run HEARTBEAT_S since the last."""
+        import time
+        last = [time.monotonic()]
+        ks = 'free' if k is None else f'{nm_per_deg_label(k * DEG)} Nm/deg'
+
+        def beat(it, cost, inf):
+            now = time.monotonic()
+            if now - last[0] >= HEARTBEAT_S:
+                last[0] = now
+                self.log(f'    ... k {ks} {kind}: iteration {it}, cost {cost:.4f}, '
+                         f'infeasibility {inf:.1e}')
+        return beat
 
     def _solve_locked(self, kind: str, seed: StepSolution | None):
         pb = self.rigid()
@@ -208,7 +223,7 @@ class _Runner:
             pb.interpolation_guess()
         else:
             pb.warm_start(seed.traj, seed.params)
-        traj, stats = pb.solve()
+        traj, stats = pb.solve(self._heartbeat(math.inf, kind))
         return self._report(pb, traj, stats, math.inf, kind)
 
     def _report(self, pb, traj, stats, k, kind):
