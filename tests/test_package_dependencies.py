@@ -63,40 +63,47 @@ def _ga_layer(parts: list[str]) -> str:
     return 'foundation' if parts[0] in GA_FOUNDATION else 'top'
 
 
-def test_gait_analysis_layers_import_downwards():
-    root = os.path.join(SRC, 'gait_analysis', 'gait_analysis')
-    bad, seen = [], set()
+def _internal_imports(package: str):
+    """(module path parts below the package, target path parts, imported names) for every
+    ``from ... import`` of the package's own modules (relative imports resolved); the
+    package's ``__init__`` files are left out."""
+    root = os.path.join(SRC, package, package)
     for dirpath, _, files in os.walk(root):
         for name in files:
             if not name.endswith('.py') or name == '__init__.py':
                 continue
             path = os.path.join(dirpath, name)
             parts = os.path.relpath(path, root)[:-3].split(os.sep)
-            layer = _ga_layer(parts)
-            seen.add(layer)
-            if layer == 'top':
-                continue
             tree = ast.parse(open(path, encoding='utf-8').read(), path)
+            yield parts, None, None                  # every module, importing or not
             for node in ast.walk(tree):
                 if not isinstance(node, ast.ImportFrom):
                     continue
                 if node.level:                      # resolve the relative import
-                    base = parts[:-1][:len(parts) - node.level] if node.level > 1 else parts[:-1]
+                    base = parts[:-1][:len(parts) - node.level]
                     target = base + (node.module.split('.') if node.module else [])
-                elif node.module and node.module.split('.')[0] == 'gait_analysis':
+                elif node.module and node.module.split('.')[0] == package:
                     target = node.module.split('.')[1:]
                 else:
                     continue
-                targets = [target] if target and (len(target) > 1 or target[0] in GA_FOUNDATION
-                                                  or not node.names) else \
-                    [target + [a.name] for a in node.names]
-                for t in targets:
-                    t_layer = _ga_layer(t) if t else 'top'
-                    if t_layer not in GA_LAYERS[layer]:
-                        bad.append((os.path.relpath(path, root), '.'.join(t)))
+                yield parts, target, [a.name for a in node.names]
+
+
+def test_gait_analysis_layers_import_downwards():
+    bad, seen = [], set()
+    for parts, target, names in _internal_imports('gait_analysis'):
+        layer = _ga_layer(parts)
+        seen.add(layer)
+        if layer == 'top' or target is None:
+            continue
+        targets = [target] if target and (len(target) > 1 or target[0] in GA_FOUNDATION
+                                          or not names) else [target + [n] for n in names]
+        for tg in targets:
+            t_layer = _ga_layer(tg) if tg else 'top'
+            if t_layer not in GA_LAYERS[layer]:
+                bad.append(('/'.join(parts), '.'.join(tg)))
     assert seen == {'foundation', 'io', 'events', 'study', 'top'}, seen
     assert not bad, bad
-
 
 # toe_opt's layers, bottom to top: model <- collocation <- verification <- solutions <- tuning;
 # the node, its worker and the CLIs (top-level modules) may import any of them; errors and
@@ -112,32 +119,14 @@ def _to_layer(parts: list[str]) -> str:
 
 
 def test_toe_opt_layers_import_downwards():
-    root = os.path.join(SRC, 'toe_opt', 'toe_opt')
     bad, seen = [], set()
-    for dirpath, _, files in os.walk(root):
-        for name in files:
-            if not name.endswith('.py') or name == '__init__.py':
-                continue
-            path = os.path.join(dirpath, name)
-            parts = os.path.relpath(path, root)[:-3].split(os.sep)
-            layer = _to_layer(parts)
-            seen.add(layer)
-            if layer == 'top':
-                continue
-            allowed = set(TO_ORDER[:TO_ORDER.index(layer) + 1])
-            tree = ast.parse(open(path, encoding='utf-8').read(), path)
-            for node in ast.walk(tree):
-                if not isinstance(node, ast.ImportFrom):
-                    continue
-                if node.level:
-                    base = parts[:-1][:len(parts) - node.level]
-                    target = base + (node.module.split('.') if node.module else [])
-                elif node.module and node.module.split('.')[0] == 'toe_opt':
-                    target = node.module.split('.')[1:]
-                else:
-                    continue
-                t_layer = _to_layer(target) if target else 'top'
-                if t_layer not in allowed:
-                    bad.append((os.path.relpath(path, root), '.'.join(target)))
+    for parts, target, _ in _internal_imports('toe_opt'):
+        layer = _to_layer(parts)
+        seen.add(layer)
+        if layer == 'top' or target is None:
+            continue
+        t_layer = _to_layer(target) if target else 'top'
+        if t_layer not in TO_ORDER[:TO_ORDER.index(layer) + 1]:
+            bad.append(('/'.join(parts), '.'.join(target)))
     assert seen == set(TO_ORDER) | {'top'}, seen
     assert not bad, bad
