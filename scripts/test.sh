@@ -7,9 +7,11 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck source=/dev/null
 source "$ROOT/scripts/env.sh"
 cd "$ROOT"
-# two test processes (one per core here; TOETUNE_TEST_WORKERS to change, 0 for one process);
-# a file's tests stay in one process so its module fixtures are built once
-workers="${TOETUNE_TEST_WORKERS:-2}"
+# one test process; TOETUNE_TEST_WORKERS=N runs N (pytest-xdist, a file's tests in one process
+# so its module fixtures are built once, a ROS domain per process). Not the default: with two
+# processes on two cores the suite took 12 min 53 s here but the replay test's publisher failed
+# under the load ("cannot publish data") once in two runs
+workers="${TOETUNE_TEST_WORKERS:-0}"
 if [[ "$workers" == 0 ]]; then
   exec python -m pytest tests "$@"
 fi

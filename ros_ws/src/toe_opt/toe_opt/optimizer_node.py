@@ -299,7 +299,8 @@ class OptimizerNode(Node):
 
     # ------------------------------------------------------------------ publishing
     def _publish_schedule(self, s: Schedule) -> None:
-        self._pub_schedule.publish(schedule_msg(s, self.get_clock().now().to_msg(), self._damping))
+        stamp = self.get_clock().now().to_msg()
+        self._pub_schedule.publish(schedule_msg(s, stamp, self._damping))
         imp = ImpedanceSchedule(solution_id=s.solution_id)
         imp.header.stamp = self.get_clock().now().to_msg()
         imp.states = [ImpedanceState(name=st.name, stiffness=st.stiffness_nm_per_rad,
@@ -463,7 +464,8 @@ class OptimizerNode(Node):
             # the same subject, model and options were solved before: the answer is that
             # solution (a re-solve from the same start would repeat it)
             result.success, result.message = True, 'cached solution'
-            result.schedule = self._schedule_msg(cached)
+            result.schedule = schedule_msg(cached, self.get_clock().now().to_msg(),
+                                           self._damping)
             goal_handle.succeed()
             return result
         state = self._start_job(r, self._warm_path(r) if g.warm_start else None)
@@ -483,7 +485,8 @@ class OptimizerNode(Node):
         if kind == 'done' and self._schedule is not None \
                 and self._schedule.solution_id == state.job.key:
             result.success, result.message = True, 'converged'
-            result.schedule = self._schedule_msg(self._schedule)
+            result.schedule = schedule_msg(self._schedule, self.get_clock().now().to_msg(),
+                                           self._damping)
             goal_handle.succeed()
             return result
         result.success = False
