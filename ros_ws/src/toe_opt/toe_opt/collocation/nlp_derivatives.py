@@ -75,9 +75,9 @@ def _pair_map(left: sps.csr_matrix, li: np.ndarray, right: sps.csr_matrix, ri: n
     return i[k2], j, w1[k2] * w2, k1[k2]
 
 
-def _assemble(shape, rest_sp: ca.Sparsity, rest_nz, parts: list, n_local: int, triu=False):
-    """Global sparse matrix = rest + sum of mapped local values: ``parts`` are (rows, cols,
-    weights, local value index) arrays, ``rest_nz`` / ``local`` MX vectors of nonzeros."""
+def _assemble(shape, rest_sp: ca.Sparsity, parts: list, n_local: int, triu=False):
+    """Global sparsity and the constant maps from the rest's nonzeros and the mapped local
+    values to its nonzeros: ``parts`` are (rows, cols, weights, local value index) arrays."""
     rr, rc = _triplets(rest_sp)
     rows = np.concatenate([rr] + [p[0] for p in parts])
     cols = np.concatenate([rc] + [p[1] for p in parts])
@@ -217,10 +217,10 @@ class NlpDerivatives:
             raise AssertionError('block outputs and y disagree')
 
         fx, gx = rest_fg(x, p, ca.vertcat(*y_all))
-        sp_j, tj_rest, tj_loc = _assemble((ng, nx), jac_rest.sparsity(), None, jparts, j_base)
+        sp_j, tj_rest, tj_loc = _assemble((ng, nx), jac_rest.sparsity(), jparts, j_base)
         j_nz = ca.mtimes(_to_dm(tj_rest), rest_jac(x, p).nz[:]) + \
             ca.mtimes(_to_dm(tj_loc), ca.vertcat(*jvals))
-        sp_h, th_rest, th_loc = _assemble((nx, nx), hess_rest.sparsity(), None, hparts, h_base,
+        sp_h, th_rest, th_loc = _assemble((nx, nx), hess_rest.sparsity(), hparts, h_base,
                                           triu=True)
         h_nz = ca.mtimes(_to_dm(th_rest), rest_hess(x, p, mx_lam_f, mx_lam_g).nz[:]) + \
             ca.mtimes(_to_dm(th_loc), ca.vertcat(*hvals))

@@ -54,7 +54,7 @@ def entry_key(structure: tuple) -> str:
     return hashlib.sha256(doc).hexdigest()[:24]
 
 
-def _probe_points(nx: int, np_: int, p_nominal: np.ndarray):
+def _probe_points(nx: int, p_nominal: np.ndarray):
     rng = np.random.default_rng(20261216)
     return [(rng.uniform(-0.5, 0.5, nx), p_nominal * (1 + 0.05 * k)) for k in (0, 1)]
 
@@ -65,7 +65,7 @@ def fingerprint_matches(loaded: ca.Function, reference: ca.Function,
     if (loaded.nnz_in(0), loaded.nnz_in(1), loaded.nnz_out(1)) != \
             (reference.nnz_in(0), reference.nnz_in(1), reference.nnz_out(1)):
         return False
-    for x, p in _probe_points(reference.nnz_in(0), reference.nnz_in(1), p_nominal):
+    for x, p in _probe_points(reference.nnz_in(0), p_nominal):
         a = np.concatenate([v.full().ravel() for v in loaded(x, p)])
         b = np.concatenate([v.full().ravel() for v in reference(x, p)])
         if not (np.all(np.isfinite(a)) and
