@@ -41,6 +41,10 @@ def _graph_ready(client, event_listeners: int) -> bool:
     return ok
 
 
+def _stamp(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
 def _optimizer(cache, log):
     return Launched('toe_opt', 'optimizer', '--ros-args', '-p', f'cache_dir:={cache}',
                     log_path=log)
@@ -83,8 +87,7 @@ def test_replay_through_all_three_nodes(tmp_path, client):
                     answers.append((t, resp.solution_id))
             if not ok:
                 answers.append((t, None))
-                time.sleep(0.05)
-            time.sleep(0.01)
+            time.sleep(0.05)                   # 20 Hz: a controller polling, not a load test
         client.node.destroy_client(cli)
 
     th = threading.Thread(target=controller, daemon=True)
@@ -95,7 +98,9 @@ def test_replay_through_all_three_nodes(tmp_path, client):
         assert wait_for(lambda: _graph_ready(client, 3), timeout=30)
         sched_id = schedules[-1].solution_id
         th.start()
-        rep = subprocess.Popen([RUN, 'gait_analysis', 'replay', bag, '--rate', '1.0'],
+        # half speed: on two cores the five processes of this test share, gait_events needs
+        # most of one for the 2 kHz of plate samples (scripts/bench_gait_events.py)
+        rep = subprocess.Popen([RUN, 'gait_analysis', 'replay', bag, '--rate', '0.5'],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         # SIGKILL mid-replay, once the pipeline has delivered (process start-up varies: a
         # fixed delay here once killed the optimizer before its first setpoint)
@@ -108,7 +113,17 @@ def test_replay_through_all_three_nodes(tmp_path, client):
         assert rep.returncode == 0, err
         assert wait_for(lambda: time.monotonic() - killed_at > 3 and answers and
                         answers[-1][1] == sched_id, timeout=60)
-        time.sleep(1.0)
+        # the replay is acknowledged when the samples are queued at gait_events; on a busy
+        # machine the detector works through them seconds later: wait for its last events
+        last_true = max(e['time_s'] for e in truth if e['type'] in ('heel_strike', 'toe_off'))
+        assert wait_for(lambda: any(_stamp(e) > last_true - 0.01 for e in events), timeout=60)
+        n_strides = -1
+
+        def strides_settled():               # the analysis flushes after a 2 s pause
+            nonlocal n_strides
+            done, n_strides = len(strides) == n_strides, len(strides)
+            return done
+        assert wait_for(strides_settled, timeout=30, period=3.0)
     finally:
         stop.set()
         th.join(timeout=5)
@@ -119,15 +134,17 @@ def test_replay_through_all_three_nodes(tmp_path, client):
     #    (the optimal walker's toe force hovers near the threshold before some toe-offs)
     fp = [(e.header.stamp.sec + e.header.stamp.nanosec * 1e-9, e.side, TYPE[e.type])
           for e in events if e.source == GaitEvent.SOURCE_FORCE_PLATE]
-    errs = []
+    errs, named = [], []
     for tr in truth:
         if tr['type'] not in ('heel_strike', 'toe_off'):
             continue
         side = 1 if tr['side'] == 'right' else 0
         near = [abs(t - tr['time_s']) for t, s, k in fp if s == side and k == tr['type']]
         errs.append(min(near) if near else float('inf'))
+        named.append((tr['side'], tr['type'], round(tr['time_s'], 4), round(errs[-1], 4)))
     errs.sort()
-    assert errs[len(errs) // 2] <= 0.002 and sum(e < 0.002 for e in errs) >= 0.75 * len(errs), errs
+    assert errs[len(errs) // 2] <= 0.002 and sum(e < 0.002 for e in errs) >= 0.75 * len(errs), \
+        [n for n in named if n[3] >= 0.002]
     # 2. setpoints follow the events through the schedule's rule (either side's event opens
     #    the same domain): recompute the expected domain of every event
     sched = schedules[-1]
@@ -161,7 +178,9 @@ def test_replay_through_all_three_nodes(tmp_path, client):
     err = sorted(min(abs(s.stance_time_s - t) for t in true_stance) for s in strides)
     # median within 5 ms; the walker's toe force hovers near the threshold before some
     # toe-offs, so single stances may be off by a few tens of ms
-    assert err[len(err) // 2] < 0.005 and sum(e < 0.015 for e in err) >= 0.75 * len(err), err
+    assert err[len(err) // 2] < 0.005 and sum(e < 0.015 for e in err) >= 0.75 * len(err), \
+        ([round(e, 4) for e in err], [(s.side, round(s.stance_time_s, 4)) for s in strides],
+         [round(t, 4) for t in true_stance])
     # 4. the controller always got an answer except during the short restart gap, and then
     #    the same cached schedule
     gaps, last_ok = [], None

@@ -48,6 +48,27 @@ def test_incremental_strides_equal_the_batch_ones():
         assert s.heel_off_percent == pytest.approx(w.heel_off_percent, nan_ok=True)
 
 
+def test_plate_events_seconds_behind_the_marker_ones_still_win():
+    """A busy detector node serves its 100 Hz marker stream ahead of its 1 kHz plates: the
+    plate reports of the same events come 3 s (stream time) after the marker ones. Once the
+    plates have reported at all, the strides are built from the plate events, as in the
+    batch computation (before that the tracker cannot know they will come)."""
+    events = [ev for _, ev in _session(30, seed=4)]
+    arrivals = sorted(((ev.time_s + (3.0 if ev.source == 'force_plate' else 0.05), ev)
+                       for ev in events), key=lambda a: a[0])
+    tr = StrideTracker(settle_s=0.5)
+    got = []
+    for _, ev in arrivals:
+        got += tr.push(ev)
+    got += tr.flush()
+    want = {(s.side, round(s.t_start_s, 9)): s for s in strides(events) if s.t_start_s > 4}
+    got = [s for s in got if s.t_start_s > 4]
+    assert len(got) == len(want) >= 50
+    for s in got:
+        assert s.stance_time_s == pytest.approx(want[(s.side, round(s.t_start_s, 9))]
+                                                .stance_time_s)
+
+
 def test_tracker_state_stays_small_and_restarts_on_a_new_recording():
     arrivals = _session(200)
     tr = StrideTracker()

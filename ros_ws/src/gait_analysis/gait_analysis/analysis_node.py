@@ -39,6 +39,7 @@ from .study.spatiotemporal import summarize
 from .study.stride_tracker import StrideTracker
 
 SETTLE_S = 0.5
+PAUSE_S = 2.0      # no events for this long [s, wall]: the stream has ended or paused
 
 
 def _default_db() -> str:
@@ -78,7 +79,7 @@ class AnalysisNode(Node):
                                  self._on_event, 100)
         self.create_service(RecordPreference, '~/record_preference', self._on_record)
         self.create_service(GetStatistics, '~/get_statistics', self._on_stats)
-        self.create_timer(SETTLE_S / 2, self._flush_if_paused)
+        self.create_timer(PAUSE_S / 4, self._flush_if_paused)
         self.get_logger().info(f'preferences in {db}; context {self._subject}/{self._condition}')
 
     # ------------------------------------------------------------------ parameters
@@ -129,8 +130,9 @@ class AnalysisNode(Node):
             self._pub.publish(stride_to_msg(s, *key))
 
     def _flush_if_paused(self) -> None:
-        """No events for SETTLE_S of wall time: the last strides are final."""
-        if time.monotonic() - self._last_event_wall < SETTLE_S:
+        """No events for PAUSE_S of wall time: the last strides are final (shorter would
+        settle a busy detector's marker events before its lagging plate events come)."""
+        if time.monotonic() - self._last_event_wall < PAUSE_S:
             return
         out = []
         with self._lock:

@@ -51,6 +51,8 @@ from .msg_convert import event_to_msg, stamp_to_s
 NEW_RECORDING_S = 1.0  # a stamp this far back starts a new recording (less: out of order)
 MAX_PLATES = 16        # distinct plate names kept (a stream of new names is not unbounded state)
 MAX_PENDING = 256      # plate events waiting for marker frames to tell the foot
+INPUT_DEPTH = 20000    # samples queued per input topic while the node is busy (20 s of 1 kHz)
+MAX_STREAM_LAG_S = 60.0  # marker frames kept while a plate stream lags this far behind them
 SIDES = ('left', 'right')
 LIVE_PARAMS = ('threshold_n', 'plate_sides', 'heel_marker', 'toe_marker', 'pelvis_markers',
                'learn_s', 'window_s')
@@ -89,8 +91,9 @@ class GaitEventsNode(Node):
         self._learn = float(gp('learn_s'))
         self._reset()
         self.add_on_set_parameters_callback(self._on_params)
-        # keep-all: samples queue up rather than being dropped while the node is busy
-        inputs = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+        # deep reliable queues: samples wait rather than being dropped while the node is busy
+        # (not keep-all: Fast DDS 2.14 stalled a keep-all reader that had filled up)
+        inputs = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=INPUT_DEPTH,
                             reliability=ReliabilityPolicy.RELIABLE)
         self.create_subscription(MarkerFrame, gp('mocap_topic'), self._on_frame, inputs)
         for topic in gp('plate_topics'):
@@ -130,6 +133,8 @@ class GaitEventsNode(Node):
         self._frames: deque = deque()
         self._names: list[str] | None = None
         self._last_frame_t = -math.inf
+        self._last_frame_wall = -math.inf       # monotonic time the last frame came [s]
+        self._evicted_to = -math.inf            # stamp of the newest frame dropped [s]
         self._feet = {side: FootStream(side, self.cfg, self._learn) for side in SIDES}
         self._foot_idx: dict[str, tuple[int, int]] | None = None
 
@@ -253,12 +258,20 @@ class GaitEventsNode(Node):
                 keep.append((kind, tc, name, cop, rec))
                 continue
             if not self._frames or self._frames[-1][0] < tc:
+                # wait while the markers still come (a lagging node serves its streams out
+                # of step); give up once they have been silent for window_s
                 if self._plate_recording[name] == rec and \
-                        self._plates[name].last[0] - tc > self._window:   # still no frame
+                        self._plates[name].last[0] - tc > self._window and \
+                        time.monotonic() - self._last_frame_wall > self._window:
                     self.get_logger().warning(f'{name}: no marker frames at {tc:.3f} s; event '
                                               'not assigned to a foot (set plate_sides)')
                     continue
                 keep.append((kind, tc, name, cop, rec))
+                continue
+            if tc <= self._evicted_to:
+                self.get_logger().warning(f'{name}: the marker frames at {tc:.3f} s are gone '
+                                          f'(plates more than {MAX_STREAM_LAG_S:g} s behind); '
+                                          'event not assigned to a foot (set plate_sides)')
                 continue
             side = self._side_near(cop, tc)
             if side is None:
@@ -317,12 +330,24 @@ class GaitEventsNode(Node):
                 p = msg.positions[idx[n]]
                 pos[j] = (p.x, p.y, p.z)
         self._last_frame_t = t
+        self._last_frame_wall = time.monotonic()
         self._frames.append((t, pos))
-        while self._frames and self._frames[0][0] < t - self._window:
-            self._frames.popleft()
+        self._evict_frames(t)
         if self._pending_plate:
             self._assign_pending()
         self._marker_events(t, pos)
+
+    def _evict_frames(self, t: float) -> None:
+        """Drop frames older than window_s before the slowest stream that may still ask for
+        them: the plates of this recording lag the markers when the node is behind (its
+        streams are taken in turn, the 100 Hz markers catch up before the 1 kHz plates)."""
+        horizon = t
+        for name, ps in self._plates.items():
+            if ps.last is not None and self._plate_recording[name] == self._mocap_recording:
+                horizon = min(horizon, ps.last[0])
+        horizon = max(horizon, t - MAX_STREAM_LAG_S) - self._window
+        while self._frames and self._frames[0][0] < horizon:
+            self._evicted_to = self._frames.popleft()[0]
 
     def _choose_markers(self) -> None:
         """Heel and toe markers of each foot from the first frame's names (recognised unless

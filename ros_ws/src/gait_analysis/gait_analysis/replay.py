@@ -2,11 +2,12 @@
 recorded timing (or R times faster), for machines without ``ros2 bag play``.
 
 Messages are published as recorded (their serialized CDR bytes), on their own topics and
-types; ``--topics`` selects some. Reliable, keep-all QoS (a slow subscriber slows the replay
-rather than losing samples). Prints progress every second. Before it exits it waits (up to
-``--drain-timeout``) until every subscriber has acknowledged every message: a lagging
-subscriber would otherwise lose the tail of the bag with the replay's process. Exit 1 with
-one line when that wait times out.
+types; ``--topics`` selects some. Reliable QoS with a queue of 20000 samples per topic: a
+subscriber may lag that far and still get every sample. A publish the middleware refuses
+(a reader's queue full) is retried until ``--stall-timeout``. Prints progress every second.
+Before it exits it waits (up to ``--drain-timeout``) until every subscriber has acknowledged
+every message: a lagging subscriber would otherwise lose the tail of the bag with the
+replay's process. Exit 1 with one line when that wait times out.
 """
 from __future__ import annotations
 
@@ -17,13 +18,36 @@ import time
 
 import rclpy
 from rclpy.duration import Duration
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import Reader
+
+
+QUEUE_DEPTH = 20000              # samples per topic a lagging subscriber may be behind
 
 
 def _msg_class(msgtype: str):
     pkg, kind, name = msgtype.split('/')
     return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
+
+
+def _publish(pub, data: bytes, stall_timeout: float) -> bool:
+    """Publish, retrying while the middleware refuses the sample (a reliable keep-all
+    writer whose history is full of samples a slow subscriber has not acknowledged: Fast DDS
+    blocks ``max_blocking_time`` and then fails). False when it refuses for stall_timeout s."""
+    end = None
+    while True:
+        try:
+            pub.publish(data)
+            return True
+        except _rclpy.RCLError:
+            now = time.monotonic()
+            if end is None:
+                end = now + stall_timeout
+                print('  a subscriber is behind: waiting for it', file=sys.stderr, flush=True)
+            elif now > end:
+                return False
+            time.sleep(0.01)
 
 
 def main(argv=None) -> int:
@@ -33,12 +57,17 @@ def main(argv=None) -> int:
     ap.add_argument('--topics', nargs='*', help='only these topics')
     ap.add_argument('--wait-subscribers', type=float, default=5.0,
                     help='wait up to this long [s] for a subscriber on every topic')
+    ap.add_argument('--stall-timeout', type=float, default=60.0,
+                    help='give up when a subscriber takes nothing for this long [s]')
     ap.add_argument('--drain-timeout', type=float, default=60.0,
                     help='wait up to this long [s] for the subscribers to acknowledge the '
                          'last messages')
     args = ap.parse_args(argv)
     if not args.rate > 0:
         print('replay: --rate must be > 0', file=sys.stderr)
+        return 2
+    if not args.stall_timeout > 0:
+        print('replay: --stall-timeout must be > 0', file=sys.stderr)
         return 2
     if not args.drain_timeout >= 0:
         print('replay: --drain-timeout must be >= 0', file=sys.stderr)
@@ -51,8 +80,10 @@ def main(argv=None) -> int:
         return 2
     rclpy.init()
     node = rclpy.create_node('replay')
-    # keep-all + reliable: a slow subscriber slows the replay down instead of losing samples
-    qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+    # reliable, deep: a slow subscriber slows the replay down instead of losing samples (not
+    # keep-all: Fast DDS 2.14 stalled for good once a keep-all reader had filled up)
+    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=QUEUE_DEPTH,
+                     reliability=ReliabilityPolicy.RELIABLE)
     try:
         cons = [c for c in reader.connections if not args.topics or c.topic in args.topics]
         pubs = {}
@@ -78,7 +109,11 @@ def main(argv=None) -> int:
             delay = due - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
-            pubs[con.topic].publish(bytes(data))
+            if not _publish(pubs[con.topic], bytes(data), args.stall_timeout):
+                print(f'replay: {con.topic}: a subscriber took no message for '
+                      f'{args.stall_timeout:g} s; stopped after {n} of {total} messages',
+                      file=sys.stderr)
+                return 1
             n += 1
             if time.monotonic() - last_report > 1.0:
                 print(f'  {n}/{total} messages', file=sys.stderr, flush=True)

@@ -2,9 +2,11 @@
 
 :func:`spatiotemporal.strides` re-reads a whole event history; a live session grows without
 end, so :class:`StrideTracker` keeps per side only the events since the last heel strike.
-An event is final once the stream has moved ``settle_s`` past it (sources report the same
-event with different latencies; within ``window_s`` the most direct source wins, as in
-:func:`spatiotemporal.merge_sources`). Each completed stride is built by
+An event is final once every source still reporting has moved ``settle_s`` past it (sources
+report the same event with different latencies, and a busy detector node may serve its
+marker stream seconds ahead of its plate stream; within ``window_s`` the most direct source
+wins, as in :func:`spatiotemporal.merge_sources`). A source that has fallen more than
+``max_lag_s`` behind the newest no longer holds events back. Each completed stride is built by
 :func:`spatiotemporal.strides` on its own few events, so both give the same strides.
 """
 from __future__ import annotations
@@ -25,20 +27,28 @@ class StrideTracker:
     """Push events (any order within ``settle_s``), get the strides they complete."""
 
     def __init__(self, settle_s: float = 0.5, window_s: float = 0.06,
-                 max_stride_s: float = 3.0):
+                 max_stride_s: float = 3.0, max_lag_s: float = 10.0):
         self.settle_s, self.window_s, self.max_stride_s = settle_s, window_s, max_stride_s
-        self.now = -math.inf
+        self.max_lag_s = max_lag_s
+        self.now = -math.inf                            # newest event time, any source [s]
+        self._latest: dict[str, float] = {}             # newest event time per source [s]
         self._pending: dict[str, list[GaitEvent]] = {s: [] for s in SIDES}
         self._settled: dict[str, list[GaitEvent]] = {s: [] for s in SIDES}
 
     def push(self, ev: GaitEvent) -> list[Stride]:
         if ev.side not in SIDES:
             return []
-        if ev.time_s < self.now - self.max_stride_s:        # a new recording: start afresh
-            self.__init__(self.settle_s, self.window_s, self.max_stride_s)
+        if ev.time_s < self._latest.get(ev.source, -math.inf) - self.max_stride_s:
+            # this source went back in time: a new recording, start afresh
+            self.__init__(self.settle_s, self.window_s, self.max_stride_s, self.max_lag_s)
         self.now = max(self.now, ev.time_s)
+        self._latest[ev.source] = max(self._latest.get(ev.source, -math.inf), ev.time_s)
         self._pending[ev.side].append(ev)
-        return self._settle(self.now - self.settle_s)
+        return self._settle(self._slowest() - self.settle_s)
+
+    def _slowest(self) -> float:
+        """Stream time every source still reporting has passed [s]."""
+        return max(min(self._latest.values()), self.now - self.max_lag_s)
 
     def flush(self) -> list[Stride]:
         """Settle everything (the stream has ended or paused)."""
