@@ -18,10 +18,13 @@ def _stream(markers, learn_s=1.0):
     """Events of both feet, each with the time of the frame that decided it."""
     out = []
     for side in ('left', 'right'):
-        fs = FootStream(side, learn_s=learn_s, names=_names(markers, side))
+        mtp = recognise(markers.names).mtp.get(side)
+        fs = FootStream(side, learn_s=learn_s, names=_names(markers, side), mtp_name=mtp)
         heel, toe = markers.marker(fs.heel_name)[:, 2], markers.marker(fs.toe_name)[:, 2]
+        zm = markers.marker(mtp)[:, 2] if mtp else np.full(len(markers.t), np.nan)
         for i, t in enumerate(markers.t):
-            out += [(e, float(t)) for e in fs.push(float(t), float(heel[i]), float(toe[i]))]
+            out += [(e, float(t)) for e in fs.push(float(t), float(heel[i]), float(toe[i]),
+                                                   float(zm[i]))]
     return out
 
 

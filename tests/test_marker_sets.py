@@ -64,11 +64,12 @@ def test_detection_is_the_same_under_another_convention_and_says_which_markers()
     base, w0 = detect_events(m, plates)
     assert any('markers (recognised): right heel R.Heel, toe R.Toe.Tip' in w for w in w0)
     pig = {'R.Heel': 'Sub:RHEE', 'L.Heel': 'Sub:LHEE', 'R.Toe.Tip': 'Sub:RTOE',
-           'L.Toe.Tip': 'Sub:LTOE', 'V.Sacral': 'Sub:SACR'}
+           'L.Toe.Tip': 'Sub:LTOE', 'V.Sacral': 'Sub:SACR', 'R.Toe.Lat': 'Sub:RMT5',
+           'L.Toe.Lat': 'Sub:LMT5', 'R.Toe.Med': 'Sub:RMT1', 'L.Toe.Med': 'Sub:LMT1'}
     ev, w = detect_events(_renamed(m, pig), plates)
     assert [(e.time_s, e.side, e.type, e.source) for e in ev] == \
         [(e.time_s, e.side, e.type, e.source) for e in base]
-    assert any('right heel Sub:RHEE, toe Sub:RTOE' in x for x in w)
+    assert any('right heel Sub:RHEE, toe Sub:RTOE, MTP Sub:RMT5' in x for x in w)
     assert {e.source_id for e in ev if e.source == 'markers'} <= set(pig.values())
     # explicit names give the same as recognition
     ev2, _ = detect_events(m, plates, DetectionConfig(heel='Heel', toe='Toe.Tip',

@@ -361,23 +361,29 @@ class GaitEventsNode(Node):
             return
         for side, fs in self._feet.items():
             fs.heel_name, fs.toe_name = choice.heel[side], choice.toe[side]
+            fs.mtp_name = choice.mtp.get(side)
         self.get_logger().info(choice.describe())
+        if choice.missing_mtp():
+            self.get_logger().warning(choice.missing_mtp())
 
     def _marker_events(self, t: float, pos: np.ndarray) -> None:
-        """Push the frame's heel and toe heights through each foot's causal detector and
-        publish what it decides."""
+        """Push the frame's heel, toe and MTP heights through each foot's causal detector
+        and publish what it decides."""
         if self._foot_idx is None:
             self._foot_idx = {}
             self._choose_markers()
             for side, fs in self._feet.items():
                 if fs.heel_name in self._names and fs.toe_name in self._names:
                     self._foot_idx[side] = (self._names.index(fs.heel_name),
-                                            self._names.index(fs.toe_name))
+                                            self._names.index(fs.toe_name),
+                                            self._names.index(fs.mtp_name)
+                                            if fs.mtp_name in self._names else None)
                 else:
                     self.get_logger().warning(f'{side}: no {fs.heel_name} / {fs.toe_name} '
                                               'markers; no marker events for that foot')
-        for side, (i, j) in self._foot_idx.items():
-            for ev in self._feet[side].push(t, float(pos[i, 2]), float(pos[j, 2])):
+        for side, (i, j, k) in self._foot_idx.items():
+            mtp = float(pos[k, 2]) if k is not None else math.nan
+            for ev in self._feet[side].push(t, float(pos[i, 2]), float(pos[j, 2]), mtp):
                 self._publish(ev)
 
 def main(args=None) -> int:

@@ -27,6 +27,7 @@ from scipy.signal import butter, group_delay, sos2tf, sosfilt, sosfilt_zi
 
 from .offline import (DetectionConfig, _crossings, _impact_time, _lift_off, _noise_sigma,
                       _percentile, impact_speed_from, levels_from_noise)
+from .stance_phases import foot_flat, heel_rise
 from ..gait_event import GaitEvent
 
 LIVE_LOW_M = 0.002                   # touch-down / lift level over the contact height
@@ -88,9 +89,10 @@ class FootStream:
     KEEP_S = 4.0                            # samples kept for the fits [s]
 
     def __init__(self, side: str, cfg: DetectionConfig | None = None, learn_s: float = 1.0,
-                 names: tuple[str, str] | None = None):
+                 names: tuple[str, str] | None = None, mtp_name: str | None = None):
         """``names``: (heel, toe) marker names, as marker_sets.recognise chose them; the
-        caller (the node) sets them from the first frame when not given."""
+        caller (the node) sets them from the first frame when not given. ``mtp_name``: the
+        metatarsal-head marker, if the recording has one (frames then bring its height)."""
         cfg = cfg or DetectionConfig()
         # levels not configured start fixed (nothing of the trial is known yet) and are then
         # learnt from its past stances and swings
@@ -101,10 +103,13 @@ class FootStream:
                       impact_speed_m_s=cfg.impact_speed_m_s or LIVE_IMPACT_M_S)
         self.side, self.cfg, self.learn_s = side, cfg, learn_s
         self.heel_name, self.toe_name = names or (None, None)
-        self._raw: list[tuple[float, float, float]] = []     # until the rate is known
+        self.mtp_name = mtp_name
+        self._raw: list[tuple[float, float, float, float]] = []  # until the rate is known
         self.t: list[float] = []                             # filtered samples
         self.zh: list[float] = []
         self.zt: list[float] = []
+        self.zm: list[float] = []                            # MTP (NaN without one)
+        self.fs = None                                       # frame rate [Hz]
         self.rh: list[float] = []                            # raw heel heights (noise)
         self.sos = None
         self.delay_s = 0.0                  # filter group delay subtracted from times
@@ -115,16 +120,22 @@ class FootStream:
         self._stance_start = 0
         self._swing_start = None            # sample where the current swing began
         self._struck = False                # this stance began with a detected heel strike
+        self._flat: dict[str, float | None] = {}   # foot-flat per forefoot marker, this stance
+        self._tjo_done = False              # toe-joint-off decided in this stance
 
     # ---------------------------------------------------------------- input
-    def push(self, t: float, heel_z: float, toe_z: float) -> list[GaitEvent]:
-        """One frame (heights in the lab frame, z up [m]); NaN frames are skipped."""
+    def push(self, t: float, heel_z: float, toe_z: float,
+             mtp_z: float = math.nan) -> list[GaitEvent]:
+        """One frame (heights in the lab frame, z up [m]); NaN frames are skipped (a NaN
+        metatarsal head only without an MTP marker)."""
         if not (math.isfinite(heel_z) and math.isfinite(toe_z) and math.isfinite(t)):
+            return []
+        if self.mtp_name and not math.isfinite(mtp_z):
             return []
         if self.t and t <= self.t[-1] or self._raw and t <= self._raw[-1][0]:
             raise ValueError(f'{self.side}: frame stamp {t:.6f} s not after the previous one')
         if self.sos is None and self.cfg.event_cutoff_hz is not None:
-            self._raw.append((t, heel_z, toe_z))
+            self._raw.append((t, heel_z, toe_z, mtp_z))
             if len(self._raw) < 5:
                 return []
             self._start_filter()
@@ -133,15 +144,16 @@ class FootStream:
                 out += self._sample(*s)
             self._raw = []
             return out
-        return self._sample(t, heel_z, toe_z)
+        return self._sample(t, heel_z, toe_z, mtp_z)
 
     def _start_filter(self) -> None:
-        fs = 1.0 / float(np.median(np.diff([s[0] for s in self._raw])))
+        fs = self.fs = 1.0 / float(np.median(np.diff([s[0] for s in self._raw])))
         fc = min(self.cfg.event_cutoff_hz, 0.4 * fs)
         self.sos = butter(4, fc / (0.5 * fs), output='sos')
         self.delay_s = float(group_delay(sos2tf(self.sos), w=[1e-3])[1][0]) / fs
         z0 = sosfilt_zi(self.sos)
-        self._zi = [z0 * self._raw[0][1], z0 * self._raw[0][2]]
+        m0 = self._raw[0][3] if math.isfinite(self._raw[0][3]) else 0.0
+        self._zi = [z0 * self._raw[0][1], z0 * self._raw[0][2], z0 * m0]
 
     def _filter(self, k: int, x: float) -> float:
         if self.sos is None:
@@ -150,10 +162,12 @@ class FootStream:
         return float(y[0])
 
     # ---------------------------------------------------------------- detection
-    def _sample(self, t: float, heel_z: float, toe_z: float) -> list[GaitEvent]:
+    def _sample(self, t: float, heel_z: float, toe_z: float,
+                mtp_z: float = math.nan) -> list[GaitEvent]:
         self.t.append(t)
         self.zh.append(self._filter(0, heel_z))
         self.zt.append(self._filter(1, toe_z))
+        self.zm.append(self._filter(2, mtp_z) if self.mtp_name else math.nan)
         self.rh.append(heel_z)
         self._trim()
         n = len(self.t) - 1
@@ -168,13 +182,21 @@ class FootStream:
         if self.phase == 'swing':
             out += self._touch_down(n, h, self.cfg.heel_rise_low_m)
         elif self.phase == 'stance':
-            lifted, ho = self._lift(self.zh, n)
-            if lifted:
-                if ho is not None:
-                    out.append(self._event(ho[0], 'heel_off', ho[1], self.heel_name))
-                self._learn_noise(int(np.searchsorted(self.t, ho[0])) if ho else n)
-                self._enter('heel_up', n)
+            out += self._foot_flat(n)
+            ho = heel_rise(np.asarray(self.t), np.asarray(self.zh), self._i_phase, n + 1,
+                           self.fs or 100.0, first_j=n)
+            if ho is not None:
+                out.append(self._event(ho[0], 'heel_off', ho[1], self.heel_name))
+                i_ho = int(np.searchsorted(self.t, ho[0]))
+                self._learn_noise(i_ho)
+                self._enter('heel_up', min(i_ho, n))     # toe lifts searched from heel-off
         elif self.phase == 'heel_up':
+            if self.mtp_name and not self._tjo_done:
+                lifted, tj = self._lift(self.zm, n)
+                if lifted:
+                    self._tjo_done = True
+                    if tj is not None:
+                        out.append(self._event(tj[0], 'toe_joint_off', tj[1], self.mtp_name))
             lifted, to = self._lift(self.zt, n)
             if lifted:
                 if to is not None:
@@ -193,6 +215,27 @@ class FootStream:
             return False, None
         return True, _lift_off(np.asarray(self.t), np.asarray(z), self._i_phase, n + 1,
                                self.cfg.heel_rise_low_m, self.cfg.heel_rise_high_m)
+
+    def _foot_flat(self, n: int) -> list[GaitEvent]:
+        """Foot-flat once every forefoot marker (MTP, toe) has reached its plateau
+        (:func:`stance_phases.foot_flat` on the samples since heel strike, as offline): the
+        later of their arrivals."""
+        if not self._struck or len(self._flat) == (2 if self.mtp_name else 1) or \
+                any(v is None for v in self._flat.values()):
+            return []
+        tt = np.asarray(self.t)
+        for key, z, name in (('mtp', self.zm, self.mtp_name), ('toe', self.zt, self.toe_name)):
+            if key in self._flat or (key == 'mtp' and not self.mtp_name):
+                continue
+            ff = foot_flat(tt, np.asarray(z), self._stance_start, n + 1, self.fs or 100.0,
+                           self.cfg.heel_rise_low_m, self.cfg.heel_rise_high_m)
+            if ff is not None:
+                self._flat[key] = (ff[0], ff[1], name)
+        if len(self._flat) < (2 if self.mtp_name else 1):
+            return []
+        t0, conf, name = max(self._flat.values(), key=lambda v: v[0])
+        self._flat = {k: None for k in self._flat}           # said once per stance
+        return [self._event(t0, 'foot_flat', conf, name)]
 
     def _touch_down(self, n: int, h: float, low: float) -> list[GaitEvent]:
         """Heel strike: an impact into the last ``low`` metres is extrapolated at once;
@@ -228,6 +271,7 @@ class FootStream:
         i_hs = int(np.searchsorted(self.t, t0))
         self._stance_start = min(i_hs, n)
         self._struck = True
+        self._flat, self._tjo_done = {}, False
         self._enter('stance', min(i_hs + 2, n))          # heel-off searched after it, as offline
         return [self._event(t0, 'heel_strike', conf, self.heel_name)]
 
@@ -250,8 +294,12 @@ class FootStream:
         """Contact levels from a whole stance (heel strike to toe-off) just ended."""
         a = self._stance_start
         if self._struck and n - a >= 3:
-            self.levels = (_percentile(np.asarray(self.zh[a:n + 1]), 10),
-                           _percentile(np.asarray(self.zt[a:n + 1]), 10))
+            # the heel's: its lowest around the strike, as offline (a calcaneus marker sits
+            # lower while the foot is pitched toes-up than in flat foot)
+            k = int(np.searchsorted(self.t, self.t[a] + 0.2))
+            heel = min(_percentile(np.asarray(self.zh[a:n + 1]), 10),
+                       float(np.min(self.zh[max(a - 2, 0):max(k, a + 1)])))
+            self.levels = (heel, _percentile(np.asarray(self.zt[a:n + 1]), 10))
 
     def _learn_noise(self, n: int) -> None:
         """Touch-down / lift levels (unless configured) from the raw heel heights of the
@@ -286,7 +334,7 @@ class FootStream:
         k = int(np.searchsorted(self.t, self.t[-1] - self.KEEP_S))
         if k <= 0:
             return
-        del self.t[:k], self.zh[:k], self.zt[:k], self.rh[:k]
+        del self.t[:k], self.zh[:k], self.zt[:k], self.zm[:k], self.rh[:k]
         self._i_phase = max(self._i_phase - k, 0)
         self._stance_start = max(self._stance_start - k, 0)
         if self._landed is not None:

@@ -27,6 +27,7 @@ from scipy.signal import butter, filtfilt, find_peaks, lfilter
 from ..gait_event import GaitEvent, sort_events
 from ..io.lab_data import MarkerData, PlateData
 from ..io.marker_sets import MarkerSetError, recognise
+from .stance_phases import foot_flat, heel_rise
 
 SIDE_PREFIX = {'left': 'L.', 'right': 'R.'}
 
@@ -52,6 +53,7 @@ class DetectionConfig:
     # heel / toe after the side prefix ('Heel' for 'R.Heel') or 'RHEE,LHEE'; pelvis averaged
     heel: str | None = None
     toe: str | None = None
+    mtp: str | None = None                   # metatarsal head (optional), as heel / toe
     pelvis: tuple[str, ...] | None = None
     plate_sides: dict = field(default_factory=dict)   # plate name -> 'left'/'right'
 
@@ -472,7 +474,8 @@ def learn_thresholds(t, heel_z, toe_z, stances, fs: float,
 
 def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, float]],
                      cfg: DetectionConfig, warnings: list[str]) -> list[GaitEvent]:
-    """Heel strike, heel-off and toe-off of one foot from heel and toe heights.
+    """Heel strike, foot-flat, heel-off, toe-joint-off and toe-off of one foot from heel,
+    toe and (where there is one) metatarsal-head heights.
 
     ``stances``: coarse (start, end) of each stance (force plate, or Zeni events). Contact
     levels are the 10th percentile of each marker's height in the stance.
@@ -486,6 +489,10 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
     t_all, fs = markers.t, markers.rate_hz
     fc = min(cfg.event_cutoff_hz, 0.4 * fs)
     zh_all, zt_all = lowpass(heel[:, 2], fs, fc), lowpass(toe[:, 2], fs, fc)
+    try:
+        zm_all = lowpass(markers.marker(p + cfg.mtp)[:, 2], fs, fc) if cfg.mtp else None
+    except ValueError:
+        zm_all = None                           # no metatarsal-head marker on this foot
     vz_all = np.gradient(zh_all, t_all)
     learnt = learn_thresholds(t_all, heel[:, 2], toe[:, 2], stances, fs, cfg)
     lo, hi, impact = learnt.low_m, learnt.high_m, learnt.impact_speed_m_s
@@ -502,27 +509,41 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
         w0 = max(i_a - win - 5, 0)
         w1 = min(max(i_b, i_a + win) + 2 * win + 5, len(t_all))
         t, zh, zt, vz = t_all[w0:w1], zh_all[w0:w1], zt_all[w0:w1], vz_all[w0:w1]
+        zm = zm_all[w0:w1] if zm_all is not None else None
         i_a, i_b = i_a - w0, i_b - w0
         base_h = _percentile(zh[i_a:i_b], 10)
-        hh = zh - base_h
-        hs = None if open_start else _touch_down(t, hh, i_a - win, i_a + win, lo,
-                                                 impact, vz)
+        # touch-down onto the heel marker's lowest height around the strike: a marker on the
+        # back of the calcaneus sits lower while the foot is still pitched toes-up than in
+        # flat foot, and rises as the foot rotates flat
+        near = zh[max(i_a - win, 0):i_a + win]
+        strike_level = min(base_h, float(np.nanmin(near))) if len(near) else base_h
+        hs = None if open_start else _touch_down(t, zh - strike_level, i_a - win, i_a + win,
+                                                 lo, impact, vz)
         if hs is not None:
             out.append(GaitEvent(hs[0], side, 'heel_strike', 'markers', hs[1], p + cfg.heel))
         i_hs = np.searchsorted(t, hs[0]) if hs is not None else i_a
         i_end = min(i_b + win, len(zt))
-        ho = _lift_off(t, zh, i_hs + 2, i_end, lo, hi)
-        if ho is None:
-            # no clean lift (a heel marker that keeps rising through stance): the crossing
-            # of its flat-foot height + high, flagged by a low confidence
-            flat = slice(i_a + (i_b - i_a) * 15 // 100, i_a + (i_b - i_a) * 35 // 100 + 1)
-            c = _crossings(t[i_hs:i_end], zh[i_hs:i_end] - np.median(zh[flat]), hi, True)
-            ho = (float(c[0]), 0.3) if len(c) else None
+        # heel rise from the heel's own plateau (not the loading-response rebound)
+        ho = heel_rise(t, zh, i_hs + 2, i_end, fs)
         if ho is not None:
             out.append(GaitEvent(ho[0], side, 'heel_off', 'markers', ho[1], p + cfg.heel))
         else:
             warnings.append(f'{side}: heel-off not found in stance {_span(a, b)}')
         i_ho = np.searchsorted(t, ho[0]) if ho is not None else i_hs
+        # foot-flat: the whole forefoot (metatarsal head and toe) down on its plateau
+        if hs is not None:
+            i_ff_end = i_ho if ho is not None else i_b
+            ffs = [(r, name) for z, name in ((zm, p + cfg.mtp), (zt, p + cfg.toe))
+                   if z is not None
+                   and (r := foot_flat(t, z, i_hs, i_ff_end, fs, lo, hi)) is not None]
+            if ffs:
+                ff, f_name = max(ffs, key=lambda x: x[0][0])
+                out.append(GaitEvent(ff[0], side, 'foot_flat', 'markers', ff[1], f_name))
+        if zm is not None and ho is not None:
+            tj = _lift_off(t, zm, i_ho, i_end, lo, hi)
+            if tj is not None:
+                out.append(GaitEvent(tj[0], side, 'toe_joint_off', 'markers', tj[1],
+                                     p + cfg.mtp))
         to = _lift_off(t, zt, i_ho, i_end, lo, hi)
         if to is not None:
             out.append(GaitEvent(to[0], side, 'toe_off', 'markers', to[1], p + cfg.toe))
@@ -599,9 +620,14 @@ def _chosen_markers(markers: MarkerData, cfg: DetectionConfig, warnings: list[st
     choice is reported in ``warnings`` as a 'markers (...)' line."""
     choice = recognise(markers.names, cfg.heel, cfg.toe, cfg.pelvis)
     warnings.append(choice.describe())
+    if choice.missing_mtp():
+        warnings.append(choice.missing_mtp())
     extra, cols, back = [], [], {}
     for side, p in SIDE_PREFIX.items():
-        for role, name in (('heel', choice.heel[side]), ('toe', choice.toe[side])):
+        roles = [('heel', choice.heel[side]), ('toe', choice.toe[side])]
+        if side in choice.mtp:
+            roles.append(('mtp', choice.mtp[side]))
+        for role, name in roles:
             extra.append(f'{p}{_INTERNAL[role]}')
             cols.append(markers.marker(name))
             back[extra[-1]] = name
@@ -612,10 +638,10 @@ def _chosen_markers(markers: MarkerData, cfg: DetectionConfig, warnings: list[st
     m = MarkerData(markers.t, markers.frame, list(markers.names) + extra,
                    np.concatenate([markers.positions, np.stack(cols, axis=1)], axis=1))
     return m, replace(cfg, heel=_INTERNAL['heel'], toe=_INTERNAL['toe'],
-                      pelvis=(_INTERNAL['pelvis'],)), back
+                      mtp=_INTERNAL['mtp'], pelvis=(_INTERNAL['pelvis'],)), back
 
 
-_INTERNAL = {'heel': '__heel__', 'toe': '__toe__', 'pelvis': '__pelvis__'}
+_INTERNAL = {'heel': '__heel__', 'toe': '__toe__', 'mtp': '__mtp__', 'pelvis': '__pelvis__'}
 
 
 def marker_events(markers: MarkerData, cfg: DetectionConfig,

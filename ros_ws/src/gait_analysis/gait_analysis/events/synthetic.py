@@ -99,9 +99,18 @@ def _foot_forces(sol, domain_contacts, walker, t_query):
 def synthesize(sol, walker, domain_contacts, steps: int = 8, marker_rate_hz: float = 100.0,
                plate_rate_hz: float = 1000.0, marker_noise_m: float = 0.0005,
                force_noise_n: float = 2.0, half_width_m: float = 0.1, t0_s: float = 0.0,
-               seed: int = 0, leg_markers: bool = False) -> SyntheticRecording:
+               seed: int = 0, leg_markers: bool = False,
+               heel_marker_m: tuple[float, float] = (0.0, 0.0),
+               placement_m: float = 0.0) -> SyntheticRecording:
     """``steps`` steps of the optimal gait as markers + two plates + true events;
-    ``leg_markers``: also knee and ankle joint centres (for methods that need leg angles)."""
+    ``leg_markers``: also knee and ankle joint centres (for methods that need leg angles).
+
+    ``heel_marker_m``: (behind, above) [m] the heel contact point, in the foot's frame
+    (along and normal to its heel-MTP line), where the heel marker sits, as a marker on the
+    back of the calcaneus does. With the foot pitched toes-up at heel strike it sits lower
+    than in flat foot, so it rises as the foot rotates flat (the loading-response "dip" of
+    real recordings). ``placement_m``: every marker is off its point by a constant offset,
+    normal with this sigma in x and z [m]."""
     rng = np.random.default_rng(seed)
     T = sol.step_time_s
     L = float(walker.com(sol.traj.q[-1][:, -1])[0] - walker.com(sol.traj.q[0][:, 0])[0])
@@ -140,7 +149,12 @@ def synthesize(sol, walker, domain_contacts, steps: int = 8, marker_rate_hz: flo
             col = 1
             for side, y in (('r', -half_width_m), ('l', half_width_m)):
                 for m, pt in points.items():
-                    xz = pts[f'{side}_{pt}']
+                    xz = np.asarray(pts[f'{side}_{pt}'], float)[:2]
+                    if pt == 'heel' and any(heel_marker_m):
+                        u = np.asarray(pts[f'{side}_mtp'], float)[:2] - xz
+                        u /= np.linalg.norm(u)
+                        xz = xz - heel_marker_m[0] * u + heel_marker_m[1] * np.array([-u[1],
+                                                                                       u[0]])
                     pos[i, col] = (xz[0], y, xz[1])
                     col += 1
         sp = (tp >= k * T) & (tp < (k + 1) * T)
@@ -153,6 +167,10 @@ def synthesize(sol, walker, domain_contacts, steps: int = 8, marker_rate_hz: flo
             cop[dst][sp] = np.stack([cx + k * L, np.full(len(cx), y), np.zeros(len(cx))], 1)
         truth += [GaitEvent(t0_s + k * T + t_ev, _SWAP[side] if swap else side, typ,
                             'simulation', 1.0, sid) for t_ev, side, typ, sid in step_events]
+    if placement_m:
+        off = rng.normal(0.0, placement_m, (len(names), 3))
+        off[:, 1] = 0.0
+        pos += off[None]
     pos += rng.normal(0.0, marker_noise_m, pos.shape)
     markers = MarkerData(tm + t0_s, np.arange(len(tm)), names, pos)
     plates = []

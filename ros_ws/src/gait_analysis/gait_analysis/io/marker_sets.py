@@ -10,7 +10,7 @@ of both ASIS markers. :func:`recognise` says which names it chose; with explicit
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 SIDES = {'right': ('R', 'Right'), 'left': ('L', 'Left')}
 # role -> name stems in order of preference; {S} is the side letter or word
@@ -19,6 +19,12 @@ HEEL = ('{S}.Heel', '{S}HEE', '{S}_HEE', '{S}.HEE', '{S}Heel', '{S}_Heel', '{S}C
 TOE = ('{S}.Toe.Tip', '{S}.Toe', '{S}TOE', '{S}_TOE', '{S}.TOE', '{S}Toe', '{S}_Toe', '{S}TT',
        '{S}.Toe.Tip', '{S}MT2', '{S}.MT2', '{S}_MT2', '{S}MT1', '{S}.MT1', '{S}MT5', '{S}.MT5',
        '{S}_MT5', '{S}MH5', '{S}FM5')
+# metatarsal heads (optional: foot-flat and toe-joint-off need one): the synthetic walker's
+# MTP, OpenSim's toe markers beside the tip (R.Toe.Lat / R.Toe.Med sit on the 5th and 1st
+# heads), Plug-in Gait / Oxford foot model / IOR names
+MTP = ('{S}.MTP', '{S}MTP', '{S}_MTP', '{S}.Toe.Lat', '{S}.Toe.Med', '{S}MT5', '{S}.MT5',
+       '{S}_MT5', '{S}MH5', '{S}FM5', '{S}VMH', '{S}MT1', '{S}.MT1', '{S}_MT1', '{S}MH1',
+       '{S}FM1', '{S}P1M', '{S}MT2', '{S}.MT2', '{S}_MT2', '{S}FM2')
 SACRUM = ('V.Sacral', 'SACR', 'S2', 'Sacrum', 'SACRUM', 'V_Sacral', 'Sacral', 'S1')
 PSIS = ('{S}.PSIS', '{S}PSI', '{S}PSIS', '{S}_PSIS', '{S}.PSI')
 ASIS = ('{S}.ASIS', '{S}ASI', '{S}ASIS', '{S}_ASIS', '{S}.ASI')
@@ -36,11 +42,23 @@ class MarkerChoice:
     toe: dict[str, str]
     pelvis: tuple[str, ...]
     how: str                      # 'explicit' or 'recognised'
+    mtp: dict[str, str] = field(default_factory=dict)   # side -> metatarsal-head marker
 
     def describe(self) -> str:
-        feet = '; '.join(f'{s} heel {self.heel[s]}, toe {self.toe[s]}' for s in ('right', 'left')
-                         if s in self.heel)
+        feet = '; '.join(f'{s} heel {self.heel[s]}, toe {self.toe[s]}' +
+                         (f', MTP {self.mtp[s]}' if s in self.mtp else ', no MTP marker')
+                         for s in ('right', 'left') if s in self.heel)
         return f'markers ({self.how}): {feet}; pelvis mean of {", ".join(self.pelvis)}'
+
+    def missing_mtp(self) -> str | None:
+        """A message naming the feet without a metatarsal-head marker, or None."""
+        sides = [s for s in ('right', 'left') if s not in self.mtp]
+        if not sides:
+            return None
+        return (f'no metatarsal-head marker on the {" and ".join(sides)} foot (none of '
+                f'{", ".join(st.replace("{S}", "R") for st in MTP[:6])}, ...): no foot-flat '
+                'from it (the toe marker stands in) and no toe-joint-off; heel strike, '
+                'heel-off and toe-off are still found')
 
 
 def _bare(name: str) -> str:
@@ -115,4 +133,9 @@ def recognise(names: list[str], heel: str | None = None, toe: str | None = None,
         raise MarkerSetError('markers not found: ' + '; '.join(missing) +
                              f' (the recording has: {shown}; name them with the heel / toe / '
                              'pelvis options)')
-    return MarkerChoice(choice_heel, choice_toe, tuple(pel), how)
+    mtp = {}
+    for side in SIDES:
+        hit = find_marker([n for n in names if n != choice_toe[side]], MTP, side)
+        if hit is not None:
+            mtp[side] = hit
+    return MarkerChoice(choice_heel, choice_toe, tuple(pel), how, mtp)

@@ -1,0 +1,139 @@
+"""The phases inside one stance from marker heights: foot-flat, heel rise, toe-joint-off.
+ROS-free; shared by the offline and the live detectors.
+
+A heel marker sits on the back of the calcaneus: in loading response it dips as the foot
+rotates flat and comes back up, and in flat foot it creeps up a few millimetres as the shank
+rolls forward. Neither is heel rise. Each marker's own *plateau* is used instead: the
+``PLATEAU_S`` window after heel strike in which that marker's height varies least (its
+range, so a V-shaped dip, whose mean slope is zero, is not taken for flat).
+
+- Heel rise: the heel's height from its plateau until it has risen ``RISE_FIT_M`` above it
+  is fitted by a hinge, level + creep (a line) and then a quadratic onset
+  ``c * (t - t0)**2`` for t > t0 (a foot rotating about the metatarsal heads with a growing
+  angular speed lifts the heel quadratically); ``t0`` is the heel-off, found to a tenth of
+  a frame.
+- Foot-flat: the forefoot marker (metatarsal head, else toe) coming down onto its own
+  plateau level, extrapolated to that level (as heel strike is, see
+  :func:`offline._transition`).
+- Toe-joint-off: the metatarsal-head marker leaving its level after heel rise while the toe
+  tip is still down (:func:`offline._lift_off`, as toe-off is).
+
+Heights are [m], z up, in the recording's frame; times [s] in its clock.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+PLATEAU_S = 0.1          # width of the window a plateau is found in [s]
+RISE_FIT_M = 0.010       # the heel-rise fit ends once the heel is this far above its plateau
+ONSET_STEPS = 10         # hinge times tried per frame
+
+
+@dataclass(frozen=True)
+class Plateau:
+    start: int           # first sample of the window
+    stop: int            # one past its last sample
+    level: float         # median height in it [m]
+    range_m: float       # max - min in it [m]
+
+
+def _ranges(z: np.ndarray, i0: int, i1: int, width: int) -> np.ndarray:
+    """max - min of each ``width``-sample window starting at i0 ... i1 - width."""
+    win = np.lib.stride_tricks.sliding_window_view(np.asarray(z[i0:i1], float), width)
+    return win.max(axis=1) - win.min(axis=1)
+
+
+def heel_rise(t, zh, i_from: int, i_to: int, fs: float, rise_m: float = RISE_FIT_M,
+              flat_m: float | None = None,
+              first_j: int = 0) -> tuple[float, float, Plateau] | None:
+    """Heel-off in samples [i_from, i_to): (time, confidence, the heel's plateau), or None
+    when the heel does not rise ``rise_m`` above a plateau there.
+
+    Causal: at each sample j the plateau is the flattest ``PLATEAU_S`` window ending by j
+    (a plateau only if its range is within ``flat_m``, default ``rise_m / 4``: the bottom of
+    a loading-response dip is a V, not flat); heel rise is decided at the first j where the
+    heel is ``rise_m`` above it, and timed by the hinge fit from the plateau to j. A live
+    detector that calls this on its past samples decides at the same frame, with the same
+    time (``first_j``: the samples before it were checked already)."""
+    width = max(3, int(round(PLATEAU_S * fs)))
+    flat_m = rise_m / 4 if flat_m is None else flat_m
+    zh = np.asarray(zh, float)
+    i_from, i_to = max(i_from, 0), min(i_to, len(zh))
+    if i_to - i_from < width + 1:
+        return None
+    r = _ranges(zh, i_from, i_to, width)
+    r = np.where(np.isfinite(r), r, np.inf)
+    best = np.minimum.accumulate(r)
+    arg = np.zeros(len(r), int)
+    for k in range(1, len(r)):                  # index of the running minimum
+        arg[k] = k if r[k] < best[k - 1] else arg[k - 1]
+    for j in range(max(i_from + width, first_j), i_to):
+        k = j - width - i_from                  # windows ending before j
+        if k < 0:
+            continue
+        b = arg[min(k, len(r) - 1)]
+        if best[min(k, len(r) - 1)] > flat_m:
+            continue
+        s0 = i_from + b
+        level = float(np.median(zh[s0:s0 + width]))
+        if zh[j] - level >= rise_m:
+            fit = hinge_onset(t[s0:j + 1], zh[s0:j + 1])
+            if fit is None:
+                return None
+            t0, rms = fit
+            conf = 1.0 if rms < 0.1 * rise_m else 0.8 if rms < 0.3 * rise_m else 0.5
+            return t0, conf, Plateau(s0, s0 + width, level, float(r[b]))
+    return None
+
+
+def hinge_onset(t: np.ndarray, z: np.ndarray) -> tuple[float, float] | None:
+    """(t0, rms residual [m]) of the best fit ``a + b t + c max(t - t0, 0)**2`` (c > 0) to
+    the samples (t, z); None with fewer than five samples or no rising fit."""
+    t, z = np.asarray(t, float), np.asarray(z, float)
+    ok = np.isfinite(z)
+    t, z = t[ok], z[ok]
+    if len(t) < 5:
+        return None
+    dt = float(np.median(np.diff(t)))
+    cands = np.arange(t[1], t[-2] + 1e-12, dt / ONSET_STEPS)
+    u = t - t[0]
+    best = None
+    for t0 in cands:
+        q = np.maximum(t - t0, 0.0) ** 2
+        A = np.column_stack([np.ones_like(u), u, q])
+        coef, *_ = np.linalg.lstsq(A, z, rcond=None)
+        if coef[2] <= 0:
+            continue
+        r = float(np.sqrt(np.mean((A @ coef - z) ** 2)))
+        if best is None or r < best[1]:
+            best = (float(t0), r)
+    return best
+
+
+def foot_flat(t, zf, i_from: int, i_to: int, fs: float, low: float, high: float,
+              flat_m: float = RISE_FIT_M / 4) -> tuple[float, float, Plateau] | None:
+    """Foot-flat in samples [i_from, i_to): the forefoot marker heights ``zf`` come down
+    onto their plateau, the first ``PLATEAU_S`` window after i_from whose range is within
+    ``flat_m`` (causal: decided at the end of that window). The time is the descent's
+    arrival at the plateau level, extrapolated as a heel strike's is
+    (:func:`offline._transition`; the window start when the forefoot was already down).
+    (time, confidence, plateau) or None."""
+    from .offline import _transition
+    width = max(3, int(round(PLATEAU_S * fs)))
+    zf = np.asarray(zf, float)
+    i_from, i_to = max(i_from, 0), min(i_to, len(zf))
+    if i_to - i_from < width:
+        return None
+    r = _ranges(zf, i_from, i_to, width)
+    ok = np.flatnonzero(np.isfinite(r) & (r <= flat_m))
+    if not len(ok):
+        return None
+    s0 = i_from + int(ok[0])
+    level = float(np.median(zf[s0:s0 + width]))
+    p = Plateau(s0, s0 + width, level, float(r[ok[0]]))
+    td = _transition(t, zf - level, i_from, s0 + width, low, high, rising=False)
+    if td is None or not t[i_from] <= td[0] <= t[s0 + width - 1]:
+        return float(t[s0]), 0.5, p
+    return td[0], td[1], p
