@@ -26,7 +26,7 @@ import numpy as np
 from scipy.signal import butter, group_delay, sos2tf, sosfilt, sosfilt_zi
 
 from .offline import (DetectionConfig, _crossings, _impact_time, _lift_off, _noise_sigma,
-                      _percentile, impact_speed_from, levels_from_noise)
+                      _percentile, heel_strike_level, impact_speed_from, levels_from_noise)
 from .stance_phases import foot_flat, heel_rise
 from ..gait_event import GaitEvent
 
@@ -297,8 +297,9 @@ class FootStream:
             # the heel's: its lowest around the strike, as offline (a calcaneus marker sits
             # lower while the foot is pitched toes-up than in flat foot)
             k = int(np.searchsorted(self.t, self.t[a] + 0.2))
-            heel = min(_percentile(np.asarray(self.zh[a:n + 1]), 10),
-                       float(np.min(self.zh[max(a - 2, 0):max(k, a + 1)])))
+            heel = heel_strike_level(np.asarray(self.zh[max(a - 2, 0):max(k, a + 1)]),
+                                     _percentile(np.asarray(self.zh[a:n + 1]), 10),
+                                     self.cfg.heel_rise_low_m)
             self.levels = (heel, _percentile(np.asarray(self.zt[a:n + 1]), 10))
 
     def _learn_noise(self, n: int) -> None:

@@ -512,11 +512,11 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
         zm = zm_all[w0:w1] if zm_all is not None else None
         i_a, i_b = i_a - w0, i_b - w0
         base_h = _percentile(zh[i_a:i_b], 10)
-        # touch-down onto the heel marker's lowest height around the strike: a marker on the
+        # touch-down onto the heel marker's lowest height around the strike when that lies
+        # clearly (more than the touch-down level) below its stance level: a marker on the
         # back of the calcaneus sits lower while the foot is still pitched toes-up than in
         # flat foot, and rises as the foot rotates flat
-        near = zh[max(i_a - win, 0):i_a + win]
-        strike_level = min(base_h, float(np.nanmin(near))) if len(near) else base_h
+        strike_level = heel_strike_level(zh[max(i_a - win, 0):i_a + win], base_h, lo)
         hs = None if open_start else _touch_down(t, zh - strike_level, i_a - win, i_a + win,
                                                  lo, impact, vz)
         if hs is not None:
@@ -564,6 +564,13 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
                 out.append(GaitEvent(hs[0], side, 'heel_strike', 'markers', 0.8 * hs[1],
                                      p + cfg.heel))
     return out
+
+
+def heel_strike_level(zh_near: np.ndarray, stance_level: float, low: float) -> float:
+    """Level [m] a heel touches down onto: its stance level, or its lowest height around
+    the strike ``zh_near`` if that is more than ``low`` below it. (Offline and live.)"""
+    lowest = float(np.nanmin(zh_near)) if len(zh_near) else stance_level
+    return lowest if stance_level - lowest > low else stance_level
 
 
 def _span(a: float, b: float) -> str:

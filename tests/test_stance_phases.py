@@ -1,0 +1,109 @@
+"""Heel-off, foot-flat and toe-joint-off from markers, offline and live (ROS-free).
+
+Synthetic trials carry a heel marker sitting behind and above the heel contact on the foot,
+so that it is lower at heel strike than in flat foot and rises as the foot rotates flat:
+the loading-response rise a heel-off detector must not take for heel rise."""
+import numpy as np
+import pytest
+
+from gait_analysis.events.offline import detect_events, match_events
+from gait_analysis.events.stance_phases import heel_rise, hinge_onset
+from test_gait_events import MOT, TRC, read_mot, read_trc
+from test_live_events import _stream
+
+PHASES = ('foot_flat', 'heel_off', 'toe_joint_off')
+
+
+def _trial(rate, seed):
+    from gait_analysis.events.synthetic import synthesize
+    from toe_opt.model.gait_domains import domains_for
+    from toe_opt.model.walker import Walker
+    from toe_opt.solutions.reference import load_reference
+    sol = load_reference('9link')
+    return synthesize(sol, Walker(sol.params), [d.contacts for d in domains_for('9link')],
+                      steps=8, marker_rate_hz=rate, seed=seed, heel_marker_m=(0.03, 0.03),
+                      placement_m=0.005)
+
+
+def _truth(rec, kind):
+    return [e for e in rec.truth if e.type == kind and
+            (kind != 'heel_off' or e.source_id == 'heel_lift')]
+
+
+@pytest.fixture(scope='module', params=[60.0, 120.0])
+def trial(request):
+    rec = _trial(request.param, int(request.param) + 7)
+    return rec, [e for e in detect_events(rec.markers, [])[0] if e.source == 'markers']
+
+
+@pytest.mark.parametrize('kind', PHASES)
+def test_offline_phases_within_a_frame_without_bias(trial, kind):
+    rec, events = trial
+    frame = 1.0 / rec.markers.rate_hz
+    ref = _truth(rec, kind)
+    n, hits, err = match_events(ref, [e for e in events if e.type == kind], frame)
+    assert n >= 7 and len(err) == n, (kind, n, len(err))
+    assert hits >= 0.95 * n, (kind, np.round(np.array(err) * 1e3, 1))
+    assert abs(np.mean(err)) <= 0.010, (kind, np.mean(err))
+
+
+def test_live_phases_agree_with_offline_after_the_first_stance(trial):
+    rec, offline = trial
+    frame = 1.0 / rec.markers.rate_hz
+    live = [e for e, _ in _stream(rec.markers)]
+    for kind in PHASES:
+        second = {s: sorted(e.time_s for e in rec.truth if e.side == s and
+                            e.type == 'heel_strike')[1] for s in ('left', 'right')}
+        ref = [e for e in offline if e.type == kind and e.time_s > second[e.side]]
+        n, hits, err = match_events(ref, [e for e in live if e.type == kind], frame)
+        assert n >= 5 and len(err) >= n - 1, (kind, n, len(err))
+        assert hits >= len(err) - 1, (kind, np.round(np.array(err) * 1e3, 1))
+
+
+def test_real_trial_heel_off_is_heel_rise_not_the_loading_rebound():
+    """Every full stance between plate events: one heel-off, after 30 % of the stance (the
+    rebound of the heel marker in loading response came 30-40 ms after heel strike), and
+    the phases in their order."""
+    m, plates = read_trc(TRC), read_mot(MOT)
+    events, warnings = detect_events(m, plates)
+    fp = sorted((e for e in events if e.source == 'force_plate'), key=lambda e: e.time_s)
+    full = [(a, b) for p in {e.source_id for e in fp}
+            for a, b in zip([e for e in fp if e.source_id == p],
+                            [e for e in fp if e.source_id == p][1:])
+            if a.type == 'heel_strike' and b.type == 'toe_off']
+    assert len(full) == 2
+    for a, b in full:
+        mk = {k: [e.time_s for e in events if e.source == 'markers' and e.side == a.side
+                  and e.type == k and a.time_s - 0.05 < e.time_s < b.time_s + 0.05]
+              for k in ('heel_strike', 'foot_flat', 'heel_off', 'toe_joint_off', 'toe_off')}
+        assert all(len(v) == 1 for v in mk.values()), mk
+        assert (mk['heel_off'][0] - a.time_s) / (b.time_s - a.time_s) > 0.3, mk
+        order = [mk[k][0] for k in ('heel_strike', 'foot_flat', 'heel_off', 'toe_joint_off',
+                                    'toe_off')]
+        assert order == sorted(order), mk
+    assert not any('metatarsal' in w for w in warnings)
+
+
+def test_without_an_mtp_marker_the_rest_is_still_found_and_it_says_so():
+    m = read_trc(TRC)
+    keep = [i for i, n in enumerate(m.names) if 'Toe.Lat' not in n and 'Toe.Med' not in n]
+    from gait_analysis.io.lab_data import MarkerData
+    m2 = MarkerData(m.t, m.frame, [m.names[i] for i in keep], m.positions[:, keep])
+    events, warnings = detect_events(m2, [])
+    assert any('no metatarsal-head marker on the right and left foot' in w and
+               'no toe-joint-off' in w for w in warnings), warnings
+    kinds = {e.type for e in events}
+    assert {'heel_strike', 'heel_off', 'toe_off', 'foot_flat'} <= kinds
+    assert 'toe_joint_off' not in kinds
+    assert all(e.source_id.endswith('Toe.Tip') for e in events if e.type == 'foot_flat')
+
+
+def test_hinge_finds_the_onset_and_heel_rise_ignores_a_v_dip():
+    t = np.arange(0, 0.6, 0.01)
+    z = 0.05 + 0.01 * t + np.where(t > 0.313, 4.0 * (t - 0.313) ** 2, 0.0)
+    t0, rms = hinge_onset(t[5:50], z[5:50])
+    assert t0 == pytest.approx(0.313, abs=0.002) and rms < 1e-6
+    # a 15 mm V at the start (a loading response), then flat, then the rise
+    dip = np.where(t < 0.12, -0.015 * (1 - np.abs(t - 0.06) / 0.06), 0.0)
+    ho = heel_rise(t, z + dip, 0, len(t), 100.0)
+    assert ho is not None and ho[0] == pytest.approx(0.313, abs=0.005), ho
