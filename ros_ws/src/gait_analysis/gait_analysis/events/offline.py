@@ -544,6 +544,8 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
             if tj is not None:
                 out.append(GaitEvent(tj[0], side, 'toe_joint_off', 'markers', tj[1],
                                      p + cfg.mtp))
+            else:
+                warnings.append(f'{side}: toe-joint-off not found in stance {_span(a, b)}')
         to = _lift_off(t, zt, i_ho, i_end, lo, hi)
         if to is not None:
             out.append(GaitEvent(to[0], side, 'toe_off', 'markers', to[1], p + cfg.toe))
