@@ -110,6 +110,8 @@ def test_gait_analysis_layers_import_downwards():
 # atomic_file are the shared foundation
 TO_ORDER = ('foundation', 'model', 'collocation', 'verification', 'solutions', 'tuning')
 TO_FOUNDATION = {'errors', 'atomic_file'}
+# beside the stack: the reference controller's core imports only the foundation
+TO_SIDE = {'control': ('foundation', 'control')}
 
 
 def _to_layer(parts: list[str]) -> str:
@@ -126,7 +128,8 @@ def test_toe_opt_layers_import_downwards():
         if layer == 'top' or target is None:
             continue
         t_layer = _to_layer(target) if target else 'top'
-        if t_layer not in TO_ORDER[:TO_ORDER.index(layer) + 1]:
+        allowed = TO_SIDE[layer] if layer in TO_SIDE else TO_ORDER[:TO_ORDER.index(layer) + 1]
+        if t_layer not in allowed:
             bad.append(('/'.join(parts), '.'.join(target)))
-    assert seen == set(TO_ORDER) | {'top'}, seen
+    assert seen == set(TO_ORDER) | set(TO_SIDE) | {'top'}, seen
     assert not bad, bad
