@@ -17,9 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-EVENT_CODE = {'heel_strike': 'HS', 'foot_flat': 'TS', 'toe_strike': 'TS', 'heel_off': 'HO',
-              'toe_off': 'TO', 'toe_joint_off': 'TJO'}
-SIDE_LETTER = {'left': 'L', 'right': 'R'}
+from ..event_codes import EVENT_WORDS, SIDE_LETTER, opening_codes
+
 
 
 class ControlError(ValueError):
@@ -71,17 +70,18 @@ class ImpedanceHold:
                      domains: list[tuple[str, Impedance]]) -> list[str]:
         """A new schedule: (domain name, impedance) in time order. Returns the problems met
         (each domain with unusable values is held at the safe setting)."""
-        table, problems = {}, []
+        usable, problems = [], []
         for name, imp in domains:
-            code = name.split('_')[0]
-            if not code or code[0] not in 'LR':
-                problems.append(f'domain {name!r}: no opening event code')
+            try:
+                opening_codes([name])
+            except ValueError as exc:
+                problems.append(str(exc))
                 continue
             bad = imp.problem()
             if bad:
                 problems.append(f'domain {name}: {bad}; held at the safe setting')
-            mirror = {'L': 'R', 'R': 'L'}[code[0]] + code[1:]
-            table[code] = table[mirror] = (name, None if bad else imp, bad)
+            usable.append((name, None if bad else imp, bad))
+        table = {code: usable[k] for code, k in opening_codes(d[0] for d in usable).items()}
         self._domains, self._schedule_id = table, solution_id
         # the domain held now takes the new schedule's values (the safe setting when the new
         # schedule lacks it or its values are unusable)
@@ -95,7 +95,7 @@ class ImpedanceHold:
 
     def on_event(self, side: str, kind: str, now: float) -> Command | None:
         """A gait event at wall time ``now`` [s]; the new command if it changes."""
-        code = SIDE_LETTER.get(side, '?') + EVENT_CODE.get(kind, '?')
+        code = SIDE_LETTER.get(side, '?') + EVENT_WORDS.get(kind, '?')
         self._last_event = now
         if not self._domains:
             return self._set(Command(self.safe, 'safe_passive', 'no schedule yet'))

@@ -25,14 +25,11 @@ import numpy as np
 import yaml
 
 from ..errors import SpringCatalogueError
+from ..event_codes import EVENT_TYPE_CODES, EVENT_WORDS, opening_codes
 from ..verification.verify import verification_note
 from ..solutions.solution import PUSH_OFF_DOMAIN, StepSolution
 from ..model.stiffness import DEG, domain_stiffness, profile
 
-# GaitEvent.type codes (toe_msgs/GaitEvent) -> event suffix used in the domain names
-EVENT_TYPE_CODES = {0: 'HS', 1: 'TS', 2: 'HO', 3: 'TO', 4: 'TS', 5: 'TJO'}
-EVENT_WORDS = {'heel_strike': 'HS', 'foot_flat': 'TS', 'toe_strike': 'TS', 'heel_off': 'HO',
-               'toe_off': 'TO', 'toe_joint_off': 'TJO'}
 
 
 @dataclass(frozen=True)
@@ -119,12 +116,8 @@ class Schedule:
     @cached_property
     def _codes(self) -> dict[str, int]:
         """Event code -> index of the domain it opens (both sides, by symmetry)."""
-        out = {}
-        for sp in self.setpoints:
-            opening = sp.name.split('_')[0]                 # e.g. 'LTO'
-            mirror = {'L': 'R', 'R': 'L'}[opening[0]] + opening[1:]
-            out[opening] = out[mirror] = sp.index
-        return out
+        by_pos = opening_codes(sp.name for sp in self.setpoints)
+        return {code: self.setpoints[k].index for code, k in by_pos.items()}
 
     def by_event(self, event: str) -> Setpoint:
         """Setpoint of the domain the walker is in after ``event`` (the last event seen)."""
