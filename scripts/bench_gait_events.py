@@ -107,22 +107,11 @@ def _live_markers(node, got, seconds: float) -> None:
     """Mocap frames of the synthetic walk at 100 Hz into the node; the frame that decides
     each marker event is known from running the same causal detector here."""
     from geometry_msgs.msg import Point
-    from gait_analysis.events.live import FootStream
-    from gait_analysis.io.marker_sets import recognise
-
-    def _names(m, side):
-        c = recognise(m.names)
-        return c.heel[side], c.toe[side]
+    from gait_analysis.events.live import stream_markers
     from toe_msgs.msg import MarkerFrame
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     m, _ = _tiled(seconds / 60.0, 40)               # a full lab marker set
-    deciding = {}
-    for side in ('left', 'right'):
-        fs = FootStream(side, names=_names(m, side))
-        heel, toe = m.marker(fs.heel_name)[:, 2], m.marker(fs.toe_name)[:, 2]
-        for i, t in enumerate(m.t):
-            for e in fs.push(float(t), float(heel[i]), float(toe[i])):
-                deciding[(e.side, e.type, round(e.time_s, 6))] = i
+    deciding = {(e.side, e.type, round(e.time_s, 6)): i for e, i in stream_markers(m)}
     pub = node.create_publisher(MarkerFrame, '/mocap/markers',
                                 QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
     t_end = time.time() + 10

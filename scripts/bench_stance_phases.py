@@ -22,29 +22,17 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, 'tests'))
 KINDS = ('heel_strike', 'foot_flat', 'heel_off', 'toe_joint_off', 'toe_off')
 COP_FOREFOOT = 0.8
 
 
 def _live(markers):
-    from gait_analysis.events.live import FootStream
-    from gait_analysis.io.marker_sets import recognise
-    c = recognise(markers.names)
-    out = []
-    for side in ('left', 'right'):
-        fs = FootStream(side, names=(c.heel[side], c.toe[side]), mtp_name=c.mtp.get(side))
-        h, g = markers.marker(c.heel[side])[:, 2], markers.marker(c.toe[side])[:, 2]
-        m = markers.marker(c.mtp[side])[:, 2] if side in c.mtp else np.full(len(h), np.nan)
-        for i, t in enumerate(markers.t):
-            out += fs.push(float(t), float(h[i]), float(g[i]), float(m[i]))
-    return out
+    from gait_analysis.events.live import stream_markers
+    return [e for e, _ in stream_markers(markers)]
 
 
 def synthetic(rates, n_seeds: int) -> list[dict]:

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from gait_analysis.events.offline import match_events
-from gait_analysis.events.live import FootStream, PlateStream
+from gait_analysis.events.live import FootStream, PlateStream, stream_markers
 from gait_analysis.io.marker_sets import recognise
 from test_gait_events import MOT, TRC, _synthetic, read_mot, read_trc
 from gait_analysis.events.offline import detect_events
@@ -16,16 +16,7 @@ def _names(markers, side):
 
 def _stream(markers, learn_s=1.0):
     """Events of both feet, each with the time of the frame that decided it."""
-    out = []
-    for side in ('left', 'right'):
-        mtp = recognise(markers.names).mtp.get(side)
-        fs = FootStream(side, learn_s=learn_s, names=_names(markers, side), mtp_name=mtp)
-        heel, toe = markers.marker(fs.heel_name)[:, 2], markers.marker(fs.toe_name)[:, 2]
-        zm = markers.marker(mtp)[:, 2] if mtp else np.full(len(markers.t), np.nan)
-        for i, t in enumerate(markers.t):
-            out += [(e, float(t)) for e in fs.push(float(t), float(heel[i]), float(toe[i]),
-                                                   float(zm[i]))]
-    return out
+    return [(e, float(markers.t[i])) for e, i in stream_markers(markers, learn_s=learn_s)]
 
 
 @pytest.fixture(scope='module')

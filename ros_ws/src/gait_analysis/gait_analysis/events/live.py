@@ -29,6 +29,7 @@ from .offline import (DetectionConfig, _crossings, _impact_time, _lift_off, _noi
                       _percentile, heel_strike_level, impact_speed_from, levels_from_noise)
 from .stance_phases import foot_flat, heel_rise
 from ..gait_event import GaitEvent
+from ..io.marker_sets import recognise
 
 LIVE_LOW_M = 0.002                   # touch-down / lift level over the contact height
 LIVE_HIGH_M = 0.015                  # a lift has risen this far
@@ -120,7 +121,8 @@ class FootStream:
         self._stance_start = 0
         self._swing_start = None            # sample where the current swing began
         self._struck = False                # this stance began with a detected heel strike
-        self._flat: dict[str, float | None] = {}   # foot-flat per forefoot marker, this stance
+        self._flat: dict[str, tuple] = {}   # this stance's forefoot arrivals, per marker
+        self._flat_said = False             # foot-flat published in this stance
         self._tjo_done = False              # toe-joint-off decided in this stance
 
     # ---------------------------------------------------------------- input
@@ -151,23 +153,25 @@ class FootStream:
         fc = min(self.cfg.event_cutoff_hz, 0.4 * fs)
         self.sos = butter(4, fc / (0.5 * fs), output='sos')
         self.delay_s = float(group_delay(sos2tf(self.sos), w=[1e-3])[1][0]) / fs
-        z0 = sosfilt_zi(self.sos)
-        m0 = self._raw[0][3] if math.isfinite(self._raw[0][3]) else 0.0
-        self._zi = [z0 * self._raw[0][1], z0 * self._raw[0][2], z0 * m0]
+        first = np.nan_to_num(np.asarray(self._raw[0][1:], float))    # heel, toe, MTP
+        self._zi = sosfilt_zi(self.sos)[:, None, :] * first[None, :, None]
 
-    def _filter(self, k: int, x: float) -> float:
+    def _filter(self, heel_z: float, toe_z: float, mtp_z: float) -> tuple[float, ...]:
+        """One frame's heel, toe and MTP heights through the filter, in one call."""
         if self.sos is None:
-            return x
-        y, self._zi[k] = sosfilt(self.sos, [x], zi=self._zi[k])
-        return float(y[0])
+            return heel_z, toe_z, mtp_z
+        y, self._zi = sosfilt(self.sos, np.nan_to_num([[heel_z], [toe_z], [mtp_z]]),
+                              axis=-1, zi=self._zi)
+        return float(y[0, 0]), float(y[1, 0]), float(y[2, 0])
 
     # ---------------------------------------------------------------- detection
     def _sample(self, t: float, heel_z: float, toe_z: float,
                 mtp_z: float = math.nan) -> list[GaitEvent]:
         self.t.append(t)
-        self.zh.append(self._filter(0, heel_z))
-        self.zt.append(self._filter(1, toe_z))
-        self.zm.append(self._filter(2, mtp_z) if self.mtp_name else math.nan)
+        zh, zt, zm = self._filter(heel_z, toe_z, mtp_z)
+        self.zh.append(zh)
+        self.zt.append(zt)
+        self.zm.append(zm if self.mtp_name else math.nan)
         self.rh.append(heel_z)
         self._trim()
         n = len(self.t) - 1
@@ -183,8 +187,9 @@ class FootStream:
             out += self._touch_down(n, h, self.cfg.heel_rise_low_m)
         elif self.phase == 'stance':
             out += self._foot_flat(n)
-            ho = heel_rise(np.asarray(self.t), np.asarray(self.zh), self._i_phase, n + 1,
-                           self.fs or 100.0, first_j=n)
+            a = self._i_phase                     # the phase's samples only (a hot path)
+            ho = heel_rise(np.asarray(self.t[a:n + 1]), np.asarray(self.zh[a:n + 1]), 0,
+                           n + 1 - a, self.fs or 100.0, first_j=n - a)
             if ho is not None:
                 out.append(self._event(ho[0], 'heel_off', ho[1], self.heel_name))
                 i_ho = int(np.searchsorted(self.t, ho[0]))
@@ -219,22 +224,24 @@ class FootStream:
     def _foot_flat(self, n: int) -> list[GaitEvent]:
         """Foot-flat once every forefoot marker (MTP, toe) has reached its plateau
         (:func:`stance_phases.foot_flat` on the samples since heel strike, as offline): the
-        later of their arrivals."""
-        if not self._struck or len(self._flat) == (2 if self.mtp_name else 1) or \
-                any(v is None for v in self._flat.values()):
+        later of their arrivals, said once per stance."""
+        if not self._struck or self._flat_said:
             return []
-        tt = np.asarray(self.t)
-        for key, z, name in (('mtp', self.zm, self.mtp_name), ('toe', self.zt, self.toe_name)):
-            if key in self._flat or (key == 'mtp' and not self.mtp_name):
+        a = self._stance_start                    # the stance's samples only (a hot path)
+        tt = np.asarray(self.t[a:n + 1])
+        markers = (('mtp', self.zm, self.mtp_name),) if self.mtp_name else ()
+        markers += (('toe', self.zt, self.toe_name),)
+        for key, z, name in markers:
+            if key in self._flat:
                 continue
-            ff = foot_flat(tt, np.asarray(z), self._stance_start, n + 1, self.fs or 100.0,
+            ff = foot_flat(tt, np.asarray(z[a:n + 1]), 0, n + 1 - a, self.fs or 100.0,
                            self.cfg.heel_rise_low_m, self.cfg.heel_rise_high_m)
             if ff is not None:
                 self._flat[key] = (ff[0], ff[1], name)
-        if len(self._flat) < (2 if self.mtp_name else 1):
+        if len(self._flat) < len(markers):
             return []
+        self._flat_said = True
         t0, conf, name = max(self._flat.values(), key=lambda v: v[0])
-        self._flat = {k: None for k in self._flat}           # said once per stance
         return [self._event(t0, 'foot_flat', conf, name)]
 
     def _touch_down(self, n: int, h: float, low: float) -> list[GaitEvent]:
@@ -271,7 +278,7 @@ class FootStream:
         i_hs = int(np.searchsorted(self.t, t0))
         self._stance_start = min(i_hs, n)
         self._struck = True
-        self._flat, self._tjo_done = {}, False
+        self._flat, self._flat_said, self._tjo_done = {}, False, False
         self._enter('stance', min(i_hs + 2, n))          # heel-off searched after it, as offline
         return [self._event(t0, 'heel_strike', conf, self.heel_name)]
 
@@ -342,3 +349,22 @@ class FootStream:
             self._landed = max(self._landed - k, 0)
         if self._swing_start is not None:
             self._swing_start = max(self._swing_start - k, 0)
+
+
+def stream_markers(markers, cfg: DetectionConfig | None = None,
+                   learn_s: float = 1.0) -> list[tuple[GaitEvent, int]]:
+    """A recording's frames through both feet's :class:`FootStream`, one at a time, with the
+    heel, toe and metatarsal-head markers recognised as the node recognises them: each
+    event with the index of the frame that decided it."""
+    c = recognise(markers.names)
+    out = []
+    for side in ('left', 'right'):
+        fs = FootStream(side, cfg, learn_s, names=(c.heel[side], c.toe[side]),
+                        mtp_name=c.mtp.get(side))
+        heel = markers.marker(fs.heel_name)[:, 2]
+        toe = markers.marker(fs.toe_name)[:, 2]
+        mtp = markers.marker(fs.mtp_name)[:, 2] if fs.mtp_name else np.full(len(heel), np.nan)
+        for i, t in enumerate(markers.t):
+            out += [(e, i) for e in fs.push(float(t), float(heel[i]), float(toe[i]),
+                                            float(mtp[i]))]
+    return out

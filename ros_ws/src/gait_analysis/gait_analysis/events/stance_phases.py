@@ -39,9 +39,14 @@ class Plateau:
     range_m: float       # max - min in it [m]
 
 
+def _windows(z: np.ndarray, i0: int, i1: int, width: int) -> np.ndarray:
+    """The ``width``-sample windows of z starting at i0 ... i1 - width, (k, width)."""
+    return np.lib.stride_tricks.sliding_window_view(np.asarray(z[i0:i1], float), width)
+
+
 def _ranges(z: np.ndarray, i0: int, i1: int, width: int) -> np.ndarray:
     """max - min of each ``width``-sample window starting at i0 ... i1 - width."""
-    win = np.lib.stride_tricks.sliding_window_view(np.asarray(z[i0:i1], float), width)
+    win = _windows(z, i0, i1, width)
     return win.max(axis=1) - win.min(axis=1)
 
 
@@ -63,34 +68,35 @@ def heel_rise(t, zh, i_from: int, i_to: int, fs: float, rise_m: float = RISE_FIT
     i_from, i_to = max(i_from, 0), min(i_to, len(zh))
     if i_to - i_from < width + 1:
         return None
-    r = _ranges(zh, i_from, i_to, width)
+    win = _windows(zh, i_from, i_to, width)
+    r = win.max(axis=1) - win.min(axis=1)
     r = np.where(np.isfinite(r), r, np.inf)
-    best = np.minimum.accumulate(r)
-    arg = np.zeros(len(r), int)
-    for k in range(1, len(r)):                  # index of the running minimum
-        arg[k] = k if r[k] < best[k - 1] else arg[k - 1]
-    for j in range(max(i_from + width, first_j), i_to):
-        k = j - width - i_from                  # windows ending before j
-        if k < 0:
-            continue
-        b = arg[min(k, len(r) - 1)]
-        if best[min(k, len(r) - 1)] > flat_m:
-            continue
-        s0 = i_from + b
-        level = float(np.median(zh[s0:s0 + width]))
-        if zh[j] - level >= rise_m:
-            fit = hinge_onset(t[s0:j + 1], zh[s0:j + 1])
-            if fit is None:
-                return None
-            t0, rms = fit
-            conf = 1.0 if rms < 0.1 * rise_m else 0.8 if rms < 0.3 * rise_m else 0.5
-            return t0, conf, Plateau(s0, s0 + width, level, float(r[b]))
-    return None
+    best = np.minimum.accumulate(r)                     # flattest window so far ...
+    improved = np.r_[True, r[1:] < best[:-1]]
+    arg = np.maximum.accumulate(np.where(improved, np.arange(len(r)), 0))   # ... and where
+    js = np.arange(max(i_from + width, first_j), i_to)
+    k = np.minimum(js - width - i_from, len(r) - 1)      # the windows ending before j
+    js, k = js[k >= 0], k[k >= 0]
+    used, which = np.unique(arg[k], return_inverse=True)       # few distinct plateaus
+    level = np.median(win[used], axis=1)[which]
+    hit = np.flatnonzero((best[k] <= flat_m) & (zh[js] - level >= rise_m))
+    if not len(hit):
+        return None
+    j, b = int(js[hit[0]]), int(arg[k[hit[0]]])
+    s0 = i_from + b
+    fit = hinge_onset(t[s0:j + 1], zh[s0:j + 1])
+    if fit is None:
+        return None
+    t0, rms = fit
+    conf = 1.0 if rms < 0.1 * rise_m else 0.8 if rms < 0.3 * rise_m else 0.5
+    return t0, conf, Plateau(s0, s0 + width, float(level[hit[0]]), float(r[b]))
 
 
 def hinge_onset(t: np.ndarray, z: np.ndarray) -> tuple[float, float] | None:
     """(t0, rms residual [m]) of the best fit ``a + b t + c max(t - t0, 0)**2`` (c > 0) to
-    the samples (t, z); None with fewer than five samples or no rising fit."""
+    the samples (t, z), t0 tried every 1/ONSET_STEPS frame; None with fewer than five
+    samples or no rising fit. (Least squares in closed form for all t0 at once: the line
+    projected out, the quadratic's coefficient is (q.z)/(q.q) of the remainders.)"""
     t, z = np.asarray(t, float), np.asarray(z, float)
     ok = np.isfinite(z)
     t, z = t[ok], z[ok]
@@ -98,18 +104,17 @@ def hinge_onset(t: np.ndarray, z: np.ndarray) -> tuple[float, float] | None:
         return None
     dt = float(np.median(np.diff(t)))
     cands = np.arange(t[1], t[-2] + 1e-12, dt / ONSET_STEPS)
-    u = t - t[0]
-    best = None
-    for t0 in cands:
-        q = np.maximum(t - t0, 0.0) ** 2
-        A = np.column_stack([np.ones_like(u), u, q])
-        coef, *_ = np.linalg.lstsq(A, z, rcond=None)
-        if coef[2] <= 0:
-            continue
-        r = float(np.sqrt(np.mean((A @ coef - z) ** 2)))
-        if best is None or r < best[1]:
-            best = (float(t0), r)
-    return best
+    line, _ = np.linalg.qr(np.column_stack([np.ones_like(t), t - t[0]]))
+    zr = z - line @ (line.T @ z)
+    q = np.maximum(t[None, :] - cands[:, None], 0.0) ** 2          # (candidates, samples)
+    qr = q - (q @ line) @ line.T
+    qq, qz = np.einsum('ij,ij->i', qr, qr), qr @ zr
+    ok = (qq > 1e-12 * np.max(qq, initial=0.0)) & (qz > 0)         # c = qz / qq > 0
+    if not ok.any():
+        return None
+    ss = np.where(ok, zr @ zr - np.where(ok, qz ** 2 / np.where(ok, qq, 1.0), 0.0), np.inf)
+    i = int(np.argmin(ss))
+    return float(cands[i]), float(np.sqrt(max(ss[i], 0.0) / len(t)))
 
 
 def foot_flat(t, zf, i_from: int, i_to: int, fs: float, low: float, high: float,
