@@ -131,7 +131,8 @@ def _live_markers(node, got, seconds: float) -> None:
         sent[i] = time.perf_counter()
     time.sleep(1.0)
     side_name = {0: 'left', 1: 'right'}
-    type_name = {0: 'heel_strike', 2: 'heel_off', 3: 'toe_off'}
+    type_name = {0: 'heel_strike', 1: 'foot_flat', 2: 'heel_off', 3: 'toe_off',
+                 5: 'toe_joint_off'}
     delays = []
     for t_rx, kind, t_ev, side, source in got:
         if source != 1 or kind not in type_name:             # markers only
