@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.anthropometry import G, Anthropometry
+from ..model.gait_domains import domains_for, sequence_named
 from .options import Trajectory
 
 
@@ -16,6 +17,11 @@ class GuessMixin:
     into): they set ``_x0`` (the primal start), ``_warm`` and ``_lam0`` (dual start)."""
 
     def _initial_x(self) -> np.ndarray:
+        if self.travel_var is not None:      # the travel scalar follows the guessed motion
+            self.opti.set_value(self._P, self._parameters())
+            L = float(self.opti.debug.value(self.travel_expr, self.opti.initial()
+                                            + self.opti.value_parameters()))
+            self.opti.set_initial(self.travel_var, max(L, 0.1))
         return np.array(self.opti.debug.value(self.opti.x, self.opti.initial())).ravel()
 
     def interpolation_guess(self, step_length: float = 0.6, step_time: float = 0.5):
@@ -72,9 +78,10 @@ class GuessMixin:
         # reference a primal-dual start took 302 iterations to 1.62 m, the primal one 58
         # (24 vs 66 to 1.70 m, so the dual start is kept within DUAL_HEIGHT_CHANGE)
         near = abs(self.p.height_m / src.height_m - 1.0) <= DUAL_HEIGHT_CHANGE
-        self._warm = same_mesh and dual and near
         self._lam0 = traj.lam_g if same_mesh and traj.lam_g is not None \
             and traj.lam_g.size == self.opti.ng else None
+        # a warm (small-barrier) start needs the multipliers of the same NLP
+        self._warm = same_mesh and dual and near and self._lam0 is not None
         if same_mesh and (src.height_m, src.mass_kg) == (self.p.height_m, self.p.mass_kg):
             self._x0 = np.array(traj.x, float)
             return
@@ -96,6 +103,11 @@ class GuessMixin:
             self.opti.set_initial(V['u_s'], res(traj.u[d]) / (0.1 * src_mg))
             self.opti.set_initial(V['f_s'], res(traj.f[d]) / src_mg)
             self.opti.set_initial(V['T'], traj.durations[d] * tr)
+        self._spring_guess(traj, src, lr)
+        self._x0 = self._initial_x()
+
+    def _spring_guess(self, traj: Trajectory, src: Anthropometry, lr: float) -> None:
+        src_mg = src.total_mass * G
         if self.toe.spring:
             # k [N m/rad] scales with m g L; one value per k variable (mean if counts differ);
             # from an actuated toe: the least-squares spring of its torque on its angle
@@ -109,4 +121,51 @@ class GuessMixin:
             n = self.toe.k_s.shape[0]
             self.opti.set_initial(self.toe.k_s, (k if k.size == n else np.full(n, k.mean()))
                                   / self.u_scale)
+
+    def resequenced_guess(self, traj: Trajectory, domain_names, source: Anthropometry):
+        """Primal guess from a solution walked in another contact sequence (cold solver).
+
+        The source step is resampled in time; this sequence's events take the source's
+        event times in their own order (the k-th event at the k-th earliest source event), so
+        the motion is kept and only the domain boundaries move. Contact forces are taken where
+        the source domain at that instant holds the same point, else zero; impulses zero.
+        Lengths, times and velocities are scaled to this subject as in :meth:`warm_start`.
+        """
+        self._warm, self._lam0 = False, None
+        src = source
+        lr = self.p.height_m / src.height_m
+        tr = np.sqrt(lr)
+        src_mg = src.total_mass * G
+        src_doms = domains_for(src.model, sequence_named(src.model, domain_names))
+        ends = np.cumsum(traj.durations)
+        t_all = np.concatenate(traj.t)
+        order = np.argsort(t_all, kind='stable')
+        t_all = t_all[order]
+        cat = {k: np.concatenate(getattr(traj, k), axis=1)[:, order]
+               for k in ('q', 'dq', 'ddq', 'u')}
+        bounds = np.concatenate([[0.0], np.sort(ends)])
+        pos = np.ones(self.walker.nq)
+        pos[:2] = lr
+        M = self.opt.nodes_per_domain
+        for d, (V, dom) in enumerate(zip(self.vars, self.domains)):
+            t = np.linspace(bounds[d], bounds[d + 1], M)
+            res = lambda a: np.array([np.interp(t, t_all, row) for row in a])  # noqa: E731
+            self.opti.set_initial(V['q'], res(cat['q']) * pos[:, None])
+            self.opti.set_initial(V['dq'], res(cat['dq']) * (pos / tr)[:, None])
+            self.opti.set_initial(V['ddq'], res(cat['ddq']) * (pos / lr)[:, None])
+            self.opti.set_initial(V['u_s'], res(cat['u']) / (0.1 * src_mg))
+            f = np.zeros((dom.n_constraints, M))
+            for j, tj in enumerate(t):
+                k = min(int(np.searchsorted(ends, tj, side='left')), len(src_doms) - 1)
+                rows = src_doms[k].force_rows
+                tk = traj.t[k]
+                for r, row in enumerate(dom.force_rows):
+                    if row in rows:
+                        f[r, j] = np.interp(tj, tk, traj.f[k][rows.index(row)]) / src_mg
+            self.opti.set_initial(V['f_s'], f)
+            self.opti.set_initial(V['T'], max(bounds[d + 1] - bounds[d], 0.05) * tr)
+            self.opti.set_initial(V['gamma'], 0)
+        for lam in self.impulses:
+            self.opti.set_initial(lam, 0)
+        self._spring_guess(traj, src, lr)
         self._x0 = self._initial_x()

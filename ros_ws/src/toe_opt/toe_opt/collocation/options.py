@@ -24,6 +24,10 @@ class SolveOptions:
     print_level: int = 0                # IPOPT print level (progress comes via callback)
     toe_stiffness_lock: bool = False    # 9-link: hold the toe joints at 0 (continuation)
     toe: str = 'actuated'               # toe model: actuated / passive / per-domain
+    sequence: str = 'paper'             # contact sequence (model.gait_domains.SEQUENCES)
+    objective: str = 'effort'           # transcription.OBJECTIVES
+    work_weight: float = 0.0            # objective 'effort+work-per-distance': weight [N s]
+    speed_matched: bool = False         # mean speed held at StepProblem.match_speed(v)
     # manifold corrections gamma (see _interval_function): bounded by what Hermite-Simpson
     # integration error can be, and charged in the cost so that the optimiser gains nothing
     # from them (unbounded, they acted as free impulses)

@@ -41,6 +41,7 @@ weight so that every decision variable is O(1).
 """
 from __future__ import annotations
 
+import math
 import time
 
 import casadi as ca
@@ -59,6 +60,12 @@ from .options import SolveOptions, Trajectory
 
 __all__ = ['SolveOptions', 'StepProblem', 'Trajectory']
 
+N_GAIT_PARAMS = 7           # NLP parameters before the toe model's (parameter_values)
+# the objective: effort (paper Eq. 5-6: sum u^2 dt / m g) per step, per metre of COM travel,
+# or per metre with the positive joint work (/ m g, smoothed) added at SolveOptions.work_weight
+OBJECTIVES = ('effort', 'effort-per-distance', 'effort+work-per-distance')
+WORK_SMOOTHING = 1e-3       # [0.1 m g rad/s]: smooths max(0, power) at zero power
+
 
 class StepProblem(GuessMixin):
     """The NLP of one periodic step for one walker model; the subject is a parameter."""
@@ -67,13 +74,14 @@ class StepProblem(GuessMixin):
         self.opt = options or SolveOptions()
         if self.opt.nodes_per_domain < 3 or self.opt.nodes_per_domain % 2 == 0:
             raise ValueError('nodes_per_domain must be odd and >= 3')
-        self.domains: tuple[Domain, ...] = domains_for(params.model)
+        self.domains: tuple[Domain, ...] = domains_for(params.model, self.opt.sequence)
         self._subject = ca.SX.sym('subject', 2)            # [height m, mass kg]
         self._template = params
         self.sym_walker = Walker(params.symbolic(self._subject[0], self._subject[1]),
                                  self._subject)
         self.set_subject(params)
         self._x0 = None
+        self.travel_var = self.travel_expr = None
         self._lam0 = None
         self.derivatives_from = 'not built'     # then 'built', 'disk cache' or 'process'
         self._warm = False
@@ -105,8 +113,14 @@ class StepProblem(GuessMixin):
     @property
     def parameter_values(self) -> np.ndarray:
         """NLP parameters: [height m, mass kg, travel lo, travel hi m, step time lo, hi s,
-        then the toe model's (toe_models.ToeJoint)]."""
-        return np.concatenate([self.subject_values, self._gait, self._toe])
+        matched speed v m/s (NaN: not matched), then the toe model's (toe_models.ToeJoint)]."""
+        if self.opt.speed_matched and not math.isfinite(self._speed[0]):
+            raise ValueError('speed_matched: call match_speed(v) before solving')
+        return self._parameters()
+
+    def _parameters(self) -> np.ndarray:
+        return np.concatenate([self.subject_values, self._gait,
+                               np.nan_to_num(self._speed, nan=0.0), self._toe])
 
     def fix_stiffness(self, k_nm_per_rad: float | None = None) -> None:
         """Spring toe models: hold k at a value [N m/rad], or None for k free in [0, K_MAX].
@@ -122,6 +136,25 @@ class StepProblem(GuessMixin):
         T_lo, T_hi = (0.0, self.opt.max_step_time_s) if step_time_s is None \
             else (step_time_s,) * 2
         self._gait = np.array([L_lo, L_hi, T_lo, T_hi], float)
+        self._speed = np.array([math.nan])
+
+    def match_speed(self, speed_m_s: float, step_time_s: tuple = (0.3, 1.5),
+                    travel_m: tuple = (0.2, 2.0)) -> None:
+        """Hold the mean forward speed (COM travel / step time) at ``speed_m_s`` [m/s], with
+        step time and travel free in wide bounds (s, m). Needs ``SolveOptions(speed_matched=
+        True)``; the speed is an NLP parameter (no new solver per speed)."""
+        if not self.opt.speed_matched:
+            raise ValueError('match_speed needs SolveOptions(speed_matched=True)')
+        if not (math.isfinite(speed_m_s) and 0.1 <= speed_m_s <= 3.0):
+            raise ValueError(f'speed {speed_m_s!r} m/s: expected 0.1 to 3.0')
+        self._gait = np.array([travel_m[0], travel_m[1], step_time_s[0], step_time_s[1]], float)
+        self._speed = np.array([float(speed_m_s)])
+
+    @property
+    def speed_target(self) -> float | None:
+        """The matched speed [m/s], None when the speed is free."""
+        v = float(self._speed[0])
+        return v if self.opt.speed_matched and math.isfinite(v) else None
 
     # ------------------------------------------------------------------ NLP
     def _build(self):
@@ -130,15 +163,20 @@ class StepProblem(GuessMixin):
         K = (M - 1) // 2
         ti = ca.Opti()
         self.opti = ti
-        # [height, mass, travel lo, hi, step time lo, hi, toe model's]
-        P = ti.parameter(6 + ToeJoint.N_PARAMS)
+        # [height, mass, travel lo, hi, step time lo, hi, speed, toe model's]
+        P = ti.parameter(N_GAIT_PARAMS + ToeJoint.N_PARAMS)
         S = P[0:2]
+        self._P = P
         self._S = S
         mg = ca.Function('mg', [self._subject], [weight(self.sym_walker)])(S)
-        self.toe = toe = ToeJoint(opt.toe, sw.coord_names, len(self.domains), ti, P[6:], mg)
+        self.toe = toe = ToeJoint(opt.toe, sw.coord_names, len(self.domains), ti, P[N_GAIT_PARAMS:], mg)
         charged = toe.charged(nu)
         weights = ca.DM(simpson_weights(M)).T
-        cost, penalty = 0, 0
+        cost, penalty, work = 0, 0, ca.MX(0)
+        joints = list(range(3, nq))
+        if opt.objective not in OBJECTIVES:
+            raise ValueError(f'objective {opt.objective!r}: one of {", ".join(OBJECTIVES)}')
+        with_work = opt.objective == 'effort+work-per-distance'
         self.vars = []
         self.blocks: list[Block] = []       # mapped point / interval calls (nlp_derivatives)
         names = sw.coord_names
@@ -197,6 +235,10 @@ class StepProblem(GuessMixin):
                     ti.subject_to(V['q'][i, :].T == 0)
             toe.constrain(ti, d, V['u_s'], V['q'])
             cost += dt * ca.sum2(ca.sum1(V['u'][charged, :] ** 2) * weights) / mg
+            if with_work:
+                power = V['u_s'] * V['dq'][joints, :]      # [0.1 m g x rad/s] per joint
+                positive = 0.5 * (power + ca.sqrt(power ** 2 + WORK_SMOOTHING ** 2))
+                work += 0.1 * dt * ca.sum2(ca.sum1(positive) * weights)     # / m g [m]
             a_lim = np.r_[[opt.max_base_accel_m_s2] * 2, [opt.max_joint_accel_rad_s2] * (nq - 2)]
             ti.subject_to(ti.bounded(-ca.repmat(a_lim, 1, M), V['ddq'], ca.repmat(a_lim, 1, M)))
             g_lim = np.r_[[opt.gamma_limit_m] * nc, [opt.gamma_limit_m_s] * nc,
@@ -248,6 +290,16 @@ class StepProblem(GuessMixin):
         ti.subject_to(ti.bounded(P[2], travel, P[3]))
         self.step_time = sum(V['T'] for V in self.vars)
         ti.subject_to(ti.bounded(P[4], self.step_time, P[5]))
+        if opt.speed_matched:
+            ti.subject_to(travel - P[6] * self.step_time == 0)
+        if opt.objective != 'effort':
+            # one scalar for the travel, so that dividing by it couples every torque with
+            # one variable, not with the 2 nq coordinates the travel is made of
+            L = ti.variable()
+            self.travel_var, self.travel_expr = L, travel
+            ti.subject_to(L == travel)
+            ti.subject_to(L >= 0.05)
+            cost = (cost + opt.work_weight * work) / L
         self.cost = cost
         ti.minimize(cost + penalty)
         # numeric accessors, evaluated on (x, p)
@@ -255,7 +307,8 @@ class StepProblem(GuessMixin):
         for V in self.vars:
             outs += [V['q'], V['dq'], V['ddq'], V['u'], V['f'], V['T'], V['gamma']]
         outs += [mtot * lam for lam in self.impulses]
-        self._unpack = ca.Function('unpack', [ti.x, ti.p], outs + [toe.stiffness(), cost, penalty])
+        self._unpack = ca.Function('unpack', [ti.x, ti.p],
+                                   outs + [work, toe.stiffness(), cost, penalty])
         self._bounds = ca.Function('bounds', [ti.p], [ti.lbg, ti.ubg])
 
     # ------------------------------------------------------------------ solver
@@ -310,7 +363,7 @@ class StepProblem(GuessMixin):
         out = [np.array(v) for v in self._unpack(x, pv)]
         nd = len(self.domains)
         per = [out[7 * d:7 * d + 7] for d in range(nd)]
-        impulses = [o.ravel() for o in out[7 * nd:-3]]
+        impulses = [o.ravel() for o in out[7 * nd:-4]]
         durations = np.array([float(np.ravel(p[5])[0]) for p in per])
         M = self.opt.nodes_per_domain
         t_start = np.concatenate([[0], np.cumsum(durations)[:-1]])
@@ -330,5 +383,6 @@ class StepProblem(GuessMixin):
             'setup_time_s': setup,
             'cost': float(np.ravel(out[-2])[0]),
             'correction_penalty': float(np.ravel(out[-1])[0]),
+            'positive_work_per_weight_m': float(np.ravel(out[-4])[0]),
             'max_constraint_violation': viol,
         }

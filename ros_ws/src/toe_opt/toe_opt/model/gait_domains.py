@@ -76,10 +76,62 @@ NINE_LINK: tuple[Domain, ...] = (
     Domain('RTJO_RTO', _c('r.toe:xz l.heel:xz l.mtp:z l.toe:z'), 'RTO', False),
 )
 
+# The stance heel rises after the other foot's heel strike (the study's subjects: heel-off at
+# 51-57 % of the gait cycle, contralateral heel strike near 50 %), before its foot is flat.
+NINE_LINK_HO_AFTER_LHS: tuple[Domain, ...] = (
+    Domain('LTO_LHS', _c('r.heel:xz r.mtp:z r.toe:z'), 'LHS', True, (('l', 'heel'),)),
+    Domain('LHS_RHO', _c('r.heel:xz r.mtp:z r.toe:z l.heel:xz'), 'RHO', False),
+    Domain('RHO_LTS', _c('r.mtp:xz r.toe:z l.heel:xz'), 'LTS', True,
+           (('l', 'mtp'), ('l', 'toe'))),
+    NINE_LINK[3],
+    NINE_LINK[4],
+)
 
-def domains_for(model: str) -> tuple[Domain, ...]:
-    if model == '7link':
-        return SEVEN_LINK
-    if model == '9link':
-        return NINE_LINK
-    raise ValueError(f'unknown model {model!r}')
+# ... or only once the other foot is flat: a phase of two flat feet.
+NINE_LINK_HO_AFTER_LTS: tuple[Domain, ...] = (
+    NINE_LINK_HO_AFTER_LHS[0],
+    Domain('LHS_LTS', _c('r.heel:xz r.mtp:z r.toe:z l.heel:xz'), 'LTS', True,
+           (('l', 'mtp'), ('l', 'toe'))),
+    Domain('LTS_RHO', _c('r.heel:xz r.mtp:z r.toe:z l.heel:xz l.mtp:z l.toe:z'), 'RHO', False),
+    Domain('RHO_RTJO', _c('r.mtp:xz r.toe:z l.heel:xz l.mtp:z l.toe:z'), 'RTJO', False),
+    NINE_LINK[4],
+)
+
+# model -> sequence name -> domains; 'paper' is the study's order (paper Fig. 2)
+SEQUENCES: dict[str, dict[str, tuple[Domain, ...]]] = {
+    '7link': {'paper': SEVEN_LINK},
+    '9link': {'paper': NINE_LINK, 'ho-after-lhs': NINE_LINK_HO_AFTER_LHS,
+              'ho-after-lts': NINE_LINK_HO_AFTER_LTS},
+}
+
+
+def sequences_for(model: str) -> tuple[str, ...]:
+    """Names of the admissible contact sequences of ``model``, the paper's first."""
+    if model not in SEQUENCES:
+        raise ValueError(f'unknown model {model!r}')
+    return tuple(SEQUENCES[model])
+
+
+def domains_for(model: str, sequence: str = 'paper') -> tuple[Domain, ...]:
+    """The domains of one step of ``model`` in contact sequence ``sequence``."""
+    if model not in SEQUENCES:
+        raise ValueError(f'unknown model {model!r}')
+    try:
+        return SEQUENCES[model][sequence]
+    except KeyError:
+        raise ValueError(f'{model}: unknown contact sequence {sequence!r} (known: '
+                         f'{", ".join(SEQUENCES[model])})') from None
+
+
+def sequence_named(model: str, domain_names) -> str:
+    """The name of the sequence whose domains are ``domain_names``; ValueError if none."""
+    names = list(domain_names)
+    for seq, doms in SEQUENCES.get(model, {}).items():
+        if [d.name for d in doms] == names:
+            return seq
+    raise ValueError(f'{model}: no contact sequence has the domains {names}')
+
+
+def event_order(domains) -> list[str]:
+    """The events of a step in order, e.g. ['RHO', 'LHS', 'LTS', 'RTJO', 'RTO']."""
+    return [d.event for d in domains]

@@ -12,7 +12,7 @@ import numpy as np
 from ..model.anthropometry import Anthropometry
 from ..atomic_file import atomic_write, atomic_write_text
 from ..errors import SolutionFileError
-from ..model.gait_domains import domains_for
+from ..model.gait_domains import Domain, domains_for, sequence_named
 from ..collocation.hermite_simpson import simpson_weights
 from ..model.stiffness import DomainStiffness, domain_stiffness, nm_per_rad_to_nm_per_deg
 from ..collocation.transcription import StepProblem, Trajectory
@@ -57,6 +57,15 @@ class StepSolution:
         v = verify_solution(self, Limits(friction=mu))
         self.verification = v.to_dict()
         return v
+
+    @property
+    def sequence(self) -> str:
+        """Name of the contact sequence the step walks (gait_domains.SEQUENCES)."""
+        return sequence_named(self.model, self.domain_names)
+
+    @property
+    def domains(self) -> tuple[Domain, ...]:
+        return domains_for(self.model, self.sequence)
 
     @property
     def verified(self) -> bool | None:
@@ -125,7 +134,7 @@ class StepSolution:
         per_domain = self.toe_stiffness()
         stiff = {d.name: d for d in per_domain}
         contacts = {d.name: [{'side': sd, 'point': pt, 'axis': ax} for sd, pt, ax in d.force_rows]
-                    for d in domains_for(self.model)}
+                    for d in self.domains}
         for k, name in enumerate(self.domain_names):
             s = stiff.get(name)
             doms.append({'name': name, 't_start_s': float(t_edges[k]),
@@ -185,7 +194,7 @@ class StepSolution:
     def events(self) -> list[dict]:
         """Per event between domains: name, whether it is an impact, and for impacts the
         impulse rows (the next domain's contacts) with the impulses [N s] if known."""
-        doms = domains_for(self.model)
+        doms = self.domains
         imp = iter(self.traj.impulses or [])
         out = []
         for d, dom in enumerate(doms[:-1]):

@@ -228,9 +228,8 @@ def impedance_states(sol: StepSolution, setpoints: list[Setpoint],
             for label, side, a, b, ph in rows]
 
 
-def _held_flat(model: str) -> list[bool]:
-    from ..model.gait_domains import domains_for
-    return [model == '9link' and 'r' in dom.flat_feet() for dom in domains_for(model)]
+def _held_flat(sol: StepSolution) -> list[bool]:
+    return [sol.model == '9link' and 'r' in dom.flat_feet() for dom in sol.domains]
 
 
 def _raw_stiffness(sol: StepSolution, summary: dict) -> list[float]:
@@ -264,7 +263,7 @@ def build_schedule(sol: StepSolution, walker, solution_id: str, springs: list[Sp
     (when verified) chooses the recommended spring, else the push-off setpoint does."""
     s = sol.summary(walker)
     values, defined = _fill_undefined(_raw_stiffness(sol, s))
-    flat = _held_flat(sol.model)
+    flat = _held_flat(sol)
     setpoints = [Setpoint(k, d['name'], d['phase_start'], d['phase_end'], values[k],
                           defined[k], 0.0, damping, flat[k])
                  for k, d in enumerate(s['domains'])]

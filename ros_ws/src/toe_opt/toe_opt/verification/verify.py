@@ -41,7 +41,7 @@ from scipy.integrate import solve_ivp
 
 from ..model.anthropometry import G
 from ..errors import VerificationError
-from ..model.gait_domains import Domain, domains_for
+from ..model.gait_domains import Domain, domains_for, sequence_named
 from ..collocation.hermite_simpson import interpolate, quadratic, simpson_weights
 from ..model.walker import SIDES, CONTACT_POINTS, Walker
 
@@ -209,10 +209,10 @@ def _unstable_rate(w, dd, q, dq, u) -> float:
 
 
 def _matched_domains(sol) -> tuple[Domain, ...]:
-    doms = domains_for(sol.model)
-    if [d.name for d in doms] != list(sol.domain_names):
-        raise VerificationError(f'domains {sol.domain_names} do not match model {sol.model}')
-    return doms
+    try:
+        return domains_for(sol.model, sequence_named(sol.model, sol.domain_names))
+    except ValueError as exc:
+        raise VerificationError(str(exc)) from None
 
 
 def verify_solution(sol, limits: Limits | None = None) -> Verification:
