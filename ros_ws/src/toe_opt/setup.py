@@ -29,6 +29,7 @@ setup(
             'sweep = toe_opt.sweep_cli:main',
             'verify = toe_opt.verify_cli:entry',
             'spring_curve = toe_opt.spring_curve_cli:main',
+            'model_study = toe_opt.model_study_cli:main',
             'reference_controller = toe_opt.reference_controller_node:main',
         ],
     },

@@ -184,3 +184,77 @@ def preference_agreement(recommended: dict[int, str], preference: pd.DataFrame) 
     return {'subjects': rows, 'n': n, 'hits': hits,
             'hit_rate': hits / n if n else math.nan,
             'chance_hit_rate': chance / n if n else math.nan}
+
+
+#: quantity -> unit, as scored against the study (model-study issue)
+SCORED = {'stance_pct_gait_cycle': '% gait cycle', 'stance_time_s': 's',
+          'heel_off_pct_gait_cycle': '% gait cycle', 'step_length_m': 'm',
+          'peak_toe_angle_deg': 'deg'}
+AGREE_RHO = 0.5
+
+
+def trend_agrees(model_rho: float, study_rho: float) -> bool:
+    """Same sign and both |rho| >= AGREE_RHO."""
+    return _agree(model_rho, study_rho) and abs(model_rho) >= AGREE_RHO \
+        and abs(study_rho) >= AGREE_RHO
+
+
+def _none(v: float):
+    return None if v is None or not math.isfinite(v) else float(v)
+
+
+def scoreboard(points: list[dict], study: StudyData, data_dir: str | None = None) -> list[dict]:
+    """Per quantity and group: model and study mean per condition, their error (model -
+    study), Spearman rho of each against the condition order and whether the trends agree
+    (:func:`trend_agrees`). ``points``: dicts with ``condition`` and the SCORED keys (None
+    where the model has no verified point). Peak toe angle: Total only (the study's curves)."""
+    by = {canonical(p['condition']): p for p in points}
+    means = group_means(study)
+    peaks = toe_angle_peaks(data_dir) if data_dir else {}
+    rows = []
+    for q, unit in SCORED.items():
+        for g in GROUPS:
+            if q == 'peak_toe_angle_deg':
+                if g != 'Total' or not peaks:
+                    continue
+                exp = [peaks.get(c, math.nan) for c in CONDITIONS]
+            else:
+                exp = means[g][q]
+            mod = [by.get(c, {}).get(q) for c in CONDITIONS]
+            err = [None if m is None or not math.isfinite(e) else float(m - e)
+                   for m, e in zip(mod, exp)]
+            mr, er = trend_rho(mod), trend_rho(exp)
+            rows.append({'quantity': q, 'unit': unit, 'group': g, 'conditions': list(CONDITIONS),
+                         'model': mod, 'study': [_none(e) for e in exp], 'error': err,
+                         'model_rho': _none(mr), 'study_rho': _none(er),
+                         'agree': trend_agrees(mr, er)})
+    return rows
+
+
+def preference_ranking(points: list[dict], study: StudyData) -> list[dict]:
+    """Per group: the conditions ranked by model cost (lowest first, verified points only)
+    beside the ranking by mean preference score (highest first), and Spearman rho between
+    the cost and the negated mean score (1: the same order)."""
+    by = {canonical(p['condition']): p for p in points}
+    pref = study.preference
+    out = []
+    for g, grp in GROUPS.items():
+        d = pref if grp is None else pref[pref.group == grp]
+        score = d.groupby('condition').score.mean().reindex(list(CONDITIONS))
+        cost = [by.get(c, {}).get('cost') for c in CONDITIONS]
+        ok = [i for i, c in enumerate(cost) if c is not None]
+        rho = math.nan
+        if len(ok) >= 3:
+            rho = float(stats.spearmanr([cost[i] for i in ok],
+                                        [-score.iloc[i] for i in ok]).statistic)
+        out.append({'group': g,
+                    'model_ranking': [CONDITIONS[i] for i in sorted(ok, key=lambda i: cost[i])],
+                    'preference_ranking': list(score.sort_values(ascending=False).index),
+                    'mean_scores': [float(s) for s in score], 'rho': _none(rho),
+                    'model_first': CONDITIONS[min(ok, key=lambda i: cost[i])] if ok else None})
+    return out
+
+
+def study_speeds(study: StudyData, group: str = 'Total') -> dict[str, float]:
+    """Mean measured walking speed [m/s] per condition of a group."""
+    return dict(zip(CONDITIONS, group_means(study)[group]['speed_m_s']))

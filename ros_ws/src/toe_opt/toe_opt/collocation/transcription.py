@@ -150,6 +150,12 @@ class StepProblem(GuessMixin):
         self._gait = np.array([travel_m[0], travel_m[1], step_time_s[0], step_time_s[1]], float)
         self._speed = np.array([float(speed_m_s)])
 
+    def gait_bounds(self) -> dict:
+        """The travel [m] and step-time [s] bounds of the next solve."""
+        L_lo, L_hi, T_lo, T_hi = (float(v) for v in self._gait)
+        return {'travel_min_m': L_lo, 'travel_max_m': L_hi, 'step_time_min_s': T_lo,
+                'step_time_max_s': T_hi}
+
     @property
     def speed_target(self) -> float | None:
         """The matched speed [m/s], None when the speed is free."""
@@ -220,9 +226,11 @@ class StepProblem(GuessMixin):
                             ti.subject_to(ca.vec(opt.friction * fz + fq[k, :]) >= 0)
             if d == 0 and opt.swing_clearance_m > 0:
                 swing = [sd for sd in SIDES if all(c.side != sd for c in dom.contacts)]
+                # a domain that ends on the swing foot's strike: not at its last point
+                last = M - 1 if any(sd in swing for sd, _ in dom.new_contacts) else M
                 for sd in swing:
                     for pt in CONTACT_POINTS:
-                        for j in range(2, M):
+                        for j in range(2, last):
                             z = sw.contact(sd, pt)(V['q'][:, j], V['dq'][:, j], S)[0][1]
                             ti.subject_to(z >= opt.swing_clearance_m)
             ti.subject_to(ti.bounded(-opt.torque_limit_nm, ca.vec(V['u']), opt.torque_limit_nm))

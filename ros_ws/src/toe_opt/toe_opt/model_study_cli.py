@@ -1,0 +1,159 @@
+"""``ros2 run toe_opt model_study``: every formulation variant against the study, scored.
+
+For one body (``--height``, ``--mass``) each variant of :mod:`toe_opt.tuning.model_study` is
+solved at the five tested conditions, in every admissible contact sequence (the cheapest
+verified one wins), at the study's measured walking speed (its Total mean per condition;
+``--speed`` for one speed). The scoreboard puts each model value beside the study's mean per
+group (Total, Group 1 tall, Group 2 short), with the error and the trend agreement, and ranks
+the conditions by cost beside the mean preference ranking. Every variant is reported, the
+losing ones too. Nothing in the model is fitted to the study's outcomes.
+
+Exit status: 0 when it ran (whatever the scores); 2 on bad arguments or unreadable data.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import sys
+import time
+
+from .collocation.transcription import SolveOptions
+from .errors import ToeOptError
+from .model.anthropometry import Anthropometry
+from .solutions.solution_cache import write_json_atomic
+from .tuning.model_study import CONDITIONS, VARIANTS, run_variant, variant_named
+
+
+def _cpu() -> str:
+    try:
+        with open('/proc/cpuinfo') as f:
+            for line in f:
+                if line.startswith('model name'):
+                    return f'{os.cpu_count()} x {line.split(":", 1)[1].strip()}'
+    except OSError:
+        pass
+    return f'{os.cpu_count()} x {platform.processor() or "unknown CPU"}'
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog='model_study', description=__doc__.split('\n')[0])
+    ap.add_argument('--height', type=float, default=1.83, help='body height [m]')
+    ap.add_argument('--mass', type=float, default=80.0, help='body mass [kg]')
+    ap.add_argument('--study', metavar='DIR', help="the study's published data "
+                    '(speeds and the scoreboard); without it --speed is needed')
+    ap.add_argument('--speed', type=float, help='one walking speed [m/s] for every condition')
+    ap.add_argument('--variants', default=','.join(v.name for v in VARIANTS),
+                    help='comma-separated variant names (default: all)')
+    ap.add_argument('--conditions', default=','.join(CONDITIONS),
+                    help='comma-separated subset of 0,0.56,0.98,1.4,inf')
+    ap.add_argument('--nodes', type=int, default=11, help='collocation points per domain')
+    ap.add_argument('--max-iter', type=int, default=500, help='IPOPT iterations per solve')
+    ap.add_argument('--max-wall-time', type=float, default=240.0, help='seconds per solve')
+    ap.add_argument('--json', metavar='PATH', help='write the results here')
+    return ap
+
+
+def _study(args):
+    if not args.study:
+        return None
+    from toe_study.study_data import load_study
+    return load_study(args.study)
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        variants = [variant_named(v.strip()) for v in args.variants.split(',') if v.strip()]
+        conds = tuple(c for c in CONDITIONS
+                      if c in {x.strip() for x in args.conditions.split(',')})
+        unknown = {x.strip() for x in args.conditions.split(',')} - set(CONDITIONS)
+        if unknown or not conds:
+            raise ValueError(f'--conditions: unknown {sorted(unknown)}; use {",".join(CONDITIONS)}')
+        if not (1.2 <= args.height <= 2.2 and 30 <= args.mass <= 150):
+            raise ValueError('--height 1.2..2.2 m and --mass 30..150 kg')
+        study = _study(args)
+        if args.speed is not None:
+            if not (math.isfinite(args.speed) and 0.1 <= args.speed <= 3.0):
+                raise ValueError('--speed: 0.1 to 3.0 m/s')
+            speeds = {c: args.speed for c in conds}
+        elif study is not None:
+            from toe_study.model_comparison import study_speeds
+            speeds = study_speeds(study)
+        elif any(v.speed_matched for v in variants):
+            raise ValueError('a speed-matched variant needs --study DIR or --speed')
+        else:
+            speeds = {}
+        params = Anthropometry.from_subject(args.height, args.mass, '9link')
+        options = SolveOptions(nodes_per_domain=args.nodes, max_iter=args.max_iter,
+                               max_wall_time_s=args.max_wall_time)
+        doc = {'height_m': args.height, 'mass_kg': args.mass, 'nodes_per_domain': args.nodes,
+               'speeds_m_s': {c: speeds.get(c) for c in conds}, 'machine': _cpu(),
+               'variants': []}
+        print(f'model study {args.height:.2f} m / {args.mass:.1f} kg, {len(variants)} '
+              f'variant(s) x {len(conds)} condition(s), {args.nodes} points per domain '
+              f'({doc["machine"]})', flush=True)
+        t0 = time.perf_counter()
+        for v in variants:
+            print(f'variant {v.name}: {v.reason}', flush=True)
+            points = run_variant(params, v, speeds, options, lambda s: print(s, flush=True),
+                                 conds)
+            entry = {'name': v.name, 'reason': v.reason, 'objective': v.objective,
+                     'speed_matched': v.speed_matched, 'points': points}
+            if study is not None:
+                from toe_study.model_comparison import preference_ranking, scoreboard
+                entry['scoreboard'] = scoreboard(points, study, args.study)
+                entry['ranking'] = preference_ranking(points, study)
+            doc['variants'].append(entry)
+            if args.json:                       # after every variant: a long run keeps it
+                write_json_atomic(args.json, doc)
+        doc['wall_time_s'] = time.perf_counter() - t0
+    except (ValueError, OSError, ToeOptError) as exc:
+        print(f'model_study: error: {exc}', file=sys.stderr)
+        return 2
+    for line in summary_lines(doc):
+        print(line)
+    if args.json:
+        try:
+            write_json_atomic(args.json, doc)
+            print(f'wrote {args.json}')
+        except OSError as exc:
+            print(f'model_study: error: {exc}', file=sys.stderr)
+            return 2
+    return 0
+
+
+def _f(v, nd=1):
+    return '—' if v is None else f'{v:.{nd}f}'
+
+
+def summary_lines(doc: dict) -> list[str]:
+    """The scoreboard as text (per variant: points, then Total-group errors and trends)."""
+    out = [f'wall time {doc.get("wall_time_s", 0):.0f} s ({doc["machine"]})']
+    for v in doc['variants']:
+        out.append(f'{v["name"]}:')
+        out.append(f'  {"cond":>5} {"verified":>8} {"sequence":<13} {"cost":>8} {"stance%":>8} '
+                   f'{"HO%":>6} {"stance s":>8} {"step m":>7} {"toe deg":>7}  bounds')
+        for p in v['points']:
+            out.append(f'  {p["condition"]:>5} {str(p["verified"]):>8} '
+                       f'{p["sequence"] or "—":<13} {_f(p["cost"], 4):>8} '
+                       f'{_f(p["stance_pct_gait_cycle"]):>8} '
+                       f'{_f(p["heel_off_pct_gait_cycle"]):>6} {_f(p["stance_time_s"], 3):>8} '
+                       f'{_f(p["step_length_m"], 3):>7} {_f(p["peak_toe_angle_deg"]):>7}  '
+                       f'{", ".join(p["active_bounds"]) or "none"}')
+        for r in v.get('scoreboard', []):
+            if r['group'] != 'Total':
+                continue
+            errs = ' '.join(_f(e, 2) for e in r['error'])
+            out.append(f'  {r["quantity"]:<24} error {errs}  rho model {_f(r["model_rho"], 2)} '
+                       f'study {_f(r["study_rho"], 2)}  {"agree" if r["agree"] else "disagree"}')
+        for r in v.get('ranking', []):
+            if r['group'] == 'Total':
+                out.append(f'  ranking by cost {r["model_ranking"]}  by preference '
+                           f'{r["preference_ranking"]}  rho {_f(r["rho"], 2)}')
+    return out
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,191 @@
+"""The model study: each formulation variant solved at the study's five conditions.
+
+For every variant (:data:`VARIANTS`, each with its physical reason, written before any result)
+and every admissible contact sequence the 9-link walker with a passive toe spring is solved at
+0.98 Nm/deg (from the shipped passive reference), then by continuation at 1.4 and 0.56, then 0
+Nm/deg, and the locked toe (k = inf: the toe joints held at 0 in the same walker, a new NLP
+structure) warm from the stiffest spring. Per condition the lowest-cost *verified* sequence
+wins; unverified points are kept with ``verified: false`` and no winner. The only inputs are
+the body (height, mass; the foot geometry of ``Anthropometry``) and the walking speed.
+Units: SI in the points (s, m, m/s), stiffness labels in Nm/deg for display.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+from typing import Callable
+
+from ..collocation.transcription import SolveOptions, StepProblem
+from ..model.anthropometry import Anthropometry
+from ..model.gait_domains import sequences_for
+from ..model.stiffness import DEG
+from ..model.walker import Walker
+from ..solutions.gait_metrics import finite_or_none, gait_metrics
+from ..solutions.reference import load_reference
+from ..solutions.solution import StepSolution
+
+CONDITIONS = ('0', '0.56', '0.98', '1.4', 'inf')
+# solve order: each condition warm from the one named beside it (None: the reference)
+ORDER = (('0.98', None), ('1.4', '0.98'), ('0.56', '0.98'), ('0', '0.56'), ('inf', '1.4'))
+COLLAPSE_TOL_S = 1e-3        # a domain within this of its minimum duration is collapsed
+BOUND_TOL = 1e-4
+
+Log = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class Variant:
+    name: str
+    reason: str
+    objective: str                       # transcription.OBJECTIVES
+    speed_matched: bool
+    sequences: tuple[str, ...] | None    # None: every admissible sequence
+    work_weight: float = 0.0
+
+
+VARIANTS: tuple[Variant, ...] = (
+    Variant('paper', "the paper's formulation, for reproduction: effort (sum of squared joint "
+            "torques) per step, step time <= 0.7 s, COM travel >= 0.6 m, the paper's "
+            "contact sequence", 'effort', False, ('paper',)),
+    Variant('speed-effort', 'people walking at a given speed pick the step length and '
+            'cadence that cost least per metre: the same effort per metre of travel at the '
+            "measured speed, step time and length free, the cheapest contact sequence",
+            'effort-per-distance', True, None),
+    Variant('speed-effort-work', 'muscle pays mainly for positive work (about 25 % '
+            'efficiency), which squared torques undercount at push-off: effort plus positive '
+            'joint work per metre, at the measured speed, the cheapest sequence',
+            'effort+work-per-distance', True, None, work_weight=100.0),
+)
+
+
+def variant_named(name: str) -> Variant:
+    for v in VARIANTS:
+        if v.name == name:
+            return v
+    raise ValueError(f'unknown variant {name!r} (known: {", ".join(v.name for v in VARIANTS)})')
+
+
+def _k_nm_per_rad(condition: str) -> float:
+    return math.inf if condition == 'inf' else float(condition) / DEG
+
+
+class _Sequence:
+    """The two NLPs (spring, locked toe) of one variant and one contact sequence."""
+
+    def __init__(self, params: Anthropometry, variant: Variant, sequence: str,
+                 options: SolveOptions, log: Log):
+        base = replace(options, toe='passive', sequence=sequence, objective=variant.objective,
+                       speed_matched=variant.speed_matched, work_weight=variant.work_weight)
+        self.params, self.variant, self.sequence, self.log = params, variant, sequence, log
+        self.spring = StepProblem(params, base)
+        self.locked = StepProblem(params, replace(base, toe_stiffness_lock=True))
+
+    def solve(self, condition: str, speed: float | None, seed: StepSolution | None,
+              same_structure: bool) -> StepSolution:
+        k = _k_nm_per_rad(condition)
+        pb = self.locked if math.isinf(k) else self.spring
+        pb.fix_stiffness(0.0 if math.isinf(k) else k)
+        if self.variant.speed_matched:
+            pb.match_speed(speed)
+        if seed is not None and seed.domain_names == [d.name for d in pb.domains]:
+            pb.warm_start(seed.traj, seed.params, dual=same_structure)
+        elif seed is not None:
+            pb.resequenced_guess(seed.traj, seed.domain_names, seed.params)
+        else:
+            raise ValueError('no initial guess')
+        t0 = time.monotonic()
+        last = [t0]
+
+        def beat(it, cost, inf):
+            if time.monotonic() - last[0] >= 10.0:
+                last[0] = time.monotonic()
+                self.log(f'    ... {self.variant.name} {self.sequence} {condition}: '
+                         f'iteration {it}, cost {cost:.4f}, infeasibility {inf:.1e}')
+        traj, stats = pb.solve(beat)
+        sol = StepSolution.from_problem(pb, traj, stats)
+        sol.stats['gait_bounds'] = pb.gait_bounds()
+        self.log(f'  {self.variant.name:<18} {self.sequence:<13} {condition:>5} Nm/deg  '
+                 f'{stats["status"]:<26} {stats["iterations"]:4d} it '
+                 f'{stats["solve_time_s"]:6.1f} s  cost {stats["cost"]:.4f}  '
+                 f'{"verified" if sol.verified else "NOT verified"}')
+        return sol
+
+
+def collapsed_domains(sol: StepSolution) -> list[str]:
+    o = sol.options
+    low = o.get('min_domain_time_s', 0.0)
+    return [n for n, T in zip(sol.domain_names, sol.traj.durations)
+            if T <= (o.get('min_domain_times') or {}).get(n, low) + COLLAPSE_TOL_S]
+
+
+def active_bounds(sol: StepSolution, walker) -> list[str]:
+    """Non-physical bounds the step sits on: travel and step-time bounds of the solve, and
+    minimum domain durations."""
+    b = sol.stats.get('gait_bounds') or {}
+    out = []
+    L, T = sol.step_length_m(walker), sol.step_time_s
+    if L <= b.get('travel_min_m', -math.inf) + BOUND_TOL:
+        out.append(f'min travel {b["travel_min_m"]:g} m')
+    if L >= b.get('travel_max_m', math.inf) - BOUND_TOL:
+        out.append(f'max travel {b["travel_max_m"]:g} m')
+    if T <= b.get('step_time_min_s', -math.inf) + BOUND_TOL:
+        out.append(f'min step time {b["step_time_min_s"]:g} s')
+    if T >= b.get('step_time_max_s', math.inf) - BOUND_TOL:
+        out.append(f'max step time {b["step_time_max_s"]:g} s')
+    return out + [f'min domain time ({n})' for n in collapsed_domains(sol)]
+
+
+def point_dict(condition: str, sol: StepSolution | None, tried: dict) -> dict:
+    """One condition's point in the model-study JSON (``sol``: the winner, None if none)."""
+    d = {'condition': condition, 'verified': sol is not None,
+         'sequences_tried': tried}
+    keys = ('stance_pct_gait_cycle', 'heel_off_pct_gait_cycle', 'stance_time_s',
+            'step_length_m', 'speed_m_s', 'peak_toe_angle_deg')
+    if sol is None:
+        d.update(sequence=None, active_bounds=[], collapsed_domains=[], cost=None,
+                 **{k: None for k in keys})
+        return d
+    w = Walker(sol.params)
+    m = gait_metrics(sol, w)
+    d.update(sequence=sol.sequence, domains=list(sol.domain_names),
+             active_bounds=active_bounds(sol, w), collapsed_domains=collapsed_domains(sol),
+             cost=float(sol.stats['cost']), **{k: finite_or_none(m.get(k)) for k in keys})
+    if condition == 'inf':
+        d['peak_toe_angle_deg'] = 0.0        # held at 0 by construction
+    return d
+
+
+def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float],
+                options: SolveOptions, log: Log, conditions=CONDITIONS) -> list[dict]:
+    """Points (CONDITIONS order) of one variant; ``speeds``: condition -> m/s (used only by
+    speed-matched variants)."""
+    seqs = variant.sequences or sequences_for(params.model)
+    ref = load_reference(params.model, 'passive') or load_reference(params.model)
+    results: dict[str, dict[str, StepSolution]] = {c: {} for c in conditions}
+    for seq in seqs:
+        t0 = time.perf_counter()
+        run = _Sequence(params, variant, seq, options, log)
+        log(f'  {variant.name} {seq}: solvers ready in '
+            f'{run.spring.prepare(False) + run.locked.prepare(False):.1f} s')
+        done: dict[str, StepSolution] = {}
+        for cond, parent in ORDER:
+            if cond not in conditions:
+                continue
+            seed = done.get(parent) if parent else ref
+            if seed is None:
+                seed = next(iter(done.values()), ref)
+            same = parent is not None and parent in done and (cond == 'inf') == (parent == 'inf')
+            sol = run.solve(cond, speeds.get(cond), seed, same)
+            results[cond][seq] = sol
+            if sol.verified or parent is None:
+                done[cond] = sol
+        log(f'  {variant.name} {seq}: {time.perf_counter() - t0:.0f} s')
+    points = []
+    for cond in conditions:
+        tried = {s: {'cost': float(x.stats['cost']), 'verified': bool(x.verified),
+                     'converged': bool(x.stats['success'])} for s, x in results[cond].items()}
+        ok = [x for x in results[cond].values() if x.verified]
+        points.append(point_dict(cond, min(ok, key=lambda x: x.stats['cost']) if ok else None,
+                                 tried))
+    return points

@@ -1,0 +1,168 @@
+"""The model study: contact sequences, speed matching, objectives per distance, scoreboard, CLI."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from toe_opt.collocation.hermite_simpson import simpson_weights
+from toe_opt.collocation.transcription import SolveOptions, StepProblem
+from toe_opt.event_codes import opening_codes
+from toe_opt.model.anthropometry import Anthropometry
+from toe_opt.model.gait_domains import domains_for, sequence_named, sequences_for
+from toe_opt.model.walker import Walker
+from toe_opt.solutions.reference import load_reference
+from toe_opt.solutions.solution import StepSolution
+from toe_opt.tuning.model_study import VARIANTS, active_bounds, collapsed_domains
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+STUDY = os.path.join(REPO, '..', 'shared', 'data', 'toe_experiment')
+
+
+@pytest.mark.parametrize('seq', sequences_for('9link'))
+def test_every_sequence_is_a_chain_of_the_same_events(seq):
+    doms = domains_for('9link', seq)
+    assert sequence_named('9link', [d.name for d in doms]) == seq
+    assert sorted(d.event for d in doms) == sorted(['RHO', 'LHS', 'LTS', 'RTJO', 'RTO'])
+    opening = ['LTO'] + [d.event for d in doms[:-1]]
+    assert [d.name for d in doms] == [f'{a}_{d.event}' for a, d in zip(opening, doms)]
+    assert len(set(opening_codes([d.name for d in doms]).values())) == len(doms)
+    # contacts follow the events: a point is held from its strike until its release
+    for d, dom in enumerate(doms):
+        held = {(c.side, c.point) for c in dom.contacts}
+        before = [x.event for x in doms[:d]]
+        assert (('r', 'heel') in held) == ('RHO' not in before), dom.name
+        assert (('l', 'heel') in held) == ('LHS' in before), dom.name
+        assert (('l', 'toe') in held) == ('LTS' in before), dom.name
+        assert (('r', 'mtp') in held) == ('RTJO' not in before), dom.name
+        assert ('r', 'toe') in held
+        assert dom.impact == (dom.event in ('LHS', 'LTS'))
+    assert doms[-1].name == 'RTJO_RTO'
+
+
+def test_unknown_sequences_and_domain_lists_are_refused():
+    with pytest.raises(ValueError, match='unknown contact sequence'):
+        domains_for('9link', 'moonwalk')
+    with pytest.raises(ValueError, match='no contact sequence'):
+        sequence_named('9link', ['LTO_RHO'])
+    assert sequences_for('7link') == ('paper',)
+
+
+def test_variants_state_their_reasons():
+    names = [v.name for v in VARIANTS]
+    assert names[0] == 'paper' and len(set(names)) == len(names)
+    assert all(len(v.reason) > 40 for v in VARIANTS)
+
+
+@pytest.fixture(scope='module')
+def speed_solution():
+    """A coarse (7-point) speed-matched, per-distance 9-link solve at 0.98 Nm/deg."""
+    p = Anthropometry.from_subject(1.83, 80, '9link')
+    pb = StepProblem(p, SolveOptions(nodes_per_domain=7, toe='passive', max_iter=400,
+                                     speed_matched=True, objective='effort-per-distance'))
+    pb.fix_stiffness(0.98 * 180 / math.pi)
+    pb.match_speed(1.2)
+    ref = load_reference('9link', 'passive')
+    pb.warm_start(ref.traj, ref.params, dual=False)
+    traj, stats = pb.solve()
+    return pb, StepSolution.from_problem(pb, traj, stats, verify=False)
+
+
+def test_speed_is_matched_and_the_cost_is_effort_per_metre(speed_solution):
+    pb, sol = speed_solution
+    assert sol.stats['success'], sol.stats['status']
+    w = Walker(sol.params)
+    L, T = sol.step_length_m(w), sol.step_time_s
+    assert L / T == pytest.approx(1.2, abs=1e-5)
+    # effort recomputed from the stored torques (Simpson over each domain; the passive toe's
+    # spring torque is not charged), per metre
+    mg = sol.params.total_mass * 9.81
+    actuated = [i - 3 for i, n in enumerate(sol.coord_names) if i >= 3 and 'mtp' not in n]
+    effort = 0.0
+    for u, Td in zip(sol.traj.u, sol.traj.durations):
+        K = (u.shape[1] - 1) // 2
+        effort += Td / K * float(np.sum(simpson_weights(u.shape[1])
+                                        * np.sum(u[actuated] ** 2, 0))) / mg
+    assert sol.stats['cost'] == pytest.approx(effort / L, rel=1e-3)
+    b = pb.gait_bounds()
+    assert (b['step_time_min_s'], b['step_time_max_s']) == (0.3, 1.5)
+    assert not [a for a in active_bounds(sol, w) if 'travel' in a or 'step time' in a]
+
+
+def test_match_speed_needs_the_option_and_a_sane_speed():
+    p = Anthropometry.from_subject(1.83, 80, '7link')
+    pb = StepProblem(p, SolveOptions(nodes_per_domain=3))
+    with pytest.raises(ValueError, match='speed_matched'):
+        pb.match_speed(1.1)
+    assert pb.speed_target is None
+
+
+def test_collapsed_domains_are_the_ones_on_their_minimum(speed_solution):
+    _, sol = speed_solution
+    low = sol.options['min_domain_time_s']
+    expect = [n for n, T in zip(sol.domain_names, sol.traj.durations) if T <= low + 1e-3]
+    assert collapsed_domains(sol) == expect
+
+
+@pytest.mark.skipif(not os.path.isdir(STUDY), reason='../shared is not beside this checkout')
+def test_scoreboard_errors_and_agreement():
+    from toe_study.model_comparison import (group_means, preference_ranking, scoreboard,
+                                            study_speeds, trend_agrees)
+    from toe_study.study_data import load_study
+    study = load_study(STUDY)
+    means = group_means(study)['Total']
+    conds = ('0', '0.56', '0.98', '1.4', 'inf')
+    points = [{'condition': c, 'stance_pct_gait_cycle': means['stance_pct_gait_cycle'][i] + 1,
+               'stance_time_s': 0.7, 'heel_off_pct_gait_cycle': 50.0 + i,
+               'step_length_m': None if c == 'inf' else 0.7, 'peak_toe_angle_deg': 20.0 - i,
+               'cost': 3.0 - 0.1 * i} for i, c in enumerate(conds)]
+    rows = {(r['quantity'], r['group']): r for r in scoreboard(points, study)}
+    st = rows[('stance_pct_gait_cycle', 'Total')]
+    assert st['error'] == pytest.approx([1.0] * 5)
+    assert st['model_rho'] == pytest.approx(st['study_rho'])
+    assert rows[('stance_time_s', 'Total')]['model_rho'] is None       # constant: no trend
+    assert not rows[('stance_time_s', 'Total')]['agree']
+    assert rows[('step_length_m', 'Group 1')]['error'][-1] is None
+    assert ('peak_toe_angle_deg', 'Total') not in rows                 # no data_dir given
+    assert trend_agrees(0.6, 0.9) and not trend_agrees(0.4, 0.9) and not trend_agrees(-0.6, 0.9)
+    rank = {r['group']: r for r in preference_ranking(points, study)}['Total']
+    assert rank['model_ranking'] == ['inf', '1.4', '0.98', '0.56', '0']
+    assert rank['model_first'] == 'inf'
+    speeds = study_speeds(study)
+    assert all(0.9 < v < 1.3 for v in speeds.values())
+
+
+def test_cli_refuses_bad_arguments_in_one_line():
+    r = subprocess.run([sys.executable, '-m', 'toe_opt.model_study_cli', '--conditions', '7'],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    assert r.stderr.strip().startswith('model_study: error: --conditions')
+    assert len(r.stderr.strip().splitlines()) == 1
+    r = subprocess.run([sys.executable, '-m', 'toe_opt.model_study_cli', '--variants',
+                        'speed-effort'], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and 'needs --study DIR or --speed' in r.stderr
+
+
+def test_cli_writes_the_documented_json(tmp_path):
+    out = tmp_path / 'ms.json'
+    r = subprocess.run([sys.executable, '-m', 'toe_opt.model_study_cli', '--variants', 'paper',
+                        '--conditions', '0.98', '--nodes', '7', '--max-iter', '300',
+                        '--json', str(out)], capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(out.read_text())
+    (v,) = doc['variants']
+    assert v['name'] == 'paper' and v['reason']
+    (p,) = v['points']
+    for key in ('condition', 'verified', 'sequence', 'active_bounds', 'collapsed_domains',
+                'cost', 'stance_pct_gait_cycle', 'heel_off_pct_gait_cycle', 'stance_time_s',
+                'step_length_m', 'speed_m_s', 'peak_toe_angle_deg'):
+        assert key in p
+    assert p['condition'] == '0.98'
+    assert set(p['sequences_tried']) == {'paper'}
+    assert p['verified'] == (p['sequence'] == 'paper')
+    assert 'Xeon' in doc['machine'] or 'x' in doc['machine']
