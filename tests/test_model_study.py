@@ -151,7 +151,7 @@ def test_cli_refuses_bad_arguments_in_one_line():
 def test_cli_writes_the_documented_json(tmp_path):
     out = tmp_path / 'ms.json'
     r = subprocess.run([sys.executable, '-m', 'toe_opt.model_study_cli', '--variants', 'paper',
-                        '--conditions', '0.98', '--nodes', '7', '--max-iter', '300',
+                        '--conditions', '0.98', '--nodes', '7', '--max-iter', '300', '--max-wall-time', '30',
                         '--json', str(out)], capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr
     doc = json.loads(out.read_text())

@@ -54,7 +54,7 @@ def derivative_functions(pb, log=None) -> dict:
     ti = pb.opti
     fresh = ca.Function('fg', [ti.x, ti.p], [ti.f, ti.g])
     cache, entry = SolverCache(), entry_key(structure_key(pb))
-    fns = cache.load(entry, fresh, pb.parameter_values)
+    fns = cache.load(entry, fresh, pb._parameters())
     pb.derivatives_from = 'disk cache' if fns else 'built'
     if fns is None:
         fns = NlpDerivatives(ti.x, ti.p, ti.f, ti.g, pb.blocks, log).functions()

@@ -88,6 +88,8 @@ class _Sequence:
         pb.fix_stiffness(0.0 if math.isinf(k) else k)
         if self.variant.speed_matched:
             pb.match_speed(speed)
+        if math.isinf(k) and seed is not None and not same_structure:
+            seed = _toes_flat(seed)
         if seed is not None and seed.domain_names == [d.name for d in pb.domains]:
             pb.warm_start(seed.traj, seed.params, dual=same_structure)
         elif seed is not None:
@@ -110,6 +112,20 @@ class _Sequence:
                  f'{stats["solve_time_s"]:6.1f} s  cost {stats["cost"]:.4f}  '
                  f'{"verified" if sol.verified else "NOT verified"}')
         return sol
+
+
+def _toes_flat(sol: StepSolution) -> StepSolution:
+    """A copy of ``sol`` with both toe joints at 0 (angle, rate, acceleration): the locked
+    toe's start from a spring solution (the toe tip then sits where the locked toe puts it)."""
+    rows = [i for i, n in enumerate(sol.coord_names) if n.endswith('_mtp')]
+    tr = sol.traj
+    arr = {}
+    for key in ('q', 'dq', 'ddq'):
+        arr[key] = [a.copy() for a in getattr(tr, key)]
+        for a in arr[key]:
+            a[rows] = 0.0
+    traj = replace(tr, **arr, x=None, lam_g=None)
+    return replace(sol, traj=traj)
 
 
 def collapsed_domains(sol: StepSolution) -> list[str]:
