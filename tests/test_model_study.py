@@ -166,3 +166,31 @@ def test_cli_writes_the_documented_json(tmp_path):
     assert set(p['sequences_tried']) == {'paper'}
     assert p['verified'] == (p['sequence'] == 'paper')
     assert 'Xeon' in doc['machine'] or 'x' in doc['machine']
+
+
+@pytest.mark.parametrize('seq', sequences_for('9link'))
+def test_the_locked_toe_drops_the_repeated_contact_of_a_flat_foot(seq):
+    free, locked = domains_for('9link', seq), domains_for('9link', seq, locked=True)
+    assert [d.name for d in free] == [d.name for d in locked]
+    for f, lk in zip(free, locked):
+        held = {(c.side, c.point) for c in lk.contacts}
+        for side in f.flat_feet():
+            assert (side, 'heel') in held and (side, 'toe') in held
+            assert (side, 'mtp') not in held
+        for c in f.contacts:
+            if c.side not in f.flat_feet():
+                assert c in lk.contacts
+        assert all(pt != 'mtp' or (s, 'heel') not in held for s, pt in lk.new_contacts)
+    assert domains_for('7link', 'paper', locked=True) == domains_for('7link')
+
+
+def test_the_locked_toe_is_held_and_its_torque_not_charged():
+    from toe_opt.model.toe_models import ToeJoint
+    import casadi as ca
+    names = Walker(Anthropometry.from_subject(1.8, 75, '9link')).coord_names
+    ti = ca.Opti()
+    toe = ToeJoint('locked', names, 5, ti, ti.parameter(2), 1.0)
+    assert not toe.spring
+    nu = len(names) - 3
+    assert sorted(set(range(nu)) - set(toe.charged(nu))) == sorted(toe.rows.values())
+    assert ToeJoint('actuated', names, 5, ca.Opti(), None, 1.0).charged(nu) == list(range(nu))

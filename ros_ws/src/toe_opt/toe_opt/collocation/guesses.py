@@ -123,7 +123,8 @@ class GuessMixin:
                                   / self.u_scale)
 
     def resequenced_guess(self, traj: Trajectory, domain_names, source: Anthropometry):
-        """Primal guess from a solution walked in another contact sequence (cold solver).
+        """Primal guess from a solution walked in another contact sequence (the 'primal'
+        solver: small initial barrier, no multipliers).
 
         The source step is resampled in time; this sequence's events take the source's
         event times in their own order (the k-th event at the k-th earliest source event), so
@@ -131,7 +132,7 @@ class GuessMixin:
         the source domain at that instant holds the same point, else zero; impulses zero.
         Lengths, times and velocities are scaled to this subject as in :meth:`warm_start`.
         """
-        self._warm, self._lam0 = False, None
+        self._warm, self._lam0 = 'primal', None
         src = source
         lr = self.p.height_m / src.height_m
         tr = np.sqrt(lr)

@@ -35,7 +35,12 @@ def ipopt_options(opt, warm: bool) -> dict:
              'mu_strategy': 'adaptive', 'linear_solver': 'mumps', 'sb': 'yes'}
     if opt.max_wall_time_s > 0:
         ipopt['max_wall_time'] = float(opt.max_wall_time_s)
-    if warm:
+    if warm == 'primal':
+        # a near-feasible primal guess without multipliers (another contact sequence or a
+        # homotopy step): a small barrier keeps IPOPT next to it (cold, mu 0.1, it left
+        # such guesses for costs ten times higher and stalled MUMPS)
+        ipopt.update({'mu_init': 1e-3, 'bound_push': 1e-6, 'bound_frac': 1e-6})
+    elif warm:
         # primal-dual start next to a solution: small barrier, no push off the bounds
         ipopt.update({'warm_start_init_point': 'yes', 'mu_init': 1e-6,
                       'warm_start_bound_push': 1e-9, 'warm_start_slack_bound_push': 1e-9,
@@ -76,7 +81,7 @@ def solver_for(pb, warm: bool, log=None):
     if pb.opt.derivatives == 'casadi':
         # CasADi differentiates the whole SX-expanded NLP (the reference path)
         nlp = {'x': ti.x, 'p': ti.p, 'f': ti.f, 'g': ti.g}
-        twin = _SOLVERS.get((key[0], not warm))
+        twin = _SOLVERS.get((key[0], not warm)) if warm != 'primal' else None
         if twin is not None:
             # the same NLP with other IPOPT options: reuse its derivative functions
             for name, fn in (('hess_lag', 'nlp_hess_l'), ('jac_g', 'nlp_jac_g'),

@@ -74,7 +74,8 @@ class StepProblem(GuessMixin):
         self.opt = options or SolveOptions()
         if self.opt.nodes_per_domain < 3 or self.opt.nodes_per_domain % 2 == 0:
             raise ValueError('nodes_per_domain must be odd and >= 3')
-        self.domains: tuple[Domain, ...] = domains_for(params.model, self.opt.sequence)
+        self.domains: tuple[Domain, ...] = domains_for(
+            params.model, self.opt.sequence, self.opt.toe_stiffness_lock or self.opt.toe == 'locked')
         self._subject = ca.SX.sym('subject', 2)            # [height m, mass kg]
         self._template = params
         self.sym_walker = Walker(params.symbolic(self._subject[0], self._subject[1]),
@@ -239,7 +240,7 @@ class StepProblem(GuessMixin):
                 if key in opt.joint_bounds:
                     lo, hi = opt.joint_bounds[key]
                     ti.subject_to(ti.bounded(lo, V['q'][i, :].T, hi))
-                if opt.toe_stiffness_lock and key == 'mtp':
+                if (opt.toe_stiffness_lock or opt.toe == 'locked') and key == 'mtp':
                     ti.subject_to(V['q'][i, :].T == 0)
             toe.constrain(ti, d, V['u_s'], V['q'])
             cost += dt * ca.sum2(ca.sum1(V['u'][charged, :] ** 2) * weights) / mg

@@ -112,15 +112,33 @@ def sequences_for(model: str) -> tuple[str, ...]:
     return tuple(SEQUENCES[model])
 
 
-def domains_for(model: str, sequence: str = 'paper') -> tuple[Domain, ...]:
-    """The domains of one step of ``model`` in contact sequence ``sequence``."""
+def domains_for(model: str, sequence: str = 'paper',
+                locked: bool = False) -> tuple[Domain, ...]:
+    """The domains of one step of ``model`` in contact sequence ``sequence``; ``locked``:
+    the 9-link walker with its toe joints held at 0 (:func:`locked_toe`)."""
     if model not in SEQUENCES:
         raise ValueError(f'unknown model {model!r}')
     try:
-        return SEQUENCES[model][sequence]
+        doms = SEQUENCES[model][sequence]
+        return locked_toe(doms) if locked and model == '9link' else doms
     except KeyError:
         raise ValueError(f'{model}: unknown contact sequence {sequence!r} (known: '
                          f'{", ".join(SEQUENCES[model])})') from None
+
+
+def locked_toe(domains: tuple[Domain, ...]) -> tuple[Domain, ...]:
+    """The domains for toe joints held at 0: a foot holding heel, MTP and toe tip drops the
+    MTP row (with the toe locked the three points are collinear on one rigid body, and the
+    third contact would repeat the other two). The names stay; the contacts change."""
+    out = []
+    for d in domains:
+        flat = d.flat_feet()
+        keep = tuple(c for c in d.contacts if not (c.side in flat and c.point == 'mtp'))
+        held_heel = {c.side for c in d.contacts if c.point == 'heel'}
+        new = tuple((s, pt) for s, pt in d.new_contacts
+                    if not (pt == 'mtp' and s in held_heel))
+        out.append(Domain(d.name, keep, d.event, d.impact, new))
+    return tuple(out)
 
 
 def sequence_named(model: str, domain_names) -> str:

@@ -16,12 +16,16 @@ Three models (``SolveOptions.toe``), 9-link walker only:
   let the toe bend freely to its stop and then switched a stiff spring on (about 20 J per
   gait cycle for free).
 
+- ``locked`` (k = infinity inside the same walker, with ``SolveOptions.toe_stiffness_lock``):
+  the toe joints are held at 0; their torque is whatever holding them takes, a constraint
+  torque, not charged. The held contacts drop the MTP row of a flat foot (see
+  ``gait_domains.locked_toe``): with the toe locked, heel, MTP and toe tip are collinear on
+  one rigid body, and the third contact would repeat the other two.
+
 For the spring models the stiffness bounds are NLP *parameters* ``[k_lo, k_hi]`` [N m/rad], so
 ``k_lo = k_hi`` gives J(k) at a fixed spring and ``[0, k_max]`` the free optimum without a
-new solver. The locked toe (k = infinity) is not a limit of this NLP: a locked toe held flat
-by the contacts of the 9-link sequence makes them redundant (forces not unique, the heel
-pinned at zero clearance) and IPOPT does not converge. A locked toe *is* the rigid foot, so
-k = infinity is solved with the 7-link walker, whose foot has the same mass and length.
+new solver. The spring curve (``tuning.spring_curve``) still solves k = infinity with the 7-link walker
+(the paper's rigid foot, same foot mass and length); the model study uses ``locked``.
 """
 from __future__ import annotations
 
@@ -31,7 +35,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-TOE_MODELS = ('actuated', 'passive', 'per-domain')
+TOE_MODELS = ('actuated', 'passive', 'per-domain', 'locked')
 K_MAX_NM_PER_RAD = 20.0 * 180.0 / math.pi      # upper bound of a free spring: 20 Nm/deg
 
 
@@ -82,7 +86,7 @@ class ToeJoint:
             raise ValueError(f'toe model {kind!r} needs the 9-link walker (toe joints)')
         self.P, self.scale = P, 0.1 * mg
         self.k_s = None
-        if kind != 'actuated':
+        if kind in ('passive', 'per-domain'):
             self.k_s = opti.variable(1 if kind == 'passive' else n_domains)
             opti.subject_to(opti.bounded(P[0] / self.scale, self.k_s, P[1] / self.scale))
 
@@ -91,8 +95,10 @@ class ToeJoint:
         return self.k_s is not None
 
     def charged(self, nu: int) -> list[int]:
-        """Torque rows in the effort cost: all for the actuated toe, none of the toes else."""
-        return [r for r in range(nu) if not (self.spring and r in self.rows.values())]
+        """Torque rows in the effort cost: all for the actuated toe, none of the toes else
+        (a spring needs no effort; the locked toe's torque is a constraint torque)."""
+        return [r for r in range(nu) if not (self.kind != 'actuated'
+                                             and r in self.rows.values())]
 
     def constrain(self, opti: ca.Opti, d: int, u_s, q) -> None:
         """The spring law in domain ``d`` (u_s in units of 0.1 m g)."""

@@ -65,7 +65,8 @@ class StepSolution:
 
     @property
     def domains(self) -> tuple[Domain, ...]:
-        return domains_for(self.model, self.sequence)
+        return domains_for(self.model, self.sequence,
+                           bool(self.options.get('toe_stiffness_lock', False)))
 
     @property
     def verified(self) -> bool | None:

@@ -28,6 +28,7 @@ from ..solutions.solution import StepSolution
 CONDITIONS = ('0', '0.56', '0.98', '1.4', 'inf')
 # solve order: each condition warm from the one named beside it (None: the reference)
 ORDER = (('0.98', None), ('1.4', '0.98'), ('0.56', '0.98'), ('0', '0.56'), ('inf', '1.4'))
+SPEED_STEP_M_S = 0.05       # largest speed change per homotopy step
 COLLAPSE_TOL_S = 1e-3        # a domain within this of its minimum duration is collapsed
 BOUND_TOL = 1e-4
 
@@ -79,7 +80,7 @@ class _Sequence:
                        speed_matched=variant.speed_matched, work_weight=variant.work_weight)
         self.params, self.variant, self.sequence, self.log = params, variant, sequence, log
         self.spring = StepProblem(params, base)
-        self.locked = StepProblem(params, replace(base, toe_stiffness_lock=True))
+        self.locked = StepProblem(params, replace(base, toe='locked', toe_stiffness_lock=True))
 
     def solve(self, condition: str, speed: float | None, seed: StepSolution | None,
               same_structure: bool) -> StepSolution:
@@ -89,9 +90,12 @@ class _Sequence:
         if self.variant.speed_matched:
             pb.match_speed(speed)
         if math.isinf(k) and seed is not None and not same_structure:
-            seed = _toes_flat(seed)
-        if seed is not None and seed.domain_names == [d.name for d in pb.domains]:
+            # other contact rows (locked_toe): forces mapped by contact point
+            pb.resequenced_guess(_toes_flat(seed).traj, seed.domain_names, seed.params)
+        elif seed is not None and seed.domain_names == [d.name for d in pb.domains]:
             pb.warm_start(seed.traj, seed.params, dual=same_structure)
+            if not pb._warm:
+                pb._warm = 'primal'         # a solution of a nearby problem: small barrier
         elif seed is not None:
             pb.resequenced_guess(seed.traj, seed.domain_names, seed.params)
         else:
@@ -172,13 +176,48 @@ def point_dict(condition: str, sol: StepSolution | None, tried: dict) -> dict:
     return d
 
 
+def _ok(sol: StepSolution | None) -> bool:
+    """A result: converged *and* verified (an iterate cut off by the wall clock can pass the
+    physics check without being an optimum)."""
+    return sol is not None and bool(sol.stats['success']) and bool(sol.verified)
+
+
+def _speed_ramp(seed: StepSolution, params: Anthropometry, target: float) -> list[float]:
+    """Speeds [m/s] from the seed's own (scaled to this body: v ~ sqrt(height)) to the
+    target in steps of at most SPEED_STEP_M_S: a homotopy the warm starts can follow."""
+    v0 = seed.step_length_m(Walker(seed.params)) / seed.step_time_s \
+        * math.sqrt(params.height_m / seed.params.height_m)
+    n = max(1, int(math.ceil(abs(target - v0) / SPEED_STEP_M_S)))
+    return [v0 + (target - v0) * (i + 1) / n for i in range(n)] if n > 1 or \
+        abs(target - v0) > 1e-9 else [target]
+
+
+def _first(run: _Sequence, cond: str, target: float | None, seed: StepSolution,
+           log: Log) -> StepSolution:
+    """The first condition of a sequence: from ``seed`` (cold or primal), for a speed-matched
+    variant along a speed ramp from the seed's own speed."""
+    if target is None or not run.variant.speed_matched:
+        return run.solve(cond, target, seed, False)
+    ramp = [round(v, 4) for v in _speed_ramp(seed, run.params, target)]
+    log(f'  {run.variant.name} {run.sequence} {cond}: speed ramp {ramp} m/s')
+    sol, same = seed, False
+    for v in ramp:
+        sol = run.solve(cond, v, sol, same)
+        if not sol.stats['success']:
+            break
+        same = True
+    return sol
+
+
 def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float],
                 options: SolveOptions, log: Log, conditions=CONDITIONS) -> list[dict]:
     """Points (CONDITIONS order) of one variant; ``speeds``: condition -> m/s (used only by
-    speed-matched variants)."""
+    speed-matched variants). The paper's sequence starts from the shipped passive reference;
+    the other sequences from the paper sequence's first result (a resequenced guess)."""
     seqs = variant.sequences or sequences_for(params.model)
     ref = load_reference(params.model, 'passive') or load_reference(params.model)
     results: dict[str, dict[str, StepSolution]] = {c: {} for c in conditions}
+    first_result: StepSolution | None = None
     for seq in seqs:
         t0 = time.perf_counter()
         run = _Sequence(params, variant, seq, options, log)
@@ -188,20 +227,26 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
         for cond, parent in ORDER:
             if cond not in conditions:
                 continue
-            seed = done.get(parent) if parent else ref
+            seed = done.get(parent) if parent else None
+            if seed is None and done:
+                seed = next(iter(done.values()))
             if seed is None:
-                seed = next(iter(done.values()), ref)
-            same = parent is not None and parent in done and (cond == 'inf') == (parent == 'inf')
-            sol = run.solve(cond, speeds.get(cond), seed, same)
+                start = first_result if _ok(first_result) else ref
+                sol = _first(run, cond, speeds.get(cond), start, log)
+            else:
+                same = (cond == 'inf') == (seed.options.get('toe_stiffness_lock', False))
+                sol = run.solve(cond, speeds.get(cond), seed, same)
             results[cond][seq] = sol
-            if sol.verified or parent is None:
+            if _ok(sol):
                 done[cond] = sol
+                if first_result is None:
+                    first_result = sol
         log(f'  {variant.name} {seq}: {time.perf_counter() - t0:.0f} s')
     points = []
     for cond in conditions:
         tried = {s: {'cost': float(x.stats['cost']), 'verified': bool(x.verified),
                      'converged': bool(x.stats['success'])} for s, x in results[cond].items()}
-        ok = [x for x in results[cond].values() if x.verified]
+        ok = [x for x in results[cond].values() if _ok(x)]
         points.append(point_dict(cond, min(ok, key=lambda x: x.stats['cost']) if ok else None,
                                  tried))
     return points

@@ -210,7 +210,8 @@ def _unstable_rate(w, dd, q, dq, u) -> float:
 
 def _matched_domains(sol) -> tuple[Domain, ...]:
     try:
-        return domains_for(sol.model, sequence_named(sol.model, sol.domain_names))
+        return domains_for(sol.model, sequence_named(sol.model, sol.domain_names),
+                           bool((sol.options or {}).get('toe_stiffness_lock', False)))
     except ValueError as exc:
         raise VerificationError(str(exc)) from None
 
