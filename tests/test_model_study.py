@@ -194,3 +194,32 @@ def test_the_locked_toe_is_held_and_its_torque_not_charged():
     nu = len(names) - 3
     assert sorted(set(range(nu)) - set(toe.charged(nu))) == sorted(toe.rows.values())
     assert ToeJoint('actuated', names, 5, ca.Opti(), None, 1.0).charged(nu) == list(range(nu))
+
+
+def test_the_work_objective_is_effort_plus_positive_work_per_metre():
+    """At the initial guess (no solve): the NLP's cost against the same sum from the arrays."""
+    p = Anthropometry.from_subject(1.83, 80, '9link')
+    opt = SolveOptions(nodes_per_domain=5, toe='passive', speed_matched=True,
+                       objective='effort+work-per-distance', work_weight=100.0)
+    pb = StepProblem(p, opt)
+    pb.fix_stiffness(50.0)
+    pb.match_speed(1.1)
+    ref = load_reference('9link', 'passive')
+    pb.warm_start(ref.traj, ref.params, dual=False)
+    out = [np.array(v) for v in pb._unpack(pb._x0, pb.parameter_values)]
+    nd = len(pb.domains)
+    mg = p.total_mass * 9.81
+    rows = [i - 3 for i, n in enumerate(pb.walker.coord_names) if i >= 3 and 'mtp' not in n]
+    effort = work = 0.0
+    for d in range(nd):
+        q, dq, ddq, u, f, T, g = out[7 * d:7 * d + 7]
+        w = simpson_weights(q.shape[1]) * T.item() / ((q.shape[1] - 1) // 2)
+        effort += float(np.sum(w * np.sum(u[rows] ** 2, 0))) / mg
+        power = u * dq[3:]                                   # every joint [W]
+        work += float(np.sum(w * np.sum(np.maximum(power, 0.0), 0))) / mg
+    walker = Walker(p)
+    q0, qe = out[0][:, 0], out[7 * (nd - 1)][:, -1]
+    L = float(walker.com(qe)[0] - walker.com(q0)[0])
+    assert out[-4].item() == pytest.approx(work, rel=2e-3)
+    assert out[-2].item() == pytest.approx((effort + 100.0 * work) / L, rel=2e-3)
+    assert work > 0.005 * effort                # the work term is not negligible here

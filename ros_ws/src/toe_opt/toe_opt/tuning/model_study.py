@@ -56,7 +56,7 @@ VARIANTS: tuple[Variant, ...] = (
     Variant('speed-effort-work', 'muscle pays mainly for positive work (about 25 % '
             'efficiency), which squared torques undercount at push-off: effort plus positive '
             'joint work per metre, at the measured speed, the cheapest sequence',
-            'effort+work-per-distance', True, None, work_weight=100.0),
+            'effort+work-per-distance', True, None, work_weight=10.0),
 )
 
 
