@@ -223,3 +223,11 @@ def test_the_work_objective_is_effort_plus_positive_work_per_metre():
     assert out[-4].item() == pytest.approx(work, rel=2e-3)
     assert out[-2].item() == pytest.approx((effort + 100.0 * work) / L, rel=2e-3)
     assert work > 0.005 * effort                # the work term is not negligible here
+
+
+def test_a_failed_condition_restarts_from_its_nearest_solved_neighbour():
+    from toe_opt.tuning.model_study import _nearest
+    assert _nearest('0.98', {'1.4': 1, '0.56': 1}) == '1.4'
+    assert _nearest('0', {'0.56': 1, 'inf': 1}) == '0.56'
+    assert _nearest('inf', {'0.56': 1}) == '0.56'
+    assert _nearest('0.98', {}) is None

@@ -209,6 +209,14 @@ def _first(run: _Sequence, cond: str, target: float | None, seed: StepSolution,
     return sol
 
 
+def _nearest(cond: str, done: dict) -> str | None:
+    """The solved condition next to ``cond`` in stiffness order (the stiffer one on a tie)."""
+    i = CONDITIONS.index(cond)
+    solved = [c for c in CONDITIONS if c in done]
+    return min(solved, key=lambda c: (abs(CONDITIONS.index(c) - i), -CONDITIONS.index(c))) \
+        if solved else None
+
+
 def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float],
                 options: SolveOptions, log: Log, conditions=CONDITIONS) -> list[dict]:
     """Points (CONDITIONS order) of one variant; ``speeds``: condition -> m/s (used only by
@@ -241,6 +249,19 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
                 done[cond] = sol
                 if first_result is None:
                     first_result = sol
+        # a condition that failed gets one more start, from its nearest solved neighbour
+        for cond in [c for c, _ in ORDER if c in conditions and c not in done]:
+            near = _nearest(cond, done)
+            if near is None:
+                break
+            seed = done[near]
+            same = (cond == 'inf') == bool(seed.options.get('toe_stiffness_lock', False))
+            log(f'  {variant.name} {seq} {cond}: again, from {near} Nm/deg')
+            sol = run.solve(cond, speeds.get(cond), seed, same)
+            if _ok(sol) or not _ok(results[cond][seq]):
+                results[cond][seq] = sol
+            if _ok(sol):
+                done[cond] = sol
         log(f'  {variant.name} {seq}: {time.perf_counter() - t0:.0f} s')
     points = []
     for cond in conditions:
