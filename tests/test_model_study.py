@@ -164,6 +164,7 @@ def test_cli_writes_the_documented_json(tmp_path):
         assert key in p
     assert p['condition'] == '0.98'
     assert set(p['sequences_tried']) == {'paper'}
+    assert p['sequences_tried']['paper']['verification'].startswith(('verified', 'NOT verified'))
     assert p['verified'] == (p['sequence'] == 'paper')
     assert 'Xeon' in doc['machine'] or 'x' in doc['machine']
 

@@ -24,6 +24,7 @@ from ..model.walker import Walker
 from ..solutions.gait_metrics import finite_or_none, gait_metrics
 from ..solutions.reference import load_reference
 from ..solutions.solution import StepSolution
+from ..verification.verify import verification_note
 
 CONDITIONS = ('0', '0.56', '0.98', '1.4', 'inf')
 # solve order: each condition warm from the one named beside it (None: the reference)
@@ -114,7 +115,7 @@ class _Sequence:
         self.log(f'  {self.variant.name:<18} {self.sequence:<13} {condition:>5} Nm/deg  '
                  f'{stats["status"]:<26} {stats["iterations"]:4d} it '
                  f'{stats["solve_time_s"]:6.1f} s  cost {stats["cost"]:.4f}  '
-                 f'{"verified" if sol.verified else "NOT verified"}')
+                 f'{verification_note(sol.verification)[1]}')
         return sol
 
 
@@ -266,7 +267,9 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
     points = []
     for cond in conditions:
         tried = {s: {'cost': float(x.stats['cost']), 'verified': bool(x.verified),
-                     'converged': bool(x.stats['success'])} for s, x in results[cond].items()}
+                     'converged': bool(x.stats['success']), 'status': x.stats['status'],
+                     'verification': verification_note(x.verification)[1]}
+                 for s, x in results[cond].items()}
         ok = [x for x in results[cond].values() if _ok(x)]
         points.append(point_dict(cond, min(ok, key=lambda x: x.stats['cost']) if ok else None,
                                  tried))
