@@ -178,9 +178,14 @@ def test_the_locked_toe_drops_the_repeated_contact_of_a_flat_foot(seq):
         for side in f.flat_feet():
             assert (side, 'heel') in held and (side, 'toe') in held
             assert (side, 'mtp') not in held
-        for c in f.contacts:
-            if c.side not in f.flat_feet():
-                assert c in lk.contacts
+        for side in ('r', 'l'):
+            pts = {c.point for c in f.contacts if c.side == side}
+            if 'mtp' in pts and 'heel' not in pts:      # on MTP and tip: the tip alone
+                assert [(c.point, c.axes) for c in lk.contacts if c.side == side] == \
+                    [('toe', 'xz')]
+            elif 'mtp' not in pts:
+                assert [c for c in lk.contacts if c.side == side] == \
+                    [c for c in f.contacts if c.side == side]
         assert all(pt != 'mtp' or (s, 'heel') not in held for s, pt in lk.new_contacts)
     assert domains_for('7link', 'paper', locked=True) == domains_for('7link')
 

@@ -127,17 +127,25 @@ def domains_for(model: str, sequence: str = 'paper',
 
 
 def locked_toe(domains: tuple[Domain, ...]) -> tuple[Domain, ...]:
-    """The domains for toe joints held at 0: a foot holding heel, MTP and toe tip drops the
-    MTP row (with the toe locked the three points are collinear on one rigid body, and the
-    third contact would repeat the other two). The names stay; the contacts change."""
+    """The domains for toe joints held at 0 (names kept, contacts changed). With the toe
+    locked, heel, MTP and toe tip are collinear on one rigid body: a flat foot drops its MTP
+    row (it would repeat heel and toe tip), and a foot on MTP and toe tip without its heel
+    stands on the toe tip alone (``toe:xz``): it cannot keep MTP and tip down with the heel
+    up, so its heel-off is where it rolls onto the tip and toe-joint-off changes nothing."""
     out = []
     for d in domains:
-        flat = d.flat_feet()
-        keep = tuple(c for c in d.contacts if not (c.side in flat and c.point == 'mtp'))
+        keep = []
+        for c in d.contacts:
+            pts = {x.point for x in d.contacts if x.side == c.side}
+            if c.point == 'mtp':
+                continue
+            if c.point == 'toe' and 'mtp' in pts and 'heel' not in pts:
+                c = Constraint(c.side, 'toe', 'xz')
+            keep.append(c)
         held_heel = {c.side for c in d.contacts if c.point == 'heel'}
         new = tuple((s, pt) for s, pt in d.new_contacts
                     if not (pt == 'mtp' and s in held_heel))
-        out.append(Domain(d.name, keep, d.event, d.impact, new))
+        out.append(Domain(d.name, tuple(keep), d.event, d.impact, new))
     return tuple(out)
 
 

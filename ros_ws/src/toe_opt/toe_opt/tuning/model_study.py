@@ -233,12 +233,14 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
         log(f'  {variant.name} {seq}: solvers ready in '
             f'{run.spring.prepare(False) + run.locked.prepare(False):.1f} s')
         done: dict[str, StepSolution] = {}
+        seeded: dict[str, str | None] = {}          # condition -> the condition it started from
         for cond, parent in ORDER:
             if cond not in conditions:
                 continue
             seed = done.get(parent) if parent else None
             if seed is None and done:
                 seed = next(iter(done.values()))
+            seeded[cond] = next((c for c, x in done.items() if x is seed), None)
             if seed is None:
                 start = first_result if _ok(first_result) else ref
                 sol = _first(run, cond, speeds.get(cond), start, log)
@@ -255,6 +257,8 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
             near = _nearest(cond, done)
             if near is None:
                 break
+            if near == seeded.get(cond):
+                continue                            # the same start again: the same result
             seed = done[near]
             same = (cond == 'inf') == bool(seed.options.get('toe_stiffness_lock', False))
             log(f'  {variant.name} {seq} {cond}: again, from {near} Nm/deg')
