@@ -43,13 +43,14 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import asdict
 
 import casadi as ca
 import numpy as np
 
 from ..model.anthropometry import G, Anthropometry
 from ..model.gait_domains import Domain, domains_for
-from ..model.toe_models import SpringSetting, ToeJoint
+from ..model.toe_models import SpringSetting, ToeJoint, toe_locked
 from ..model.walker import CONTACT_POINTS, SIDES, Walker
 from .guesses import GuessMixin
 from .hermite_simpson import quadratic, simpson_weights
@@ -74,8 +75,9 @@ class StepProblem(GuessMixin):
         self.opt = options or SolveOptions()
         if self.opt.nodes_per_domain < 3 or self.opt.nodes_per_domain % 2 == 0:
             raise ValueError('nodes_per_domain must be odd and >= 3')
-        self.domains: tuple[Domain, ...] = domains_for(
-            params.model, self.opt.sequence, self.opt.toe_stiffness_lock or self.opt.toe == 'locked')
+        self.locked = toe_locked(asdict(self.opt))
+        self.domains: tuple[Domain, ...] = domains_for(params.model, self.opt.sequence,
+                                                       self.locked)
         self._subject = ca.SX.sym('subject', 2)            # [height m, mass kg]
         self._template = params
         self.sym_walker = Walker(params.symbolic(self._subject[0], self._subject[1]),
@@ -240,7 +242,7 @@ class StepProblem(GuessMixin):
                 if key in opt.joint_bounds:
                     lo, hi = opt.joint_bounds[key]
                     ti.subject_to(ti.bounded(lo, V['q'][i, :].T, hi))
-                if (opt.toe_stiffness_lock or opt.toe == 'locked') and key == 'mtp':
+                if self.locked and key == 'mtp':
                     ti.subject_to(V['q'][i, :].T == 0)
             toe.constrain(ti, d, V['u_s'], V['q'])
             cost += dt * ca.sum2(ca.sum1(V['u'][charged, :] ** 2) * weights) / mg

@@ -39,6 +39,12 @@ TOE_MODELS = ('actuated', 'passive', 'per-domain', 'locked')
 K_MAX_NM_PER_RAD = 20.0 * 180.0 / math.pi      # upper bound of a free spring: 20 Nm/deg
 
 
+def toe_locked(options: dict) -> bool:
+    """Whether SolveOptions (as a dict: ``asdict`` or a solution file's ``options``) hold
+    the toe joints at 0: the ``locked`` toe model or ``toe_stiffness_lock``."""
+    return bool(options.get('toe_stiffness_lock', False)) or options.get('toe') == 'locked'
+
+
 @dataclass(frozen=True)
 class SpringSetting:
     """Parameter values of the spring models: the stiffness range [N m/rad]."""

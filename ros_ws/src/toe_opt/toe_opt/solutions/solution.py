@@ -13,6 +13,7 @@ from ..model.anthropometry import Anthropometry
 from ..atomic_file import atomic_write, atomic_write_text
 from ..errors import SolutionFileError
 from ..model.gait_domains import Domain, domains_for, sequence_named
+from ..model.toe_models import toe_locked
 from ..collocation.hermite_simpson import simpson_weights
 from ..model.stiffness import DomainStiffness, domain_stiffness, nm_per_rad_to_nm_per_deg
 from ..collocation.transcription import StepProblem, Trajectory
@@ -65,8 +66,7 @@ class StepSolution:
 
     @property
     def domains(self) -> tuple[Domain, ...]:
-        return domains_for(self.model, self.sequence,
-                           bool(self.options.get('toe_stiffness_lock', False)))
+        return domains_for(self.model, self.sequence, toe_locked(self.options))
 
     @property
     def verified(self) -> bool | None:

@@ -20,6 +20,7 @@ from ..collocation.transcription import SolveOptions, StepProblem
 from ..model.anthropometry import Anthropometry
 from ..model.gait_domains import sequences_for
 from ..model.stiffness import DEG
+from ..model.toe_models import toe_locked
 from ..model.walker import Walker
 from ..solutions.gait_metrics import finite_or_none, gait_metrics
 from ..solutions.reference import load_reference
@@ -245,7 +246,7 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
                 start = first_result if _ok(first_result) else ref
                 sol = _first(run, cond, speeds.get(cond), start, log)
             else:
-                same = (cond == 'inf') == (seed.options.get('toe_stiffness_lock', False))
+                same = (cond == 'inf') == toe_locked(seed.options)
                 sol = run.solve(cond, speeds.get(cond), seed, same)
             results[cond][seq] = sol
             if _ok(sol):
@@ -260,7 +261,7 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
             if near == seeded.get(cond):
                 continue                            # the same start again: the same result
             seed = done[near]
-            same = (cond == 'inf') == bool(seed.options.get('toe_stiffness_lock', False))
+            same = (cond == 'inf') == toe_locked(seed.options)
             log(f'  {variant.name} {seq} {cond}: again, from {near} Nm/deg')
             sol = run.solve(cond, speeds.get(cond), seed, same)
             if _ok(sol) or not _ok(results[cond][seq]):

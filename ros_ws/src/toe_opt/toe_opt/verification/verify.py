@@ -42,6 +42,7 @@ from scipy.integrate import solve_ivp
 from ..model.anthropometry import G
 from ..errors import VerificationError
 from ..model.gait_domains import Domain, domains_for, sequence_named
+from ..model.toe_models import toe_locked
 from ..collocation.hermite_simpson import interpolate, quadratic, simpson_weights
 from ..model.walker import SIDES, CONTACT_POINTS, Walker
 
@@ -211,7 +212,7 @@ def _unstable_rate(w, dd, q, dq, u) -> float:
 def _matched_domains(sol) -> tuple[Domain, ...]:
     try:
         return domains_for(sol.model, sequence_named(sol.model, sol.domain_names),
-                           bool((sol.options or {}).get('toe_stiffness_lock', False)))
+                           toe_locked(sol.options or {}))
     except ValueError as exc:
         raise VerificationError(str(exc)) from None
 
