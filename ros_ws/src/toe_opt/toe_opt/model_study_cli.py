@@ -62,6 +62,22 @@ def _study(args):
     return load_study(args.study)
 
 
+def _curve_scores(points, study, data_dir):
+    from toe_study.joint_curves import curve_scores
+    from toe_study.model_comparison import GROUPS
+    return curve_scores(points, study, data_dir, GROUPS)
+
+
+def _figures(doc: dict, study, data_dir: str, json_path: str) -> list[str]:
+    """One stance-curve PNG per variant beside the JSON file (Total group)."""
+    from toe_study.joint_curves import study_curve_table
+    from .model_study_plots import plot_stance_curves
+    table = study_curve_table(study, data_dir)
+    stem = os.path.splitext(json_path)[0]
+    return [plot_stance_curves(v, table, f'{stem}_curves_{v["name"]}.png')
+            for v in doc['variants']]
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -105,6 +121,7 @@ def main(argv=None) -> int:
                 from toe_study.model_comparison import preference_ranking, scoreboard
                 entry['scoreboard'] = scoreboard(points, study, args.study)
                 entry['ranking'] = preference_ranking(points, study)
+                entry['curve_scores'] = _curve_scores(points, study, args.study)
             doc['variants'].append(entry)
             if args.json:                       # after every variant: a long run keeps it
                 write_json_atomic(args.json, doc)
@@ -118,6 +135,9 @@ def main(argv=None) -> int:
         try:
             write_json_atomic(args.json, doc)
             print(f'wrote {args.json}')
+            if study is not None:
+                for path in _figures(doc, study, args.study, args.json):
+                    print(f'wrote {path}')
         except OSError as exc:
             print(f'model_study: error: {exc}', file=sys.stderr)
             return 2
@@ -148,6 +168,14 @@ def summary_lines(doc: dict) -> list[str]:
             errs = ' '.join(_f(e, 2) for e in r['error'])
             out.append(f'  {r["quantity"]:<24} error {errs}  rho model {_f(r["model_rho"], 2)} '
                        f'study {_f(r["study_rho"], 2)}  {"agree" if r["agree"] else "disagree"}')
+        for r in v.get('curve_scores', []):
+            if r['group'] != 'Total':
+                continue
+            per = ' '.join(f'{c}:{_f(f[r["scored"]], 2)}' for c, f in r['per_condition'].items())
+            rms = ' '.join(_f(f['rms_shape_deg' if r['scored'] == 'r2_shape' else 'rms_deg'])
+                           for f in r['per_condition'].values())
+            out.append(f'  {r["joint"] + " curve":<24} {r["scored"]} {per}  mean '
+                       f'{_f(r["mean_r2"], 2)}  RMS deg {rms}')
         for r in v.get('ranking', []):
             if r['group'] == 'Total':
                 out.append(f'  ranking by cost {r["model_ranking"]}  by preference '

@@ -25,6 +25,7 @@ from ..model.walker import Walker
 from ..solutions.gait_metrics import finite_or_none, gait_metrics
 from ..solutions.reference import load_reference
 from ..solutions.solution import StepSolution
+from ..solutions.stance_curves import stance_curves
 from ..verification.verify import verification_note
 
 CONDITIONS = ('0', '0.56', '0.98', '1.4', 'inf')
@@ -175,6 +176,8 @@ def point_dict(condition: str, sol: StepSolution | None, tried: dict) -> dict:
              cost=float(sol.stats['cost']), **{k: finite_or_none(m.get(k)) for k in keys})
     if condition == 'inf':
         d['peak_toe_angle_deg'] = 0.0        # held at 0 by construction
+    d['stance_curves_deg'] = {j: [round(float(v), 4) for v in y]
+                              for j, y in stance_curves(sol).items()}
     return d
 
 
