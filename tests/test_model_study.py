@@ -237,3 +237,34 @@ def test_a_failed_condition_restarts_from_its_nearest_solved_neighbour():
     assert _nearest('0', {'0.56': 1, 'inf': 1}) == '0.56'
     assert _nearest('inf', {'0.56': 1}) == '0.56'
     assert _nearest('0.98', {}) is None
+
+
+def test_a_request_names_its_speed_and_sequence_in_its_key():
+    from toe_opt.optimizer_requests import Request, gait_options
+    base = SolveOptions()
+    paper, v0 = gait_options(base, '9link', 'paper', 0.0)
+    assert v0 is None and not paper.speed_matched and paper.objective == 'effort'
+    fast, v = gait_options(base, '9link', 'ho-after-lhs', 1.2)
+    assert v == 1.2 and fast.speed_matched and fast.objective == 'effort-per-distance'
+    assert fast.sequence == 'ho-after-lhs'
+    keys = {Request('9link', 1.8, 80.0, o, s).key()
+            for o, s in ((paper, None), (fast, 1.2), (fast, 1.1),
+                         (gait_options(base, '9link', 'ho-after-lts', 1.2)[0], 1.2))}
+    assert len(keys) == 4
+    for bad in ((base, '9link', 'sideways', 0.0), (base, '7link', 'ho-after-lhs', 0.0),
+                (base, '9link', 'paper', 0.05), (base, '9link', 'paper', math.nan),
+                (base, '9link', 'paper', -1.0)):
+        with pytest.raises(ValueError):
+            gait_options(*bad)
+
+
+def test_speed_ramp_ends_at_the_target_in_small_steps():
+    from toe_opt.tuning.speed_ramp import SPEED_STEP_M_S, seed_speed, speed_ramp
+    ref = load_reference('9link', 'passive')
+    p = Anthropometry.from_subject(1.70, 65.0, '9link')
+    v0 = seed_speed(ref, p)
+    ramp = speed_ramp(ref, p, 1.2)
+    assert ramp[-1] == 1.2 and len(ramp) == math.ceil((1.2 - v0) / SPEED_STEP_M_S - 1e-9)
+    steps = np.diff([v0] + ramp)
+    assert np.all(steps > 0) and np.all(steps <= SPEED_STEP_M_S + 1e-12)
+    assert speed_ramp(ref, p, v0) == [v0]

@@ -128,6 +128,10 @@ def test_bad_requests_get_clear_errors(node, client):
     bad = client.call(SetSubject, f'{NODE}/set_subject', SetSubject.Request(
         subject=_subject(1.8, 80.0), toe_model='springy'))
     assert not bad.success and 'toe model' in bad.message
+    for speed in (5.0, -1.0, float('nan')):
+        bad = client.call(SetSubject, f'{NODE}/set_subject', SetSubject.Request(
+            subject=_subject(1.8, 80.0), speed_m_s=speed))
+        assert not bad.success and 'speed_m_s' in bad.message, (speed, bad.message)
     assert n.alive()
 
 
@@ -207,6 +211,45 @@ def test_optimize_action_feedback_and_cancel(node, client):
     bad = client.on_executor(ac.send_goal_async,
                              OptimizeStiffness.Goal(subject=_subject(0.5, 80.0), model='9link'))
     assert wait_for(bad.done, timeout=10) and not bad.result().accepted
+
+
+def test_a_goal_holds_a_walking_speed_in_a_chosen_sequence(node, client):
+    """speed_m_s > 0: the speed-matched formulation, reached by a speed ramp; the schedule
+    says which sequence and speed it holds. An unknown sequence is refused."""
+    _, _, early = node
+    original = early.last.solution_id
+    assert math.isnan(early.last.speed_m_s) and early.last.sequence == 'paper'
+    ac = ActionClient(client.node, OptimizeStiffness, f'{NODE}/optimize')
+    assert ac.wait_for_server(timeout_sec=10)
+    bad = client.on_executor(ac.send_goal_async, OptimizeStiffness.Goal(
+        subject=_subject(START_HEIGHT, 80.0), model='9link', sequence='sideways'))
+    assert wait_for(bad.done, timeout=10) and not bad.result().accepted
+    goal = OptimizeStiffness.Goal(subject=_subject(START_HEIGHT, 80.0), model='9link',
+                                  toe_model='passive', speed_m_s=1.05, sequence='paper',
+                                  warm_start=True)
+    fut = client.on_executor(ac.send_goal_async, goal)
+    assert wait_for(fut.done, timeout=30)
+    gh = fut.result()
+    assert gh.accepted
+    done = threading.Event()
+    rfut = client.on_executor(gh.get_result_async)
+    rfut.add_done_callback(lambda _: done.set())
+    assert done.wait(600)
+    res = rfut.result().result
+    assert res.success, res.message
+    s = res.schedule
+    assert s.speed_m_s == pytest.approx(1.05) and s.sequence == 'paper'
+    assert s.toe_model == 'passive' and s.converged
+    assert [p.domain_name for p in s.setpoints] == [
+        'LTO_RHO', 'RHO_LHS', 'LHS_LTS', 'LTS_RTJO', 'RTJO_RTO']
+    r = _get(client, selector=0, domain_index=0)
+    assert r.success and r.solution_id == s.solution_id
+    assert s.solution_id != original
+    # back to the node's own request (speed free): served from the cache
+    back = client.call(SetSubject, f'{NODE}/set_subject', SetSubject.Request(
+        subject=_subject(START_HEIGHT, 80.0)))
+    assert back.success and back.cached and back.solution_id == original
+    assert wait_for(lambda: early.last.solution_id == original, timeout=10)
 
 
 def test_restart_loads_the_cached_solution(node, client, tmp_path):

@@ -6,6 +6,10 @@ Subject subject
 string model                          # "7link" (rigid feet) or "9link" (toe joints)
 string toe_model                      # "per-domain" (k_n >= 0 optimised per domain),
                                       # "passive" (one spring) or "actuated" (the paper's way)
+string sequence                       # contact sequence of the solution (its domain
+                                      # order: setpoints[].domain_name), e.g. "paper"
+float64 speed_m_s                     # mean walking speed the solve held [m/s]; NaN when
+                                      # the speed was free (the paper's formulation)
 StiffnessSetpoint[] setpoints         # one per gait domain, in time order
 float64 push_off_stiffness            # stiffness of the push-off domain (RTJO_RTO) [N*m/rad]
 float64 passive_stiffness             # k*: optimal single passive spring [N*m/rad]; NaN if

@@ -10,3 +10,5 @@ toe_optimizer:
     spring_catalogue: ''       # '' = the package's config/springs.yaml
     events_topic: /gait_events/events
     damping_nm_s_per_rad: 0.0  # damping reported with every setpoint
+    speed_m_s: 0.0             # > 0: hold this walking speed [m/s]; 0: the paper's formulation
+    sequence: paper            # contact sequence: paper, ho-after-lhs or ho-after-lts

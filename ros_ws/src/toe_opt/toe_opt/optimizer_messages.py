@@ -17,6 +17,7 @@ def schedule_msg(s: Schedule, stamp, damping: float) -> StiffnessSchedule:
     m.header.frame_id = 'toe_joint'
     m.subject.height_m, m.subject.mass_kg = s.height_m, s.mass_kg
     m.model, m.toe_model = s.model, s.toe_model
+    m.sequence, m.speed_m_s = s.sequence, float(s.speed_m_s)
     m.setpoints = [setpoint_msg(sp, damping) for sp in s.setpoints]
     m.push_off_stiffness = s.push_off_nm_per_rad
     m.passive_stiffness, m.passive_verified = s.passive_nm_per_rad, s.passive_verified

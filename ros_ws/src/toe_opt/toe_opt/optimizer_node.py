@@ -18,6 +18,13 @@ one optimised k_n >= 0 per domain, for a variable-stiffness device), ``passive``
 or ``actuated`` (the paper's free toe torque). For the 9-link walker every job also solves the
 free-k passive spring; its k* chooses the recommended spring. The 7-link walker has no toe
 joint and always uses ``actuated`` (its setpoints are 0, marked undefined).
+
+Gait formulation (parameters ``speed_m_s`` and ``sequence``, also per goal and per
+``set_subject`` call): ``speed_m_s`` 0 (default) is the paper's (effort per step, step time
+<= 0.7 s); > 0 holds that mean walking speed with the effort per metre, step time and length
+free (reached by a speed ramp from the seed's own speed). ``sequence`` picks the contact
+sequence (``paper``, ``ho-after-lhs``, ``ho-after-lts``); the schedule says which one and
+which speed it holds, and its setpoints and ``get_stiffness`` follow that domain order.
 """
 from __future__ import annotations
 
@@ -52,8 +59,8 @@ from .solve_worker import SolveJob, SolveWorker, job_options
 from .collocation.transcription import SolveOptions
 from .model.walker import Walker
 from .optimizer_messages import LATCHED, schedule_msg, setpoint_msg
-from .optimizer_requests import (JobState, Request, checked_damping, default_cache, toe_for,
-                                 validate)
+from .optimizer_requests import (JobState, Request, checked_damping, default_cache,
+                                 gait_options, toe_for, validate)
 
 class OptimizerNode(Node):
 
@@ -69,6 +76,8 @@ class OptimizerNode(Node):
         self.declare_parameter('spring_catalogue', '')
         self.declare_parameter('events_topic', '/gait_events/events')
         self.declare_parameter('damping_nm_s_per_rad', 0.0)
+        self.declare_parameter('speed_m_s', 0.0)
+        self.declare_parameter('sequence', 'paper')
         gp = lambda n: self.get_parameter(n).value                      # noqa: E731
         self._lock = threading.Lock()
         self._schedule: Schedule | None = None
@@ -87,10 +96,13 @@ class OptimizerNode(Node):
         opts = SolveOptions(nodes_per_domain=int(gp('nodes_per_domain')),
                             max_iter=int(gp('max_iter')),
                             toe=toe_for(model, str(gp('toe_model'))))
-        self._request = Request(model, float(gp('height_m')), float(gp('mass_kg')), opts)
-        validate(self._request)                      # raises ValueError: exit 2
         self._toe_default = str(gp('toe_model'))
         self._base_options = opts              # requests change the subject, never these
+        self._speed_default = float(gp('speed_m_s'))
+        self._sequence_default = str(gp('sequence'))
+        if not model:
+            raise ValueError('parameter model is empty; expected 7link or 9link')
+        self._request = self._request_from(gp('height_m'), gp('mass_kg'), model)  # ValueError
         topic = str(gp('events_topic'))
         try:
             validate_full_topic_name(self.resolve_topic_name(topic))
@@ -135,7 +147,7 @@ class OptimizerNode(Node):
 
     def _on_params(self, params) -> SetParametersResult:
         fixed = {'model', 'toe_model', 'nodes_per_domain', 'max_iter', 'cache_dir',
-                 'spring_catalogue', 'events_topic'}
+                 'spring_catalogue', 'events_topic', 'speed_m_s', 'sequence'}
         damping = None
         for p in params:
             if p.name in ('height_m', 'mass_kg') and self._own_param_update:
@@ -214,14 +226,17 @@ class OptimizerNode(Node):
 
     def _start_job(self, req: Request, warm_from: str | None) -> JobState:
         job = SolveJob(next(self._ids), req.key(), req.model, req.height_m, req.mass_kg,
-                       job_options(req.options), warm_from, passive_key=req.passive_key())
+                       job_options(req.options), warm_from, passive_key=req.passive_key(),
+                       speed_m_s=req.speed_m_s)
         state = JobState(job)
         with self._lock:
             self._jobs[job.job_id] = state
             self._state = 'queued'
         self._worker.submit(job)
+        gait = f'{req.options.sequence} sequence' + (
+            f', {req.speed_m_s:.3f} m/s' if req.speed_m_s else '')
         self.get_logger().info(f'job {job.job_id}: {req.model} {req.height_m:.3f} m '
-                               f'{req.mass_kg:.1f} kg -> solution {job.key}'
+                               f'{req.mass_kg:.1f} kg ({gait}) -> solution {job.key}'
                                + (' (warm start)' if warm_from else ''))
         return state
 
@@ -378,14 +393,19 @@ class OptimizerNode(Node):
         res.solution_id = sched.solution_id
         return res
 
-    def _request_from(self, height, mass, model, nodes=0, toe='') -> Request:
+    def _request_from(self, height, mass, model, nodes=0, toe='', speed=0.0,
+                      sequence='') -> Request:
         """A request from a service call or goal: its own options on top of the node's
-        parameters (a goal's mesh never carries over to later requests)."""
+        parameters (a goal's mesh, speed or sequence never carries over to later requests)."""
         model = model or self._request.model
         base = self._base_options
         opts = base if not nodes else replace(base, nodes_per_domain=int(nodes))
         opts = replace(opts, toe=toe_for(model, toe or self._toe_default))
-        req = Request(model, float(height), float(mass), opts)
+        if isinstance(speed, float) and math.isnan(speed):
+            raise ValueError('speed_m_s is NaN (0: the node default)')
+        opts, v = gait_options(opts, model, sequence or self._sequence_default,
+                               float(speed) or self._speed_default)
+        req = Request(model, float(height), float(mass), opts, v)
         validate(req)
         return req
 
@@ -397,7 +417,7 @@ class OptimizerNode(Node):
     def _on_set_subject(self, req: SetSubject.Request, res: SetSubject.Response):
         try:
             r = self._request_from(req.subject.height_m, req.subject.mass_kg, req.model,
-                                   toe=req.toe_model)
+                                   toe=req.toe_model, speed=req.speed_m_s)
         except ValueError as exc:
             res.success, res.message = False, str(exc)
             return res
@@ -418,7 +438,8 @@ class OptimizerNode(Node):
     def _on_goal(self, goal) -> GoalResponse:
         try:
             self._request_from(goal.subject.height_m, goal.subject.mass_kg, goal.model,
-                               goal.nodes_per_domain, goal.toe_model)
+                               goal.nodes_per_domain, goal.toe_model, goal.speed_m_s,
+                               goal.sequence)
         except ValueError as exc:
             self.get_logger().warning(f'optimize goal rejected: {exc}')
             return GoalResponse.REJECT
@@ -456,7 +477,7 @@ class OptimizerNode(Node):
         g = goal_handle.request
         result = OptimizeStiffness.Result()
         r = self._request_from(g.subject.height_m, g.subject.mass_kg, g.model, g.nodes_per_domain,
-                               g.toe_model)
+                               g.toe_model, g.speed_m_s, g.sequence)
         self._request = r
         self._report_subject(r)
         cached = self._adopt_cached(r)

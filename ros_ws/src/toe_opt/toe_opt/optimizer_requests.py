@@ -9,6 +9,7 @@ from dataclasses import dataclass, field, replace
 
 from .collocation.options import SolveOptions
 from .model.anthropometry import MODELS, Anthropometry
+from .model.gait_domains import sequences_for
 from .model.toe_models import TOE_MODELS
 from .solutions.solution_cache import solution_key
 from .solve_worker import SolveJob
@@ -27,18 +28,38 @@ class Request:
     height_m: float
     mass_kg: float
     options: SolveOptions
+    speed_m_s: float | None = None    # walking speed held by a speed-matched solve [m/s]
 
     def params(self) -> Anthropometry:
         return Anthropometry.from_subject(self.height_m, self.mass_kg, self.model)
 
     def key(self) -> str:
-        return solution_key(self.params(), self.options)
+        return solution_key(self.params(), self.options, self.speed_m_s)
 
     def passive_key(self) -> str | None:
         """Cache key of the free-k passive spring solve that goes with this request."""
         if self.model != '9link' or self.options.toe == 'passive':
             return None
-        return solution_key(self.params(), replace(self.options, toe='passive'))
+        return solution_key(self.params(), replace(self.options, toe='passive'),
+                            self.speed_m_s)
+
+
+def gait_options(options: SolveOptions, model: str, sequence: str,
+                 speed_m_s: float) -> tuple[SolveOptions, float | None]:
+    """Options and matched speed of a request: ``speed_m_s`` > 0 holds that mean walking
+    speed with the effort per metre (step time and length free); 0 keeps the paper's
+    formulation. ``sequence``: a contact sequence of the model (gait_domains.SEQUENCES)."""
+    if sequence not in sequences_for(model):
+        raise ValueError(f'unknown contact sequence {sequence!r} for the {model} model; '
+                         f'expected one of {sequences_for(model)}')
+    if not (isinstance(speed_m_s, (int, float)) and math.isfinite(speed_m_s)
+            and (speed_m_s == 0 or 0.1 <= speed_m_s <= 3.0)):
+        raise ValueError(f'speed_m_s must be 0 (the paper\'s formulation) or 0.1..3.0 m/s, '
+                         f'got {speed_m_s!r}')
+    if speed_m_s == 0:
+        return replace(options, sequence=sequence, speed_matched=False, objective='effort'), None
+    return replace(options, sequence=sequence, speed_matched=True,
+                   objective='effort-per-distance'), float(speed_m_s)
 
 
 @dataclass
@@ -55,6 +76,7 @@ def toe_for(model: str, toe: str) -> str:
         raise ValueError(f'unknown toe model {toe!r}; expected one of {TOE_MODELS}')
     return 'actuated' if model == '7link' else toe
 
+
 def validate(req: Request) -> None:
     if req.model not in MODELS:
         raise ValueError(f'unknown model {req.model!r}; expected one of {MODELS}')
@@ -62,6 +84,7 @@ def validate(req: Request) -> None:
     n = req.options.nodes_per_domain
     if n < 3 or n % 2 == 0 or n > 51:
         raise ValueError(f'nodes_per_domain must be odd, 3..51 (got {n})')
+
 
 def checked_damping(value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or \

@@ -12,7 +12,9 @@ import argparse
 import sys
 
 from .model.anthropometry import Anthropometry
-from .solutions.reference import builtin_guess, load_reference
+from .optimizer_requests import gait_options
+from .solutions.reference import builtin_guess, load_reference, start_from
+from .tuning.speed_ramp import solve_along_ramp
 from .model.toe_models import TOE_MODELS
 from .solutions.solution import StepSolution
 from .model.stiffness import DEG
@@ -38,32 +40,44 @@ def main(argv=None) -> int:
                     help='builtin: the shipped reference solution of the model and toe model '
                     '(else the actuated one; all made from the interpolation guess), scaled '
                     'to the subject; actuated- / passive-reference: that toe model\'s reference')
+    ap.add_argument('--speed', type=float, default=0.0,
+                    help='> 0: hold this mean walking speed [m/s] with the effort per metre, '
+                    'step time and length free (reached by a speed ramp from the guess); '
+                    "0: the paper's formulation")
+    ap.add_argument('--sequence', default='paper',
+                    help='9-link contact sequence: paper, ho-after-lhs or ho-after-lts')
     ap.add_argument('--json', help='save the solution here (and PATH.npz)')
     ap.add_argument('--plot', metavar='DIR', help='write PNG figures here')
     ap.add_argument('--quiet', action='store_true', help='no per-iteration progress')
     args = ap.parse_args(argv)
     try:
         params = Anthropometry.from_subject(args.height, args.mass, args.model)
-        pb = StepProblem(params, SolveOptions(nodes_per_domain=args.nodes_per_domain,
-                                              min_travel_m=args.min_travel,
-                                              max_step_time_s=args.max_step_time,
-                                              max_iter=args.max_iter, toe=args.toe))
+        opts, speed = gait_options(SolveOptions(nodes_per_domain=args.nodes_per_domain,
+                                                min_travel_m=args.min_travel,
+                                                max_step_time_s=args.max_step_time,
+                                                max_iter=args.max_iter, toe=args.toe),
+                                   args.model, args.sequence, args.speed)
+        pb = StepProblem(params, opts)
     except ValueError as exc:
         print(f'solve: error: {exc}', file=sys.stderr)
         return 2
+    seed = None
     if args.guess == 'builtin':
         guess = builtin_guess(pb)
+        seed = load_reference(args.model, args.toe) or load_reference(args.model)
     elif args.guess.endswith('-reference') and \
             load_reference(args.model, args.guess.split('-')[0]) is not None:
         toe = args.guess.split('-')[0]
         ref = load_reference(args.model, toe)
-        pb.warm_start(ref.traj, ref.params, dual=ref.toe_model == args.toe)
-        guess = f'{toe}-toe reference'
+        start_from(pb, ref, dual=ref.toe_model == args.toe)
+        guess, seed = f'{toe}-toe reference', ref
     else:
         pb.interpolation_guess()
         guess = 'interpolation'
-    print(f'{args.model} ({args.toe} toe): initial guess {guess}; building the IPOPT '
-          f'solver ...', flush=True)
+    gait = f'{args.sequence} sequence, ' + (f'speed held at {speed:.3f} m/s' if speed
+                                            else "the paper's formulation")
+    print(f'{args.model} ({args.toe} toe, {gait}): initial guess {guess}; building the '
+          f'IPOPT solver ...', flush=True)
     ready = pb.prepare(log=lambda s: print(s, flush=True))
     print(f'  solver ready in {ready:.1f} s (derivatives: {pb.derivatives_from})', flush=True)
 
@@ -71,7 +85,14 @@ def main(argv=None) -> int:
         if not args.quiet:
             print(f'  iter {it:4d}  cost {cost:.6g}  infeasibility {inf:.2e}', flush=True)
 
-    traj, stats = pb.solve(progress)
+    if speed is None:
+        traj, stats = pb.solve(progress)
+    elif seed is None:
+        print('solve: error: --speed needs a reference guess (not --guess interpolation)',
+              file=sys.stderr)
+        return 2
+    else:
+        traj, stats = solve_along_ramp(pb, seed, speed, progress)
     sol = StepSolution.from_problem(pb, traj, stats)
     s = sol.summary(pb.walker)
     print(f'\n{args.model} {args.height:.2f} m / {args.mass:.1f} kg: {s["ipopt_status"]} after '
@@ -81,6 +102,7 @@ def main(argv=None) -> int:
     print(f'{args.model:<8}{s["cost"]:>12.4g}{s["step_length_m"]:>17.3f}{s["speed_m_s"]:>13.3f}'
           f'{s["step_time_s"]:>15.3f}')
     print('bounds the optimum sits on: ' + (', '.join(s['active_bounds']) or 'none'))
+    print(f'contact sequence: {sol.sequence} ({" -> ".join(sol.domain_names)})')
     print(f'{"domain":<10}{"t [s]":>16}{"toe stiffness [Nm/deg]":>26}')
     for d in s['domains']:
         k = d['stiffness_nm_per_deg']
@@ -104,7 +126,6 @@ def main(argv=None) -> int:
         for path in plot_solution(sol, pb.walker, args.plot):
             print(f'wrote {path}')
     return 0 if s['converged'] and sol.verified else 1
-
 
 
 if __name__ == '__main__':

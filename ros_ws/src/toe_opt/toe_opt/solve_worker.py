@@ -30,6 +30,7 @@ class SolveJob:
     warm_from: str | None = None  # JSON path of a solution to warm-start from
     prepare_only: bool = False    # just build the solvers (pre-warm)
     passive_key: str | None = None  # also solve the free-k passive spring (k*), cache it here
+    speed_m_s: float | None = None  # speed-matched options: the mean walking speed [m/s]
 
 
 PASSIVE_WALL_S = 60.0          # per k* start in the node's worker
@@ -50,7 +51,8 @@ def _run(jobs, events, cancel_id, cache_dir: str):
     # imported here: the parent process need not load casadi
     from .model.anthropometry import Anthropometry
     from .errors import ToeOptError
-    from .solutions.reference import builtin_guess, load_reference
+    from .solutions.reference import builtin_guess, load_reference, start_from
+    from .tuning.speed_ramp import solve_along_ramp
     from .solutions.solution import StepSolution
     from .solutions.solution_cache import SolutionCache
     from .collocation.transcription import SolveOptions, StepProblem
@@ -66,16 +68,36 @@ def _run(jobs, events, cancel_id, cache_dir: str):
         pb.set_subject(params)
         return pb
 
+    def solve_from(pb, job, params, seed, progress):
+        """Solve ``pb`` from ``seed`` (None: the built-in guess). A speed-matched job walks
+        a speed ramp from the seed's own speed, warm-starting each step from the last."""
+        if not pb.opt.speed_matched:
+            if seed is not None:
+                start_from(pb, seed)
+            else:
+                builtin_guess(pb)
+            return pb.solve(progress)
+        if seed is None:
+            seed = load_reference(params.model, pb.opt.toe) or load_reference(params.model)
+        return solve_along_ramp(pb, seed, job.speed_m_s, progress,
+                                lambda: cancel_id.value == job.job_id)
+
     def passive_optimum(job, params, opts, seed, progress):
         """Free-k passive spring (k*), warm from the shipped passive reference (scaled to the
         subject: a few iterations); only if that fails, from the job's own solution (another
-        toe model: a cold start, up to PASSIVE_WALL_S). Cached under job.passive_key."""
+        toe model: a cold start, up to PASSIVE_WALL_S). A speed-matched job starts from its
+        own solution (same speed and sequence). Cached under job.passive_key."""
         pb = problem(params, replace(opts, toe='passive', max_wall_time_s=PASSIVE_WALL_S))
         pb.fix_stiffness(None)
         ref = load_reference(params.model, 'passive')
-        for src in [r for r in (ref, seed) if r is not None]:
-            pb.warm_start(src.traj, src.params)
-            traj, stats = pb.solve(progress)
+        order = (seed, ref) if opts.speed_matched else (ref, seed)
+        for src in [r for r in order if r is not None]:
+            if opts.speed_matched:
+                pb.match_speed(job.speed_m_s)
+                start_from(pb, src, dual=False)
+                traj, stats = pb.solve(progress)
+            else:
+                traj, stats = solve_from(pb, job, params, src, progress)
             if cancel_id.value == job.job_id:
                 return None
             sol = StepSolution.from_problem(pb, traj, stats)
@@ -102,16 +124,14 @@ def _run(jobs, events, cancel_id, cache_dir: str):
                     warm = StepSolution.load(job.warm_from)
                 except ToeOptError:
                     warm = None
-            if warm is not None and warm.model == job.model and warm.stats['success']:
-                pb.warm_start(warm.traj, warm.params)
-            else:
-                builtin_guess(pb)
+            if warm is None or warm.model != job.model or not warm.stats['success']:
+                warm = None
 
             def progress(it, cost, inf, _id=job.job_id):
                 events.put(('progress', _id, it, cost, inf))
                 return cancel_id.value == _id
 
-            traj, stats = pb.solve(progress)
+            traj, stats = solve_from(pb, job, params, warm, progress)
             if cancel_id.value == job.job_id:
                 events.put(('cancelled', job.job_id))
                 continue

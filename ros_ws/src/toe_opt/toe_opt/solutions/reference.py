@@ -9,9 +9,11 @@ to the subject otherwise; without a reference it falls back to the interpolation
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 
 from .solution import StepSolution
 from ..collocation.transcription import StepProblem
+from ..model.toe_models import toe_locked
 
 REFERENCE_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'data',
                              'reference')
@@ -36,5 +38,32 @@ def builtin_guess(pb: StepProblem) -> str:
     if ref is None or ref.coord_names != list(pb.walker.coord_names):
         pb.interpolation_guess()
         return 'interpolation'
-    pb.warm_start(ref.traj, ref.params)
+    start_from(pb, ref)
     return 'reference'
+
+
+def start_from(pb: StepProblem, sol: StepSolution, dual: bool = True) -> None:
+    """Initial guess on ``pb`` from a solution of the same walker: a warm start when it has
+    the same domains, else the resequenced guess (another contact sequence or a locked toe:
+    its motion kept, forces mapped by contact point)."""
+    if list(sol.domain_names) == [d.name for d in pb.domains] and \
+            toe_locked(sol.options or {}) == pb.locked:
+        pb.warm_start(sol.traj, sol.params, dual=dual)
+    else:
+        src = toes_flat(sol) if pb.locked and not toe_locked(sol.options or {}) else sol
+        pb.resequenced_guess(src.traj, src.domain_names, src.params)
+
+
+def toes_flat(sol: StepSolution) -> StepSolution:
+    """A copy of ``sol`` with both toe joints at 0 (angle, rate, acceleration): the locked
+    toe's start from a spring solution (the toe tip then sits where the locked toe puts it)."""
+    rows = [i for i, n in enumerate(sol.coord_names) if n.endswith('_mtp')]
+    tr = sol.traj
+    arr = {}
+    for key in ('q', 'dq', 'ddq'):
+        arr[key] = [a.copy() for a in getattr(tr, key)]
+        for a in arr[key]:
+            a[rows] = 0.0
+    traj = replace(tr, **arr, x=None, lam_g=None)
+    return replace(sol, traj=traj)
+

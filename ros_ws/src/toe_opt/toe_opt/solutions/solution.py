@@ -46,6 +46,7 @@ class StepSolution:
     def from_problem(cls, pb: StepProblem, traj: Trajectory, stats: dict,
                      verify: bool = True) -> 'StepSolution':
         """The solution of ``pb``; ``verify``: run the independent check (see verify.py)."""
+        stats = dict(stats, speed_target_m_s=pb.speed_target)    # None: speed free
         sol = cls(pb.p.model, pb.p, traj, stats, [d.name for d in pb.domains],
                   list(pb.walker.coord_names), to_urdf(pb.walker), asdict(pb.opt))
         if verify:
@@ -153,7 +154,8 @@ class StepSolution:
             'iterations': self.stats['iterations'], 'solve_time_s': self.stats['solve_time_s'],
             'cost': self.stats['cost'],
             'max_constraint_violation': self.stats.get('max_constraint_violation'), 'step_length_m': L, 'step_time_s': T,
-            'speed_m_s': L / T, 'domains': doms, 'verified': self.verified,
+            'speed_m_s': L / T, 'speed_target_m_s': self.stats.get('speed_target_m_s'),
+            'sequence': self.sequence, 'domains': doms, 'verified': self.verified,
             'active_bounds': self.active_bounds(walker),
             'push_off_stiffness_nm_per_rad': None if math.isnan(k_po) else k_po,
             'push_off_stiffness_nm_per_deg': None if math.isnan(k_po)
@@ -236,7 +238,8 @@ class StepSolution:
         stats = {'success': doc['converged'], 'status': doc['ipopt_status'],
                  'iterations': doc['iterations'], 'solve_time_s': doc['solve_time_s'],
                  'cost': doc['cost'],
-                 'max_constraint_violation': doc.get('max_constraint_violation')}
+                 'max_constraint_violation': doc.get('max_constraint_violation'),
+                 'speed_target_m_s': doc.get('speed_target_m_s')}
         return cls(doc['model'], Anthropometry(**doc['params']), traj, stats,
                    [d['name'] for d in doc['domains']], doc['coord_names'], doc['urdf'],
                    doc.get('options') or {}, doc.get('verification'))

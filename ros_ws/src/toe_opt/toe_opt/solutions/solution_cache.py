@@ -23,10 +23,14 @@ FORMULATION_VERSION = 5
 _NOT_IN_KEY = ('print_level', 'max_iter', 'max_wall_time_s', 'derivatives')
 
 
-def solution_key(params: Anthropometry, options: SolveOptions) -> str:
-    """Hex key (16 chars) of a subject's parameters and the solve options."""
+def solution_key(params: Anthropometry, options: SolveOptions,
+                 speed_m_s: float | None = None) -> str:
+    """Hex key (16 chars) of a subject's parameters, the solve options and, for a
+    speed-matched solve, the walking speed [m/s]."""
     opts = {k: v for k, v in asdict(options).items() if k not in _NOT_IN_KEY}
     doc = {'v': FORMULATION_VERSION, 'params': params.to_dict(), 'options': opts}
+    if speed_m_s is not None:
+        doc['speed_m_s'] = round(float(speed_m_s), 6)
     blob = json.dumps(doc, sort_keys=True, default=list).encode()
     return hashlib.sha256(blob).hexdigest()[:16]
 

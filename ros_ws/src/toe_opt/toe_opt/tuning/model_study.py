@@ -23,15 +23,15 @@ from ..model.stiffness import DEG
 from ..model.toe_models import toe_locked
 from ..model.walker import Walker
 from ..solutions.gait_metrics import finite_or_none, gait_metrics
-from ..solutions.reference import load_reference
+from ..solutions.reference import load_reference, toes_flat
 from ..solutions.solution import StepSolution
 from ..solutions.stance_curves import stance_curves
 from ..verification.verify import verification_note
+from .speed_ramp import speed_ramp
 
 CONDITIONS = ('0', '0.56', '0.98', '1.4', 'inf')
 # solve order: each condition warm from the one named beside it (None: the reference)
 ORDER = (('0.98', None), ('1.4', '0.98'), ('0.56', '0.98'), ('0', '0.56'), ('inf', '1.4'))
-SPEED_STEP_M_S = 0.05       # largest speed change per homotopy step
 COLLAPSE_TOL_S = 1e-3        # a domain within this of its minimum duration is collapsed
 BOUND_TOL = 1e-4
 
@@ -94,7 +94,7 @@ class _Sequence:
             pb.match_speed(speed)
         if math.isinf(k) and seed is not None and not same_structure:
             # other contact rows (locked_toe): forces mapped by contact point
-            pb.resequenced_guess(_toes_flat(seed).traj, seed.domain_names, seed.params)
+            pb.resequenced_guess(toes_flat(seed).traj, seed.domain_names, seed.params)
         elif seed is not None and seed.domain_names == [d.name for d in pb.domains]:
             pb.warm_start(seed.traj, seed.params, dual=same_structure)
             if not pb._warm:
@@ -119,20 +119,6 @@ class _Sequence:
                  f'{stats["solve_time_s"]:6.1f} s  cost {stats["cost"]:.4f}  '
                  f'{verification_note(sol.verification)[1]}')
         return sol
-
-
-def _toes_flat(sol: StepSolution) -> StepSolution:
-    """A copy of ``sol`` with both toe joints at 0 (angle, rate, acceleration): the locked
-    toe's start from a spring solution (the toe tip then sits where the locked toe puts it)."""
-    rows = [i for i, n in enumerate(sol.coord_names) if n.endswith('_mtp')]
-    tr = sol.traj
-    arr = {}
-    for key in ('q', 'dq', 'ddq'):
-        arr[key] = [a.copy() for a in getattr(tr, key)]
-        for a in arr[key]:
-            a[rows] = 0.0
-    traj = replace(tr, **arr, x=None, lam_g=None)
-    return replace(sol, traj=traj)
 
 
 def collapsed_domains(sol: StepSolution) -> list[str]:
@@ -187,23 +173,13 @@ def _ok(sol: StepSolution | None) -> bool:
     return sol is not None and bool(sol.stats['success']) and bool(sol.verified)
 
 
-def _speed_ramp(seed: StepSolution, params: Anthropometry, target: float) -> list[float]:
-    """Speeds [m/s] from the seed's own (scaled to this body: v ~ sqrt(height)) to the
-    target in steps of at most SPEED_STEP_M_S: a homotopy the warm starts can follow."""
-    v0 = seed.step_length_m(Walker(seed.params)) / seed.step_time_s \
-        * math.sqrt(params.height_m / seed.params.height_m)
-    n = max(1, int(math.ceil(abs(target - v0) / SPEED_STEP_M_S)))
-    return [v0 + (target - v0) * (i + 1) / n for i in range(n)] if n > 1 or \
-        abs(target - v0) > 1e-9 else [target]
-
-
 def _first(run: _Sequence, cond: str, target: float | None, seed: StepSolution,
            log: Log) -> StepSolution:
     """The first condition of a sequence: from ``seed`` (cold or primal), for a speed-matched
     variant along a speed ramp from the seed's own speed."""
     if target is None or not run.variant.speed_matched:
         return run.solve(cond, target, seed, False)
-    ramp = [round(v, 4) for v in _speed_ramp(seed, run.params, target)]
+    ramp = [round(v, 4) for v in speed_ramp(seed, run.params, target)]
     log(f'  {run.variant.name} {run.sequence} {cond}: speed ramp {ramp} m/s')
     sol, same = seed, False
     for v in ramp:

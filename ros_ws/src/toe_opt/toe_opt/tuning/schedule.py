@@ -84,6 +84,8 @@ class Schedule:
     toe_model: str = 'actuated'
     passive_nm_per_rad: float = math.nan      # k* of the passive-spring solve (NaN: none)
     passive_verified: bool = False
+    sequence: str = 'paper'                   # contact sequence of the solution
+    speed_m_s: float = math.nan               # the speed a speed-matched solve held [m/s]
 
     # ------------------------------------------------------------------ lookups
     def by_domain(self, index: int) -> Setpoint:
@@ -291,4 +293,5 @@ def build_schedule(sol: StepSolution, walker, solution_id: str, springs: list[Sp
                     impedance_states(sol, setpoints, damping), spring,
                     *verification_note(sol.verification),
                     toe_model=sol.options.get('toe', 'actuated'), passive_nm_per_rad=k_star,
-                    passive_verified=p_ok)
+                    passive_verified=p_ok, sequence=sol.sequence,
+                    speed_m_s=float(sol.stats.get('speed_target_m_s') or math.nan))
