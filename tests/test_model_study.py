@@ -268,3 +268,17 @@ def test_speed_ramp_ends_at_the_target_in_small_steps():
     steps = np.diff([v0] + ramp)
     assert np.all(steps > 0) and np.all(steps <= SPEED_STEP_M_S + 1e-12)
     assert speed_ramp(ref, p, v0) == [v0]
+
+
+def test_a_solution_on_the_mesh_acceleration_limit_says_so():
+    ref = load_reference('9link', 'passive')
+    lim = ref.options['max_joint_accel_rad_s2']
+    peak = {n: max(float(np.max(np.abs(a[i]))) for a in ref.traj.ddq)
+            for i, n in enumerate(ref.coord_names)}
+    expect = [n for n in ref.coord_names[2:] if peak[n] >= lim * (1 - 1e-3)]
+    assert expect                                     # the shipped reference leans on it
+    got = ref.acceleration_bounds()
+    assert got == [f'max acceleration {lim:g} rad/s^2 ({n})' for n in expect]
+    assert all(b in ref.active_bounds(Walker(ref.params)) for b in got)
+    ref.options = dict(ref.options, max_joint_accel_rad_s2=10 * lim)
+    assert ref.acceleration_bounds() == []

@@ -126,6 +126,21 @@ class StepSolution:
             out += [f'min domain time {lows[n]:g} s ({n})'
                     for n, T in zip(self.domain_names, self.traj.durations)
                     if T <= lows[n] + tol]
+        return out + self.acceleration_bounds()
+
+    def acceleration_bounds(self, rel_tol: float = 1e-3) -> list[str]:
+        """Coordinates whose acceleration reaches the transcription's limit somewhere
+        (``max_base_accel_m_s2`` for x, z; ``max_joint_accel_rad_s2`` for the rest): a mesh
+        device, not physics, so a result that leans on it says so."""
+        o = self.options
+        if 'max_joint_accel_rad_s2' not in o:
+            return []
+        out = []
+        for i, name in enumerate(self.coord_names):
+            lim, unit = (o['max_base_accel_m_s2'], 'm/s^2') if i < 2 else \
+                (o['max_joint_accel_rad_s2'], 'rad/s^2')
+            if any(float(np.max(np.abs(a[i]))) >= lim * (1 - rel_tol) for a in self.traj.ddq):
+                out.append(f'max acceleration {lim:g} {unit} ({name})')
         return out
 
     def summary(self, walker) -> dict:

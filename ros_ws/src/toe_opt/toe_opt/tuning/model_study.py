@@ -129,8 +129,8 @@ def collapsed_domains(sol: StepSolution) -> list[str]:
 
 
 def active_bounds(sol: StepSolution, walker) -> list[str]:
-    """Non-physical bounds the step sits on: travel and step-time bounds of the solve, and
-    minimum domain durations."""
+    """Non-physical bounds the step sits on: travel and step-time bounds of the solve,
+    minimum domain durations and the mesh's acceleration limits."""
     b = sol.stats.get('gait_bounds') or {}
     out = []
     L, T = sol.step_length_m(walker), sol.step_time_s
@@ -142,7 +142,8 @@ def active_bounds(sol: StepSolution, walker) -> list[str]:
         out.append(f'min step time {b["step_time_min_s"]:g} s')
     if T >= b.get('step_time_max_s', math.inf) - BOUND_TOL:
         out.append(f'max step time {b["step_time_max_s"]:g} s')
-    return out + [f'min domain time ({n})' for n in collapsed_domains(sol)]
+    return out + [f'min domain time ({n})' for n in collapsed_domains(sol)] \
+        + sol.acceleration_bounds()
 
 
 def point_dict(condition: str, sol: StepSolution | None, tried: dict) -> dict:
