@@ -146,6 +146,40 @@ def test_cli_refuses_bad_arguments_in_one_line():
     r = subprocess.run([sys.executable, '-m', 'toe_opt.model_study_cli', '--variants',
                         'speed-effort'], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and 'needs --study DIR or --speed' in r.stderr
+    r = subprocess.run([sys.executable, '-m', 'toe_opt.model_study_cli', '--per-subject',
+                        '--variants', 'paper'], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and '--per-subject needs --study DIR' in r.stderr
+
+
+def test_per_subject_spread_says_why_recommendations_agree():
+    from toe_opt.tuning.subject_study import recommendation_spread
+
+    def row(n, a, b, k):
+        return {'subject': n, 'points': {
+            '0.56': {'cost': a, 'converged': True, 'verified': True},
+            '0.98': {'cost': b, 'converged': True, 'verified': b is not None}},
+            'recommended': '0.56' if b is None or a < b else '0.98',
+            'k_star_nm_per_deg': k}
+    rows = [row(1, 2.0, 2.2, 0.3), row(2, 2.0, 1.9, None), row(3, 2.0, None, 0.5)]
+    rows[2]['points']['0.98']['cost'] = 9.0
+    s = recommendation_spread(rows)
+    d = s['relative_cost_difference']['0.98 vs 0.56']
+    assert d['n'] == 2 and d['min'] == pytest.approx(-0.05) and d['max'] == pytest.approx(0.1)
+    assert s['k_star_nm_per_deg'] == {'min': 0.3, 'max': 0.5, 'n': 2}
+    assert s['recommendations'] == ['0.56', '0.98']
+
+
+@pytest.mark.skipif(not os.path.isdir(STUDY), reason='../shared is not beside this checkout')
+def test_subjects_come_with_their_own_measured_speeds():
+    from toe_opt.tuning.subject_study import subjects_from_study
+    from toe_study.study_data import load_study
+    study = load_study(STUDY)
+    subs = subjects_from_study(study, ('0.56', '1.4'))
+    assert [s.subject for s in subs] == list(range(1, 21))
+    st = study.spatiotemporal
+    want = float(st[(st.subject == 7) & (st.condition == '1.4')].speed_m_s.iloc[0])
+    assert subs[6].speeds_m_s['1.4'] == want and set(subs[6].speeds_m_s) == {'0.56', '1.4'}
+    assert subs[6].height_m == float(study.subjects.set_index('subject').height_m[7])
 
 
 def test_cli_writes_the_documented_json(tmp_path):

@@ -51,6 +51,11 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--nodes', type=int, default=11, help='collocation points per domain')
     ap.add_argument('--max-iter', type=int, default=500, help='IPOPT iterations per solve')
     ap.add_argument('--max-wall-time', type=float, default=240.0, help='seconds per solve')
+    ap.add_argument('--per-subject', action='store_true',
+                    help="instead: every study subject at their own height, mass and measured "
+                    "speed (needs --study; the paper's sequence; conditions default "
+                    '0.56,0.98,1.4), the recommendation against their preference')
+    ap.add_argument('--subjects', help='with --per-subject: comma-separated subject numbers')
     ap.add_argument('--json', metavar='PATH', help='write the results here')
     return ap
 
@@ -102,8 +107,12 @@ def main(argv=None) -> int:
         else:
             speeds = {}
         params = Anthropometry.from_subject(args.height, args.mass, '9link')
+        if args.per_subject and study is None:
+            raise ValueError('--per-subject needs --study DIR')
         options = SolveOptions(nodes_per_domain=args.nodes, max_iter=args.max_iter,
                                max_wall_time_s=args.max_wall_time)
+        if args.per_subject:
+            return _per_subject(args, variants, study, options)
         doc = {'height_m': args.height, 'mass_kg': args.mass, 'nodes_per_domain': args.nodes,
                'speeds_m_s': {c: speeds.get(c) for c in conds}, 'machine': _cpu(),
                'variants': []}
@@ -141,6 +150,44 @@ def main(argv=None) -> int:
         except OSError as exc:
             print(f'model_study: error: {exc}', file=sys.stderr)
             return 2
+    return 0
+
+
+def _per_subject(args, variants, study, options) -> int:
+    """``--per-subject``: run, print, write; 0 when it ran."""
+    from toe_study.model_comparison import preference_agreement
+    from .tuning.subject_study import recommendation_spread, run_subjects, subjects_from_study
+    conds = [c for c in CONDITIONS if c in args.conditions.split(',')] \
+        if args.conditions != ','.join(CONDITIONS) else ['0.56', '0.98', '1.4']
+    subjects = subjects_from_study(study, conds)
+    if args.subjects:
+        want = {int(x) for x in args.subjects.split(',') if x.strip()}
+        subjects = [s for s in subjects if s.subject in want]
+        if not subjects:
+            raise ValueError(f'--subjects: none of {sorted(want)} in the study')
+    doc = {'nodes_per_domain': args.nodes, 'machine': _cpu(), 'conditions': conds,
+           'sequence': 'paper', 'per_subject': []}
+    print(f'model study per subject: {len(subjects)} subject(s) x {len(conds)} condition(s), '
+          f'{len(variants)} variant(s) ({doc["machine"]})', flush=True)
+    t0 = time.perf_counter()
+    for v in variants:
+        print(f'variant {v.name}: {v.reason}', flush=True)
+        rows = run_subjects(subjects, v, options, lambda s: print(s, flush=True), conds)
+        rec = {r['subject']: r['recommended'] for r in rows if r['recommended'] is not None}
+        entry = {'name': v.name, 'subjects': rows, 'spread': recommendation_spread(rows),
+                 'agreement': preference_agreement(rec, study.preference) if rec else None}
+        doc['per_subject'].append(entry)
+        if args.json:
+            write_json_atomic(args.json, doc)
+        a = entry['agreement']
+        print(f'{v.name}: recommendations {entry["spread"]["recommendations"]}; hit rate '
+              + ('—' if a is None else f'{a["hits"]}/{a["n"]} = {a["hit_rate"]:.2f} (chance '
+                 f'{a["chance_hit_rate"]:.2f})'), flush=True)
+    doc['wall_time_s'] = time.perf_counter() - t0
+    print(f'wall time {doc["wall_time_s"]:.0f} s ({doc["machine"]})')
+    if args.json:
+        write_json_atomic(args.json, doc)
+        print(f'wrote {args.json}')
     return 0
 
 
