@@ -1,6 +1,7 @@
 """toe_msgs messages of the optimizer node's results (SI units: N m/rad, rad, N m s/rad)."""
 from __future__ import annotations
 
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import DeviceSpring, StiffnessSchedule, StiffnessSetpoint
 
@@ -32,6 +33,7 @@ def schedule_msg(s: Schedule, stamp, damping: float) -> StiffnessSchedule:
     m.solution_id = s.solution_id
     return m
 
+
 def setpoint_msg(sp, damping: float) -> StiffnessSetpoint:
     return StiffnessSetpoint(domain_index=sp.index, domain_name=sp.name,
                              phase_start=sp.phase_start, phase_end=sp.phase_end,
@@ -39,3 +41,32 @@ def setpoint_msg(sp, damping: float) -> StiffnessSetpoint:
                              equilibrium_angle=sp.equilibrium_angle_rad,
                              damping=damping, defined=sp.defined,
                              held_flat=sp.held_flat)
+
+
+def solver_status(name: str, sched: Schedule | None, state: str, last_problem: str,
+                  last_iteration: tuple) -> DiagnosticStatus:
+    """The solver's /diagnostics entry: ERROR without a schedule or a solver, WARN for an
+    unverified schedule or a last problem, else OK."""
+    st = DiagnosticStatus(name=name, hardware_id='toe_opt')
+    if state == 'worker died':
+        st.level, st.message = DiagnosticStatus.ERROR, f'solver process died; {state}'
+    elif sched is None:
+        st.level, st.message = DiagnosticStatus.ERROR, f'no schedule ({state})'
+    elif not sched.verified:
+        st.level = DiagnosticStatus.WARN
+        st.message = f'{state}; schedule from an unverified solution ({sched.verification})'
+    elif state in ('solving', 'queued') or last_problem:
+        st.level = DiagnosticStatus.WARN if last_problem else DiagnosticStatus.OK
+        st.message = state + (f'; last problem: {last_problem}'
+                              if last_problem else '')
+    else:
+        st.level, st.message = DiagnosticStatus.OK, state
+    it = last_iteration
+    st.values = [KeyValue(key='state', value=state),
+                 KeyValue(key='solution_id', value=sched.solution_id if sched else ''),
+                 KeyValue(key='solver_status', value=sched.status if sched else ''),
+                 KeyValue(key='verification', value=sched.verification if sched else ''),
+                 KeyValue(key='last_iteration', value=str(it[0])),
+                 KeyValue(key='last_objective', value=f'{it[1]:.6g}'),
+                 KeyValue(key='last_problem', value=last_problem)]
+    return st

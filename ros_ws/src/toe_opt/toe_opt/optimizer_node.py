@@ -35,9 +35,9 @@ import threading
 from dataclasses import replace
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.action import ActionServer, CancelResponse
 from rclpy.exceptions import ParameterException
 from rclpy.validate_full_topic_name import validate_full_topic_name
 from rclpy.callback_groups import ReentrantCallbackGroup
@@ -55,14 +55,16 @@ from .solutions.reference import load_reference
 from .tuning.schedule import Schedule, build_schedule, default_springs_path, load_springs
 from .solutions.solution import StepSolution
 from .solutions.solution_cache import CacheCorrupt, SolutionCache, solution_key
-from .solve_worker import SolveJob, SolveWorker, job_options
+from .solve_worker import SolveWorker
 from .collocation.transcription import SolveOptions
 from .model.walker import Walker
-from .optimizer_messages import LATCHED, schedule_msg, setpoint_msg
+from .optimizer_action import OptimizeAction
+from .optimizer_messages import LATCHED, schedule_msg, setpoint_msg, solver_status
+from .optimizer_worker_events import WorkerEvents
 from .optimizer_requests import (JobState, Request, checked_damping, default_cache,
                                  gait_options, toe_for, validate)
 
-class OptimizerNode(Node):
+class OptimizerNode(WorkerEvents, OptimizeAction, Node):
 
     def __init__(self):
         super().__init__('toe_optimizer')
@@ -224,94 +226,6 @@ class OptimizerNode(Node):
         self._publish_schedule(sched)
         return sched
 
-    def _start_job(self, req: Request, warm_from: str | None) -> JobState:
-        job = SolveJob(next(self._ids), req.key(), req.model, req.height_m, req.mass_kg,
-                       job_options(req.options), warm_from, passive_key=req.passive_key(),
-                       speed_m_s=req.speed_m_s)
-        state = JobState(job)
-        with self._lock:
-            self._jobs[job.job_id] = state
-            self._state = 'queued'
-        self._worker.submit(job)
-        gait = f'{req.options.sequence} sequence' + (
-            f', {req.speed_m_s:.3f} m/s' if req.speed_m_s else '')
-        self.get_logger().info(f'job {job.job_id}: {req.model} {req.height_m:.3f} m '
-                               f'{req.mass_kg:.1f} kg ({gait}) -> solution {job.key}'
-                               + (' (warm start)' if warm_from else ''))
-        return state
-
-    def _pump_events(self) -> None:
-        """Worker events -> node state (runs in its own thread)."""
-        while rclpy.ok():
-            ev = self._worker.poll(0.2)
-            if ev is None:
-                if not self._worker.alive() and self._state not in ('stopped', 'worker died'):
-                    self._on_worker_died()
-                continue
-            kind, job_id = ev[0], ev[1]
-            state = self._jobs.get(job_id)
-            if kind == 'progress':
-                self._last_iteration = ev[2:5]
-                if state is not None:
-                    state.feedback.append(ev[2:5])
-                continue
-            if kind == 'started':
-                self._state = 'solving'
-                continue
-            if state is None:
-                continue
-            if kind == 'done':
-                path, summary, ppath = ev[2], ev[3], ev[4]
-                try:
-                    passive = StepSolution.load(ppath) if ppath else None
-                    if state.job.passive_key and passive is None:
-                        self.get_logger().warning(f'job {job_id}: no verified passive-spring '
-                                                  'optimum; spring chosen from the push-off '
-                                                  'setpoint')
-                    self._adopt(StepSolution.load(path), state.job.key, path, passive)
-                    self.get_logger().info(
-                        f'job {job_id}: converged in {summary["iterations"]} iterations, '
-                        f'{summary["solve_time_s"]:.1f} s; schedule {state.job.key} published')
-                except ToeOptError as exc:
-                    kind, ev = 'error', ('error', job_id, f'cannot load result: {exc}')
-            if kind in ('failed', 'cancelled', 'error'):
-                detail = {'failed': lambda: f'IPOPT {ev[2]}', 'cancelled': lambda: 'cancelled',
-                          'error': lambda: ev[2].strip().splitlines()[-1]}[kind]()
-                self._last_problem = f'job {job_id}: {detail}'
-                keep = 'keeping the last good schedule' if self._schedule else 'no schedule yet'
-                self.get_logger().warning(f'job {job_id} {kind}: {detail}; {keep}')
-                self._state = 'idle' if self._schedule else 'no solution'
-            state.outcome = ev
-            state.done.set()
-
-    MAX_WORKER_RESTARTS = 3
-
-    def _worker_ok(self) -> bool:
-        return self._state != 'worker died'
-
-    def _on_worker_died(self) -> None:
-        """The solver process is gone: every job it held fails now (goals end, nothing waits
-        for ever); a new worker is started, at most MAX_WORKER_RESTARTS times, after which
-        work is refused and /diagnostics reports ERROR."""
-        code = self._worker.process.exitcode
-        with self._lock:
-            pending = [s for s in self._jobs.values() if not s.done.is_set()]
-        for st in pending:
-            st.outcome = ('error', st.job.job_id, f'solver process died (exit code {code})')
-            st.done.set()
-        self._last_problem = f'solver process died (exit code {code})'
-        if self._worker_restarts >= self.MAX_WORKER_RESTARTS:
-            self._state = 'worker died'
-            self.get_logger().error(f'solver process died (exit code {code}) after '
-                                    f'{self._worker_restarts} restarts; refusing new work')
-            return
-        self._worker_restarts += 1
-        self._worker = SolveWorker(self._cache.directory)
-        self._state = 'idle' if self._schedule else 'no solution'
-        self.get_logger().error(f'solver process died (exit code {code}); '
-                                f'{len(pending)} job(s) failed; restarted the solver '
-                                f'({self._worker_restarts}/{self.MAX_WORKER_RESTARTS})')
-
     # ------------------------------------------------------------------ publishing
     def _publish_schedule(self, s: Schedule) -> None:
         stamp = self.get_clock().now().to_msg()
@@ -327,28 +241,8 @@ class OptimizerNode(Node):
     def _publish_diagnostics(self) -> None:
         with self._lock:
             sched, state = self._schedule, self._state
-        st = DiagnosticStatus(name=f'{self.get_name()}: solver', hardware_id='toe_opt')
-        if state == 'worker died':
-            st.level, st.message = DiagnosticStatus.ERROR, f'solver process died; {state}'
-        elif sched is None:
-            st.level, st.message = DiagnosticStatus.ERROR, f'no schedule ({state})'
-        elif not sched.verified:
-            st.level = DiagnosticStatus.WARN
-            st.message = f'{state}; schedule from an unverified solution ({sched.verification})'
-        elif state in ('solving', 'queued') or self._last_problem:
-            st.level = DiagnosticStatus.WARN if self._last_problem else DiagnosticStatus.OK
-            st.message = state + (f'; last problem: {self._last_problem}'
-                                  if self._last_problem else '')
-        else:
-            st.level, st.message = DiagnosticStatus.OK, state
-        it = self._last_iteration
-        st.values = [KeyValue(key='state', value=state),
-                     KeyValue(key='solution_id', value=sched.solution_id if sched else ''),
-                     KeyValue(key='solver_status', value=sched.status if sched else ''),
-                     KeyValue(key='verification', value=sched.verification if sched else ''),
-                     KeyValue(key='last_iteration', value=str(it[0])),
-                     KeyValue(key='last_objective', value=f'{it[1]:.6g}'),
-                     KeyValue(key='last_problem', value=self._last_problem)]
+        st = solver_status(f'{self.get_name()}: solver', sched, state, self._last_problem,
+                           self._last_iteration)
         arr = DiagnosticArray(status=[st])
         arr.header.stamp = self.get_clock().now().to_msg()
         self._pub_diag.publish(arr)
@@ -434,91 +328,6 @@ class OptimizerNode(Node):
         res.success, res.cached = True, False
         res.message = 'optimisation started; the schedule is published when it converges'
         return res
-
-    def _on_goal(self, goal) -> GoalResponse:
-        try:
-            self._request_from(goal.subject.height_m, goal.subject.mass_kg, goal.model,
-                               goal.nodes_per_domain, goal.toe_model, goal.speed_m_s,
-                               goal.sequence)
-        except ValueError as exc:
-            self.get_logger().warning(f'optimize goal rejected: {exc}')
-            return GoalResponse.REJECT
-        if not self._worker_ok():
-            self.get_logger().warning(f'optimize goal rejected: solver unavailable '
-                                      f'({self._state})')
-            return GoalResponse.REJECT
-        with self._lock:
-            if self._goal_running:
-                # one goal at a time: a second one would queue behind the first in the
-                # single solver process, and its cancel could not reach it
-                self.get_logger().warning('optimize goal rejected: another goal is running')
-                return GoalResponse.REJECT
-            self._goal_running = True
-        return GoalResponse.ACCEPT
-
-    def _on_tick(self) -> None:
-        waiters, self._tick_waiters = self._tick_waiters, []
-        for f in waiters:
-            f.set_result(None)
-
-    async def _tick(self) -> None:
-        f = Future()
-        self._tick_waiters.append(f)
-        await f
-
-    async def _execute(self, goal_handle):
-        try:
-            return await self._run_goal(goal_handle)
-        finally:
-            with self._lock:
-                self._goal_running = False
-
-    async def _run_goal(self, goal_handle):
-        g = goal_handle.request
-        result = OptimizeStiffness.Result()
-        r = self._request_from(g.subject.height_m, g.subject.mass_kg, g.model, g.nodes_per_domain,
-                               g.toe_model, g.speed_m_s, g.sequence)
-        self._request = r
-        self._report_subject(r)
-        cached = self._adopt_cached(r)
-        if cached is not None:
-            # the same subject, model and options were solved before: the answer is that
-            # solution (a re-solve from the same start would repeat it)
-            result.success, result.message = True, 'cached solution'
-            result.schedule = schedule_msg(cached, self.get_clock().now().to_msg(),
-                                           self._damping)
-            goal_handle.succeed()
-            return result
-        state = self._start_job(r, self._warm_path(r) if g.warm_start else None)
-        sent = 0
-        cancel_sent = False
-        while not state.done.is_set():
-            await self._tick()
-            if goal_handle.is_cancel_requested and not cancel_sent:
-                self._worker.cancel(state.job.job_id)
-                cancel_sent = True
-            while sent < len(state.feedback):
-                it, cost, inf = state.feedback[sent]
-                sent += 1
-                goal_handle.publish_feedback(OptimizeStiffness.Feedback(
-                    iteration=int(it), objective=float(cost), infeasibility=float(inf)))
-        kind = state.outcome[0]
-        if kind == 'done' and self._schedule is not None \
-                and self._schedule.solution_id == state.job.key:
-            result.success, result.message = True, 'converged'
-            result.schedule = schedule_msg(self._schedule, self.get_clock().now().to_msg(),
-                                           self._damping)
-            goal_handle.succeed()
-            return result
-        result.success = False
-        result.message = {'failed': lambda: f'IPOPT {state.outcome[2]}; last good schedule kept',
-                          'cancelled': lambda: 'cancelled; last good schedule kept',
-                          }.get(kind, lambda: f'error: {state.outcome[-1]}')()
-        if kind == 'cancelled' or goal_handle.is_cancel_requested:
-            goal_handle.canceled()
-        else:
-            goal_handle.abort()
-        return result
 
     def destroy_node(self):
         self._state = 'stopped'
