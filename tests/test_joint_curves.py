@@ -14,8 +14,8 @@ from toe_opt.solutions.stance_curves import stance_curves
 from toe_study.joint_curves import (_condition_from_code, _number, curve_scores, fit,
                                     group_stance_curves, load_angle_curves, stance_curve)
 
-STUDY = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), '..',
-                     'shared', 'data', 'toe_experiment')
+STUDY = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'fixtures',
+                     'toe_experiment')                  # a copy of the shared originals
 
 
 def _raw(sol, name):
@@ -67,7 +67,6 @@ def test_published_cells_and_file_codes():
         _condition_from_code('077')
 
 
-@pytest.mark.skipif(not os.path.isdir(STUDY), reason='../shared is not beside this checkout')
 def test_study_curves_and_scores():
     from toe_study.model_comparison import GROUPS
     from toe_study.study_data import load_study

@@ -21,7 +21,7 @@ from toe_opt.solutions.solution import StepSolution
 from toe_opt.tuning.model_study import VARIANTS, active_bounds, collapsed_domains
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-STUDY = os.path.join(REPO, '..', 'shared', 'data', 'toe_experiment')
+STUDY = os.path.join(REPO, 'tests', 'fixtures', 'toe_experiment')   # = the shared copy
 
 
 @pytest.mark.parametrize('seq', sequences_for('9link'))
@@ -109,7 +109,6 @@ def test_collapsed_domains_are_the_ones_on_their_minimum(speed_solution):
     assert collapsed_domains(sol) == expect
 
 
-@pytest.mark.skipif(not os.path.isdir(STUDY), reason='../shared is not beside this checkout')
 def test_scoreboard_errors_and_agreement():
     from toe_study.model_comparison import (group_means, preference_ranking, scoreboard,
                                             study_speeds, trend_agrees)
@@ -169,7 +168,6 @@ def test_per_subject_spread_says_why_recommendations_agree():
     assert s['recommendations'] == ['0.56', '0.98']
 
 
-@pytest.mark.skipif(not os.path.isdir(STUDY), reason='../shared is not beside this checkout')
 def test_subjects_come_with_their_own_measured_speeds():
     from toe_opt.tuning.subject_study import subjects_from_study
     from toe_study.study_data import load_study
@@ -185,8 +183,9 @@ def test_subjects_come_with_their_own_measured_speeds():
 def test_cli_writes_the_documented_json(tmp_path):
     out = tmp_path / 'ms.json'
     r = subprocess.run([sys.executable, '-m', 'toe_opt.model_study_cli', '--variants', 'paper',
-                        '--conditions', '0.98', '--nodes', '7', '--max-iter', '300', '--max-wall-time', '30',
-                        '--json', str(out)], capture_output=True, text=True, timeout=900)
+                        '--conditions', '0.98', '--nodes', '7', '--max-iter', '300',
+                        '--max-wall-time', '30', '--study', STUDY, '--json', str(out)],
+                       capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr
     doc = json.loads(out.read_text())
     (v,) = doc['variants']
@@ -201,6 +200,18 @@ def test_cli_writes_the_documented_json(tmp_path):
     assert p['sequences_tried']['paper']['verification'].startswith(('verified', 'NOT verified'))
     assert p['verified'] == (p['sequence'] == 'paper')
     assert 'Xeon' in doc['machine'] or 'x' in doc['machine']
+    # scored against the study: trends, ranking, joint curves, and the curves' figure
+    assert {r['quantity'] for r in v['scoreboard']} >= {'stance_pct_gait_cycle',
+                                                         'heel_off_pct_gait_cycle'}
+    assert {(r['joint'], r['group']) for r in v['curve_scores']} == {
+        (j, g) for j in ('hip', 'knee', 'ankle', 'toe') for g in ('Total', 'Group 1', 'Group 2')}
+    if p['verified']:
+        assert set(p['stance_curves_deg']) == {'hip', 'knee', 'ankle', 'toe'}
+        hip = next(r for r in v['curve_scores'] if r['joint'] == 'hip' and r['group'] == 'Total')
+        assert set(hip['per_condition']) == {'0.98'} and hip['mean_r2'] is not None
+    png = tmp_path / 'ms_curves_paper.png'
+    assert png.stat().st_size > 20000 and f'wrote {png}' in r.stdout
+    assert 'hip curve' in r.stdout
 
 
 @pytest.mark.parametrize('seq', sequences_for('9link'))

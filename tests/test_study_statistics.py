@@ -36,7 +36,10 @@ def test_fixture_copies_equal_shared_originals(shared_dir):
     src = os.path.join(shared_dir, 'data', 'toe_experiment')
     toe = [os.path.join('Toe', n) for n in sorted(os.listdir(os.path.join(DATA, 'Toe')))]
     assert len(toe) == 4
-    for name in ('01. Preference.xlsx', '02. Time_data_summary.xlsx', *toe):
+    angles = [os.path.join(j, n) for j in ('Hip', 'Knee', 'Ankle')
+              for n in sorted(os.listdir(os.path.join(DATA, j)))]
+    assert len(angles) == 15
+    for name in ('01. Preference.xlsx', '02. Time_data_summary.xlsx', *toe, *angles):
         assert filecmp.cmp(os.path.join(src, name), os.path.join(DATA, name), shallow=False)
 
 
