@@ -42,3 +42,50 @@ def test_report_page_links_existing_figures(tmp_path):
     assert len(imgs) >= 5
     for rel in imgs:
         assert (out / rel).stat().st_size > 5000, rel
+
+
+def test_report_shows_the_model_study(tmp_path):
+    """The model-study section: points, scoreboard, joint curves, ranking, per subject, and
+    the curve figure written beside the JSON by toe_opt's plotting function."""
+    import numpy as np
+    from toe_opt.model_study_plots import plot_stance_curves
+    conds = ['0', '0.56', '0.98', '1.4', 'inf']
+    curve = {j: list(np.sin(np.linspace(0, 3, 51)) * 20) for j in ('hip', 'knee', 'ankle', 'toe')}
+    points = [dict(condition=c, verified=c in ('0.56', '0.98'), sequence='paper', cost=2.5,
+                   stance_pct_gait_cycle=70.0, heel_off_pct_gait_cycle=48.6, stance_time_s=1.0,
+                   step_length_m=0.7, peak_toe_angle_deg=40.0,
+                   active_bounds=['max acceleration 300 rad/s^2 (l_mtp)'],
+                   stance_curves_deg=curve) for c in conds]
+    fit = {'r2': 0.5, 'rms_deg': 4.0, 'r2_shape': 0.7, 'rms_shape_deg': 3.0}
+    variant = {'name': 'speed-effort', 'reason': 'because', 'points': points,
+               'scoreboard': [{'quantity': 'stance_pct_gait_cycle', 'group': 'Total',
+                               'model': [70.0] * 5, 'study': [60.0] * 5, 'error': [10.0] * 5,
+                               'model_rho': None, 'study_rho': 0.9, 'agree': False}],
+               'curve_scores': [{'joint': 'ankle', 'group': 'Total', 'scored': 'r2_shape',
+                                 'per_condition': {'0.98': fit}, 'mean_r2': 0.7,
+                                 'meets_target': True}],
+               'ranking': [{'group': 'Total', 'model_ranking': ['0.56', '0.98'],
+                            'preference_ranking': ['0.98', '0', '0.56', '1.4', 'inf'],
+                            'rho': 0.5}]}
+    doc = {'machine': '2 x Test CPU', 'nodes_per_domain': 11, 'variants': [variant],
+           'per_subject': [{'name': 'speed-effort', 'subjects': [
+               {'subject': 3, 'height_m': 1.7, 'mass_kg': 60.0, 'recommended': '0.98',
+                'k_star_nm_per_deg': 0.4,
+                'points': {'0.98': {'cost': 2.1, 'verified': True, 'converged': True}}}],
+               'agreement': {'hits': 1, 'n': 1, 'hit_rate': 1.0, 'chance_hit_rate': 0.2}}]}
+    js = tmp_path / 'ms.json'
+    js.write_text(json.dumps(doc))
+    plot_stance_curves(variant, {'hip': {'0.98': curve['hip']}}, str(tmp_path / 'ms_curves_speed-effort.png'))
+    out = tmp_path / 'report'
+    r = subprocess.run([os.path.join(REPO_ROOT, 'scripts', 'run'), 'gait_analysis', 'report',
+                        '--out', str(out), '--model-study', str(js)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    page = (out / 'index.html').read_text()
+    for text in ('The model against the study', 'Variant speed-effort', '2 x Test CPU',
+                 'max acceleration 300 rad/s^2 (l_mtp)', 'trend agrees', 'r2_shape',
+                 '0.98: 0.70', 'by mean preference', 'Per subject, variant speed-effort',
+                 '1/1 = 1.00 (chance 0.20)', 'ms_curves_speed-effort.png'):
+        assert text in page, text
+    assert (out / 'ms_curves_speed-effort.png').stat().st_size > 20000
+    assert 'could not be made' not in page

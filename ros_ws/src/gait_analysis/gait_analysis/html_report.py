@@ -1,7 +1,7 @@
 """``ros2 run gait_analysis report --out DIR [--solution J] [--spring-curve J] [--sweep J]
-[--experiment DIR] [--bag BAG]``: one static HTML page (index.html + PNG figures) gathering a
+[--experiment DIR] [--bag BAG] [--model-study J]``: one static HTML page (index.html + PNG figures) gathering a
 solve, the spring curve (which spring, and the five-spring predictions against the
-experiment), a sweep, the study's statistics and a bag's gait events, to look at rather than
+experiment), a sweep, the study's statistics, a bag's gait events and the model study, to look at rather than
 read JSON."""
 from __future__ import annotations
 
@@ -18,24 +18,9 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .html_tables import fmt as _fmt, img as _img, table as _table  # noqa: E402
 from .json_safe import write_text  # noqa: E402
-
-
-def _table(rows: list[list], head: list[str]) -> str:
-    h = ''.join(f'<th>{html.escape(str(c))}</th>' for c in head)
-    b = ''.join('<tr>' + ''.join(f'<td>{html.escape(str(c))}</td>' for c in r) + '</tr>'
-                for r in rows)
-    return f'<table><tr>{h}</tr>{b}</table>'
-
-
-def _img(path: str, out: str) -> str:
-    rel = os.path.relpath(path, out)
-    return f'<img src="{html.escape(rel)}" alt="{html.escape(os.path.basename(path))}">'
-
-
-def _fmt(v, nd=3):
-    return '–' if v is None or (isinstance(v, float) and not np.isfinite(v)) else (
-        f'{v:.{nd}f}' if isinstance(v, float) else v)
+from .report_model_study import section_model_study  # noqa: E402
 
 
 def section_solution(path: str, out: str) -> str:
@@ -247,12 +232,15 @@ def main(argv=None) -> int:
     ap.add_argument('--sweep')
     ap.add_argument('--experiment', help='study data directory (xlsx files)')
     ap.add_argument('--bag')
+    ap.add_argument('--model-study', help='model_study JSON (toe_opt model_study --json; '
+                    'its curve figures are taken from beside it)')
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     parts = []
     for arg, fn in ((args.solution, section_solution),
                     (args.spring_curve, section_spring_curve), (args.sweep, section_sweep),
-                    (args.experiment, section_experiment), (args.bag, section_bag)):
+                    (args.experiment, section_experiment), (args.bag, section_bag),
+                    (args.model_study, section_model_study)):
         if not arg:
             continue
         try:
@@ -262,7 +250,8 @@ def main(argv=None) -> int:
                          f'{html.escape(repr(exc))}</p>')
             print(f'report: {fn.__name__}: {exc}', file=sys.stderr)
     if not parts:
-        print('report: nothing to report (give --solution, --sweep, --experiment or --bag)',
+        print('report: nothing to report (give --solution, --spring-curve, --sweep, '
+              '--experiment, --bag or --model-study)',
               file=sys.stderr)
         return 2
     page = (f'<!doctype html><html><head><meta charset="utf-8"><title>ToeTune report</title>'
