@@ -94,6 +94,17 @@ def test_speed_is_matched_and_the_cost_is_effort_per_metre(speed_solution):
     assert not [a for a in active_bounds(sol, w) if 'travel' in a or 'step time' in a]
 
 
+def test_a_saved_solution_keeps_its_speed_and_gait_bounds(speed_solution, tmp_path):
+    pb, sol = speed_solution
+    w = Walker(sol.params)
+    sol.save(str(tmp_path / 's.json'), w)
+    back = StepSolution.load(str(tmp_path / 's.json'))
+    assert back.stats['speed_target_m_s'] == 1.2 and sol.stats['speed_target_m_s'] == 1.2
+    assert back.stats['gait_bounds'] == pb.gait_bounds()
+    assert back.active_bounds(w) == sol.active_bounds(w)
+    assert json.loads((tmp_path / 's.json').read_text())['sequence'] == 'paper'
+
+
 def test_match_speed_needs_the_option_and_a_sane_speed():
     p = Anthropometry.from_subject(1.83, 80, '7link')
     pb = StepProblem(p, SolveOptions(nodes_per_domain=3))

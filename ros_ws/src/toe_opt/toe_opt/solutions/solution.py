@@ -46,7 +46,8 @@ class StepSolution:
     def from_problem(cls, pb: StepProblem, traj: Trajectory, stats: dict,
                      verify: bool = True) -> 'StepSolution':
         """The solution of ``pb``; ``verify``: run the independent check (see verify.py)."""
-        stats = dict(stats, speed_target_m_s=pb.speed_target)    # None: speed free
+        # the speed held (None: free) and the travel / step-time bounds of this solve
+        stats = dict(stats, speed_target_m_s=pb.speed_target, gait_bounds=pb.gait_bounds())
         sol = cls(pb.p.model, pb.p, traj, stats, [d.name for d in pb.domains],
                   list(pb.walker.coord_names), to_urdf(pb.walker), asdict(pb.opt))
         if verify:
@@ -113,13 +114,23 @@ class StepSolution:
         return math.nan
 
     def active_bounds(self, walker, tol: float = 1e-4) -> list[str]:
-        """Gait bounds the solution sits on (min travel, max step time, min domain time)."""
+        """Non-physical bounds the solution sits on: the travel and step-time bounds it was
+        solved with (``stats['gait_bounds']``; older files: the options'), minimum domain
+        durations and the mesh's acceleration limits."""
         o = self.options
+        b = self.stats.get('gait_bounds') or {
+            'travel_min_m': o.get('min_travel_m', -math.inf),
+            'step_time_max_s': o.get('max_step_time_s', math.inf)}
+        L, T = self.step_length_m(walker), self.step_time_s
         out = []
-        if 'min_travel_m' in o and self.step_length_m(walker) <= o['min_travel_m'] + tol:
-            out.append(f'min travel {o["min_travel_m"]:g} m')
-        if 'max_step_time_s' in o and self.step_time_s >= o['max_step_time_s'] - tol:
-            out.append(f'max step time {o["max_step_time_s"]:g} s')
+        if L <= b.get('travel_min_m', -math.inf) + tol:
+            out.append(f'min travel {b["travel_min_m"]:g} m')
+        if L >= b.get('travel_max_m', math.inf) - tol:
+            out.append(f'max travel {b["travel_max_m"]:g} m')
+        if T <= b.get('step_time_min_s', -math.inf) + tol:
+            out.append(f'min step time {b["step_time_min_s"]:g} s')
+        if T >= b.get('step_time_max_s', math.inf) - tol:
+            out.append(f'max step time {b["step_time_max_s"]:g} s')
         if 'min_domain_time_s' in o:
             lows = {n: (o.get('min_domain_times') or {}).get(n, o['min_domain_time_s'])
                     for n in self.domain_names}
@@ -170,6 +181,7 @@ class StepSolution:
             'cost': self.stats['cost'],
             'max_constraint_violation': self.stats.get('max_constraint_violation'), 'step_length_m': L, 'step_time_s': T,
             'speed_m_s': L / T, 'speed_target_m_s': self.stats.get('speed_target_m_s'),
+            'gait_bounds': self.stats.get('gait_bounds'),
             'sequence': self.sequence, 'domains': doms, 'verified': self.verified,
             'active_bounds': self.active_bounds(walker),
             'push_off_stiffness_nm_per_rad': None if math.isnan(k_po) else k_po,
@@ -254,7 +266,8 @@ class StepSolution:
                  'iterations': doc['iterations'], 'solve_time_s': doc['solve_time_s'],
                  'cost': doc['cost'],
                  'max_constraint_violation': doc.get('max_constraint_violation'),
-                 'speed_target_m_s': doc.get('speed_target_m_s')}
+                 'speed_target_m_s': doc.get('speed_target_m_s'),
+                 'gait_bounds': doc.get('gait_bounds')}
         return cls(doc['model'], Anthropometry(**doc['params']), traj, stats,
                    [d['name'] for d in doc['domains']], doc['coord_names'], doc['urdf'],
                    doc.get('options') or {}, doc.get('verification'))

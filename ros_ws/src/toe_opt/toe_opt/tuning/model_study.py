@@ -113,7 +113,6 @@ class _Sequence:
                          f'iteration {it}, cost {cost:.4f}, infeasibility {inf:.1e}')
         traj, stats = pb.solve(beat)
         sol = StepSolution.from_problem(pb, traj, stats)
-        sol.stats['gait_bounds'] = pb.gait_bounds()
         self.log(f'  {self.variant.name:<18} {self.sequence:<13} {condition:>5} Nm/deg  '
                  f'{stats["status"]:<26} {stats["iterations"]:4d} it '
                  f'{stats["solve_time_s"]:6.1f} s  cost {stats["cost"]:.4f}  '
@@ -129,21 +128,9 @@ def collapsed_domains(sol: StepSolution) -> list[str]:
 
 
 def active_bounds(sol: StepSolution, walker) -> list[str]:
-    """Non-physical bounds the step sits on: travel and step-time bounds of the solve,
-    minimum domain durations and the mesh's acceleration limits."""
-    b = sol.stats.get('gait_bounds') or {}
-    out = []
-    L, T = sol.step_length_m(walker), sol.step_time_s
-    if L <= b.get('travel_min_m', -math.inf) + BOUND_TOL:
-        out.append(f'min travel {b["travel_min_m"]:g} m')
-    if L >= b.get('travel_max_m', math.inf) - BOUND_TOL:
-        out.append(f'max travel {b["travel_max_m"]:g} m')
-    if T <= b.get('step_time_min_s', -math.inf) + BOUND_TOL:
-        out.append(f'min step time {b["step_time_min_s"]:g} s')
-    if T >= b.get('step_time_max_s', math.inf) - BOUND_TOL:
-        out.append(f'max step time {b["step_time_max_s"]:g} s')
-    return out + [f'min domain time ({n})' for n in collapsed_domains(sol)] \
-        + sol.acceleration_bounds()
+    """Non-physical bounds the step sits on (:meth:`StepSolution.active_bounds`: travel,
+    step time, minimum domain durations, the mesh's acceleration limits)."""
+    return sol.active_bounds(walker, BOUND_TOL)
 
 
 def point_dict(condition: str, sol: StepSolution | None, tried: dict) -> dict:
