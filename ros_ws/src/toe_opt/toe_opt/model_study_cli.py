@@ -172,13 +172,18 @@ def _per_subject(args, variants, study, options) -> int:
     t0 = time.perf_counter()
     for v in variants:
         print(f'variant {v.name}: {v.reason}', flush=True)
-        rows = run_subjects(subjects, v, options, lambda s: print(s, flush=True), conds)
-        rec = {r['subject']: r['recommended'] for r in rows if r['recommended'] is not None}
-        entry = {'name': v.name, 'subjects': rows, 'spread': recommendation_spread(rows),
-                 'agreement': preference_agreement(rec, study.preference) if rec else None}
-        doc['per_subject'].append(entry)
-        if args.json:
-            write_json_atomic(args.json, doc)
+        doc['per_subject'].append({'name': v.name})
+
+        def save(rows, entry=doc['per_subject'][-1]):
+            rec = {r['subject']: r['recommended'] for r in rows if r['recommended'] is not None}
+            entry.update(subjects=rows, spread=recommendation_spread(rows),
+                         agreement=preference_agreement(rec, study.preference) if rec else None,
+                         complete=len(rows) == len(subjects))
+            if args.json:                       # after every subject: a long run keeps it
+                write_json_atomic(args.json, doc)
+        save(run_subjects(subjects, v, options, lambda s: print(s, flush=True), conds,
+                          on_subject=save))
+        entry = doc['per_subject'][-1]
         a = entry['agreement']
         print(f'{v.name}: recommendations {entry["spread"]["recommendations"]}; hit rate '
               + ('—' if a is None else f'{a["hits"]}/{a["n"]} = {a["hit_rate"]:.2f} (chance '

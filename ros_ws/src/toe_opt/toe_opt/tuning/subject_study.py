@@ -54,9 +54,12 @@ def _k_star(run: _Sequence, speed: float | None, seed: StepSolution) -> StepSolu
 
 
 def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOptions, log: Log,
-                 conditions=('0.56', '0.98', '1.4'), sequence: str = 'paper') -> list[dict]:
+                 conditions=('0.56', '0.98', '1.4'), sequence: str = 'paper',
+                 on_subject=None) -> list[dict]:
     """Per subject: cost and verdict per condition, the recommended condition (lowest
-    verified cost; None if no condition verified) and k* (None unless verified)."""
+    verified cost; None if no condition verified) and k* (None unless verified).
+    ``on_subject(rows)`` is called with the rows so far after every subject (to save a
+    long run as it goes)."""
     order = sorted(subjects, key=lambda s: -s.height_m)
     first = order[0]
     p0 = Anthropometry.from_subject(first.height_m, first.mass_kg, '9link')
@@ -104,6 +107,8 @@ def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOption
         log(f' subject {subj.subject}: recommended {out[-1]["recommended"]}, k* '
             + ('none' if k_star is None else f'{k_star * DEG:.3f} Nm/deg')
             + f' ({out[-1]["wall_time_s"]:.0f} s)')
+        if on_subject is not None:
+            on_subject(sorted(out, key=lambda r: r['subject']))
     return sorted(out, key=lambda r: r['subject'])
 
 
