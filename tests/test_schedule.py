@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from toe_opt.model.anthropometry import Anthropometry
-from toe_opt.model.gait_domains import NINE_LINK
+from toe_opt.model.gait_domains import domains_for
 from toe_opt.tuning.schedule import build_schedule, load_springs, recommend_spring
 from toe_opt.solutions.solution import StepSolution
 from toe_opt.model.stiffness import DEG
@@ -17,8 +17,9 @@ SPRINGS = os.path.join(os.path.dirname(__file__), '..', 'ros_ws', 'src', 'toe_op
                        'springs.yaml')
 
 
-def _synthetic(k_right, k_left, durations=(0.2, 0.1, 0.1, 0.1, 0.2), M=5):
+def _synthetic(k_right, k_left, durations=(0.2, 0.1, 0.1, 0.1, 0.2), M=5, sequence='paper'):
     """A 9-link 'solution' whose toes are ideal springs: tau = -k theta per domain."""
+    doms = domains_for('9link', sequence)
     p = Anthropometry.from_subject(1.83, 80.0, '9link')
     w = Walker(p)
     ir, il = w.index('r_mtp'), w.index('l_mtp')
@@ -37,11 +38,11 @@ def _synthetic(k_right, k_left, durations=(0.2, 0.1, 0.1, 0.1, 0.2), M=5):
         t.append(t0 + np.linspace(0, T, M))
         t0 += T
     zeros = [np.zeros_like(a) for a in q]
-    traj = Trajectory(t, q, zeros, zeros, u, [np.zeros((d.n_constraints, M)) for d in NINE_LINK],
+    traj = Trajectory(t, q, zeros, zeros, u, [np.zeros((d.n_constraints, M)) for d in doms],
                       np.array(durations))
     stats = {'success': True, 'status': 'Solve_Succeeded', 'iterations': 1,
              'solve_time_s': 0.1, 'cost': 0.5}
-    sol = StepSolution('9link', p, traj, stats, [d.name for d in NINE_LINK],
+    sol = StepSolution('9link', p, traj, stats, [d.name for d in doms],
                        list(w.coord_names), '')
     return sol, w
 
@@ -56,7 +57,7 @@ def sched():
 
 def test_setpoints_per_domain_and_push_off(sched):
     s, k_r, _ = sched
-    assert [sp.name for sp in s.setpoints] == [d.name for d in NINE_LINK]
+    assert [sp.name for sp in s.setpoints] == [d.name for d in domains_for('9link')]
     # D1: the stance toe is held flat, its -tau/theta undefined: the neighbour's value is sent
     assert not s.setpoints[0].defined and s.setpoints[0].held_flat
     assert s.setpoints[0].stiffness_nm_per_rad == pytest.approx(k_r[1])
@@ -108,6 +109,32 @@ def test_impedance_states_pool_the_right_domains(sched):
     assert imp['early_swing'].stiffness_nm_per_rad == pytest.approx(k_l[0])
     assert imp['late_swing'].stiffness_nm_per_rad == pytest.approx(k_l[1])
     assert all(st.damping_nm_s_per_rad == 0.1 for st in s.impedance)
+
+
+def test_another_sequence_keeps_its_own_domain_order():
+    """ho-after-lhs (LTO_LHS, LHS_RHO, RHO_LTS, LTS_RTJO, RTJO_RTO): setpoints, event
+    lookups and the impedance states follow that order, not the paper's."""
+    k_r = [10.0, 20.0, 5.0, 30.0, 40.0]
+    k_l = [7.0, 9.0, 1.0, 1.0, 1.0]
+    sol, w = _synthetic(k_r, k_l, sequence='ho-after-lhs')
+    s = build_schedule(sol, w, 'abc', load_springs(SPRINGS))
+    assert s.sequence == 'ho-after-lhs'
+    assert [sp.name for sp in s.setpoints] == ['LTO_LHS', 'LHS_RHO', 'RHO_LTS', 'LTS_RTJO',
+                                               'RTJO_RTO']
+    assert s.by_event('heel_off').name == 'RHO_LTS'
+    assert s.by_event('left_heel_strike').name == 'LHS_RHO'
+    assert s.by_gait_event(1, 2).name == 'RHO_LTS'          # right heel-off (type 2)
+    imp = {st.name: st for st in s.impedance}
+    # early stance: flat foot up to heel-off (domains 0-1; the toe moves only in domain 1)
+    assert imp['early_stance'].stiffness_nm_per_rad == pytest.approx(k_r[1])
+    assert imp['early_stance'].phase_end == pytest.approx(s.setpoints[1].phase_end)
+    assert min(k_r[2:]) < imp['late_stance'].stiffness_nm_per_rad < max(k_r[2:])
+    assert imp['late_stance'].phase_start == pytest.approx(s.setpoints[2].phase_start)
+    # the swing ends at LHS, inside domain 0: one swing domain split into two halves
+    assert imp['early_swing'].stiffness_nm_per_rad == pytest.approx(k_l[0])
+    assert imp['late_swing'].stiffness_nm_per_rad == pytest.approx(k_l[0])
+    assert imp['early_swing'].phase_end == pytest.approx(imp['late_swing'].phase_start)
+    assert imp['late_swing'].phase_end == pytest.approx(s.setpoints[0].phase_end)
 
 
 def test_spring_catalogue_and_recommendation(tmp_path):

@@ -204,26 +204,40 @@ def _pooled(sol: StepSolution, side: str, names: list[str], label: str) -> float
     return domain_stiffness(label, theta, tau).stiffness_nm_per_rad
 
 
+def _event_index(names: list[str], event: str) -> int:
+    """Index of the domain that ends with ``event`` (e.g. 'RHO')."""
+    return next(i for i, n in enumerate(names) if n.split('_')[-1] == event)
+
+
 def impedance_states(sol: StepSolution, setpoints: list[Setpoint],
                      damping: float = 0.0) -> list[ImpedanceState]:
-    """Four-state impedance controller mapping (early/late stance, early/late swing).
+    """Four-state impedance controller mapping (early/late stance, early/late swing), by the
+    solution's own contact sequence.
 
-    Stance states use the trailing (right) toe: early stance is the flat-foot domain
-    (LTO -> RHO), late stance everything from heel-off to toe-off (pooled least squares).
-    Swing states use the swinging (left) toe over the same step: early swing LTO -> RHO,
-    late swing RHO -> LHS (by symmetry this is the right toe one step later). Phases are
-    step-phase ranges of the source domains. A pooled value that is undefined or negative is
-    replaced by the first source domain's setpoint (0 for the 7-link model).
+    Stance states use the trailing (right) toe: early stance is the stance foot's flat-foot
+    part (every domain up to its heel-off, RHO), late stance everything from heel-off to
+    toe-off (pooled least squares). Swing states use the swinging (left) toe over the same
+    step (by symmetry the right toe one step later), from LTO to its heel strike (LHS): early
+    swing the first swing domain, late swing the last one; a sequence with a single swing
+    domain (heel strike before heel-off) splits its phase range in two halves with the same
+    value. Phases are step-phase ranges of the source domains. A pooled value that is
+    undefined or negative is replaced by the first source domain's setpoint (0 for the
+    7-link model).
     """
     names = sol.domain_names
     phases = [(sp.phase_start, sp.phase_end) for sp in setpoints]
     if 'r_mtp' not in sol.coord_names:
         return [ImpedanceState(n, 0.0, 0.0, damping, 0.0, 1.0)
                 for n in ('early_stance', 'late_stance', 'early_swing', 'late_swing')]
-    rows = [('early_stance', 'r', 0, 1, phases[0]),
-            ('late_stance', 'r', 1, len(names), (phases[1][0], phases[-1][1])),
-            ('early_swing', 'l', 0, 1, phases[0]),
-            ('late_swing', 'l', 1, 2, phases[1])]
+    rho, lhs = _event_index(names, 'RHO'), _event_index(names, 'LHS')
+    swing = (phases[0], phases[lhs])
+    if lhs == 0:
+        mid = 0.5 * (phases[0][0] + phases[0][1])
+        swing = ((phases[0][0], mid), (mid, phases[0][1]))
+    rows = [('early_stance', 'r', 0, rho + 1, (phases[0][0], phases[rho][1])),
+            ('late_stance', 'r', rho + 1, len(names), (phases[rho + 1][0], phases[-1][1])),
+            ('early_swing', 'l', 0, 1, swing[0]),
+            ('late_swing', 'l', lhs, lhs + 1, swing[1])]
     return [ImpedanceState(label, _safe(_pooled(sol, side, names[a:b], label),
                                         setpoints[a].stiffness_nm_per_rad),
                            0.0, damping, ph[0], ph[1])
