@@ -34,7 +34,7 @@ def test_report_page_links_existing_figures(tmp_path):
     assert r.returncode == 0, r.stderr
     page = (out / 'index.html').read_text()
     for title in ('Step optimisation: 9link', 'Sweep: 2/2 converged', 'Human experiment',
-                  'Gait events'):
+                  'Gait events', 'contact sequence', '<td>paper</td>'):
         assert title in page, title
     assert 'could not be made' not in page, page[:3000]
     import re

@@ -35,11 +35,13 @@ def section_solution(path: str, out: str) -> str:
             for d in s['domains']]
     return (f'<h2>Step optimisation: {s["model"]}, {s["height_m"]:.2f} m / {s["mass_kg"]:.0f} kg'
             '</h2>' + _table([[s['ipopt_status'], s['iterations'], _fmt(s['cost'], 4),
-                              _fmt(s['step_length_m']), _fmt(s['speed_m_s']),
+                              s['sequence'], _fmt(s['step_length_m']), _fmt(s['speed_m_s']),
                               _fmt(s['step_time_s']),
-                              _fmt(s['push_off_stiffness_nm_per_deg'])]],
-                             ['IPOPT status', 'iterations', 'cost', 'step length [m]',
-                              'speed [m/s]', 'step time [s]', 'push-off k [Nm/deg]'])
+                              _fmt(s['push_off_stiffness_nm_per_deg']),
+                              ', '.join(s['active_bounds']) or 'none']],
+                             ['IPOPT status', 'iterations', 'cost', 'contact sequence',
+                              'step length [m]', 'speed [m/s]', 'step time [s]',
+                              'push-off k [Nm/deg]', 'active bounds'])
             + _table(rows, ['domain', 'start [s]', 'end [s]', 'toe stiffness [Nm/deg]'])
             + ''.join(_img(f, out) for f in figs))
 
