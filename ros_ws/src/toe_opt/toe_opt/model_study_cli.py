@@ -120,10 +120,15 @@ def main(argv=None) -> int:
               f'variant(s) x {len(conds)} condition(s), {args.nodes} points per domain '
               f'({doc["machine"]})', flush=True)
         t0 = time.perf_counter()
+        seeds = None                # a speed-matched variant's solutions seed the next one
         for v in variants:
             print(f'variant {v.name}: {v.reason}', flush=True)
+            solved: dict = {}
             points = run_variant(params, v, speeds, options, lambda s: print(s, flush=True),
-                                 conds)
+                                 conds, seeds=seeds if v.speed_matched else None,
+                                 solved=solved)
+            if v.speed_matched:
+                seeds = solved
             entry = {'name': v.name, 'reason': v.reason, 'objective': v.objective,
                      'speed_matched': v.speed_matched, 'points': points}
             if study is not None:

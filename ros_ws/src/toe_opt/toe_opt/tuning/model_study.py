@@ -187,10 +187,15 @@ def _nearest(cond: str, done: dict) -> str | None:
 
 
 def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float],
-                options: SolveOptions, log: Log, conditions=CONDITIONS) -> list[dict]:
+                options: SolveOptions, log: Log, conditions=CONDITIONS,
+                seeds: dict | None = None, solved: dict | None = None) -> list[dict]:
     """Points (CONDITIONS order) of one variant; ``speeds``: condition -> m/s (used only by
     speed-matched variants). The paper's sequence starts from the shipped passive reference;
-    the other sequences from the paper sequence's first result (a resequenced guess)."""
+    the other sequences from the paper sequence's first result (a resequenced guess).
+    ``seeds``: condition -> sequence -> a converged, verified solution of another variant at
+    the same speed (e.g. the effort-only optimum for the work variant), used where this
+    variant has no solved neighbour yet. ``solved``: filled the same way with this variant's
+    converged, verified solutions."""
     seqs = variant.sequences or sequences_for(params.model)
     ref = load_reference(params.model, 'passive') or load_reference(params.model)
     results: dict[str, dict[str, StepSolution]] = {c: {} for c in conditions}
@@ -206,13 +211,18 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
             if cond not in conditions:
                 continue
             seed = done.get(parent) if parent else None
-            if seed is None and done:
-                seed = next(iter(done.values()))
-            seeded[cond] = next((c for c, x in done.items() if x is seed), None)
-            if seed is None:
+            other = (seeds or {}).get(cond, {}).get(seq)
+            if seed is None and other is not None:
+                seeded[cond] = f'variant seed {cond}'
+                log(f'  {variant.name} {seq} {cond}: from the other variant\'s solution')
+                sol = run.solve(cond, speeds.get(cond), other, False)
+            elif seed is None and not done:
+                seeded[cond] = None
                 start = first_result if _ok(first_result) else ref
                 sol = _first(run, cond, speeds.get(cond), start, log)
             else:
+                seed = seed or next(iter(done.values()))
+                seeded[cond] = next((c for c, x in done.items() if x is seed), None)
                 same = (cond == 'inf') == toe_locked(seed.options)
                 sol = run.solve(cond, speeds.get(cond), seed, same)
             results[cond][seq] = sol
@@ -220,6 +230,8 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
                 done[cond] = sol
                 if first_result is None:
                     first_result = sol
+                if solved is not None:
+                    solved.setdefault(cond, {})[seq] = sol
         # a condition that failed gets one more start, from its nearest solved neighbour
         for cond in [c for c, _ in ORDER if c in conditions and c not in done]:
             near = _nearest(cond, done)
@@ -235,6 +247,8 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
                 results[cond][seq] = sol
             if _ok(sol):
                 done[cond] = sol
+                if solved is not None:
+                    solved.setdefault(cond, {})[seq] = sol
         log(f'  {variant.name} {seq}: {time.perf_counter() - t0:.0f} s')
     points = []
     for cond in conditions:
