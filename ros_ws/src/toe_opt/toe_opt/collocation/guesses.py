@@ -61,7 +61,7 @@ class GuessMixin:
         self._x0 = self._initial_x()
 
     def warm_start(self, traj: Trajectory, source: Anthropometry | None = None,
-                   dual: bool = True):
+                   dual: bool = True, nearby: bool = False):
         """Initial guess from an earlier solution of the same model.
 
         On the same mesh the whole decision vector and the constraint multipliers are reused
@@ -71,6 +71,8 @@ class GuessMixin:
         velocities with sqrt(height) (dynamic similarity); forces and torques are already
         stored per body weight. ``dual=False``: the primal guess only, with the cold solver
         (for a start far from this problem's optimum, e.g. a different toe spring).
+        ``nearby=True``: without a dual warm start, the 'primal' solver (small initial
+        barrier): for a solution of a nearby problem (another speed, spring or objective).
         """
         src = source or self.p
         same_mesh = traj.x is not None and traj.x.size == self.opti.nx
@@ -82,6 +84,8 @@ class GuessMixin:
             and traj.lam_g.size == self.opti.ng else None
         # a warm (small-barrier) start needs the multipliers of the same NLP
         self._warm = same_mesh and dual and near and self._lam0 is not None
+        if nearby and not self._warm:
+            self._warm = 'primal'
         if same_mesh and (src.height_m, src.mass_kg) == (self.p.height_m, self.p.mass_kg):
             self._x0 = np.array(traj.x, float)
             return

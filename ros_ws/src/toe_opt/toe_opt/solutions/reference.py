@@ -42,13 +42,15 @@ def builtin_guess(pb: StepProblem) -> str:
     return 'reference'
 
 
-def start_from(pb: StepProblem, sol: StepSolution, dual: bool = True) -> None:
+def start_from(pb: StepProblem, sol: StepSolution, dual: bool = True,
+               nearby: bool = False) -> None:
     """Initial guess on ``pb`` from a solution of the same walker: a warm start when it has
     the same domains, else the resequenced guess (another contact sequence or a locked toe:
-    its motion kept, forces mapped by contact point)."""
+    its motion kept, forces mapped by contact point; always the 'primal' solver).
+    ``dual``, ``nearby``: as :meth:`StepProblem.warm_start`."""
     if list(sol.domain_names) == [d.name for d in pb.domains] and \
             toe_locked(sol.options or {}) == pb.locked:
-        pb.warm_start(sol.traj, sol.params, dual=dual)
+        pb.warm_start(sol.traj, sol.params, dual=dual, nearby=nearby)
     else:
         src = toes_flat(sol) if pb.locked and not toe_locked(sol.options or {}) else sol
         pb.resequenced_guess(src.traj, src.domain_names, src.params)

@@ -96,9 +96,8 @@ class _Sequence:
             # other contact rows (locked_toe): forces mapped by contact point
             pb.resequenced_guess(toes_flat(seed).traj, seed.domain_names, seed.params)
         elif seed is not None and seed.domain_names == [d.name for d in pb.domains]:
-            pb.warm_start(seed.traj, seed.params, dual=same_structure)
-            if not pb._warm:
-                pb._warm = 'primal'         # a solution of a nearby problem: small barrier
+            # a solution of a nearby problem: small barrier when not a dual warm start
+            pb.warm_start(seed.traj, seed.params, dual=same_structure, nearby=True)
         elif seed is not None:
             pb.resequenced_guess(seed.traj, seed.domain_names, seed.params)
         else:

@@ -40,7 +40,7 @@ def solve_along_ramp(pb, seed: StepSolution, target: float, progress=None,
     for i, v in enumerate(speed_ramp(seed, pb.p, target)):
         pb.match_speed(v)
         if i == 0:
-            start_from(pb, seed, dual=False)
+            start_from(pb, seed, dual=False, nearby=True)     # as model_study's first step
         else:
             pb.warm_start(traj, pb.p)
         traj, stats = pb.solve(progress)
