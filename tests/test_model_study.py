@@ -179,6 +179,15 @@ def test_per_subject_spread_says_why_recommendations_agree():
     assert s['recommendations'] == ['0.56', '0.98']
 
 
+def test_a_recommendation_needs_every_tested_condition_verified():
+    from toe_opt.tuning.subject_study import recommendation
+    ok = {'cost': 2.0, 'converged': True, 'verified': True}
+    pts = {'0.56': ok, '0.98': dict(ok, cost=1.5), '1.4': dict(ok, cost=3.0)}
+    assert recommendation(pts) == {'recommended': '0.98', 'cheapest_verified': '0.98'}
+    pts['0.98'] = dict(pts['0.98'], verified=False)
+    assert recommendation(pts) == {'recommended': None, 'cheapest_verified': '0.56'}
+
+
 def test_subjects_come_with_their_own_measured_speeds():
     from toe_opt.tuning.subject_study import subjects_from_study
     from toe_study.study_data import load_study

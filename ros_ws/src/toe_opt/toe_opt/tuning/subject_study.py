@@ -90,7 +90,6 @@ def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOption
                             'verified': bool(sol.verified)}
             if _ok(sol):
                 done[cond] = previous[cond] = sol
-        ok = {c: p['cost'] for c, p in points.items() if p['converged'] and p['verified']}
         k_star = None
         if done:
             ks = _k_star(run, subj.speeds_m_s.get('0.98'), done.get('0.98')
@@ -99,8 +98,7 @@ def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOption
                 k_star = float(ks.traj.stiffness[0])
         out.append({'subject': subj.subject, 'height_m': subj.height_m,
                     'mass_kg': subj.mass_kg, 'speeds_m_s': dict(subj.speeds_m_s),
-                    'points': points,
-                    'recommended': min(ok, key=ok.get) if ok else None,
+                    'points': points, **recommendation(points),
                     'k_star_nm_per_rad': k_star,
                     'k_star_nm_per_deg': None if k_star is None else k_star * DEG,
                     'wall_time_s': time.perf_counter() - t0})
@@ -110,6 +108,15 @@ def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOption
         if on_subject is not None:
             on_subject(sorted(out, key=lambda r: r['subject']))
     return sorted(out, key=lambda r: r['subject'])
+
+
+def recommendation(points: dict) -> dict:
+    """``recommended``: the tested condition with the lowest cost, only when *every* tested
+    condition converged and verified (a comparison needs all of them), else None;
+    ``cheapest_verified``: the lowest-cost condition among those that did."""
+    ok = {c: p['cost'] for c, p in points.items() if p['converged'] and p['verified']}
+    return {'recommended': min(ok, key=ok.get) if ok and len(ok) == len(points) else None,
+            'cheapest_verified': min(ok, key=ok.get) if ok else None}
 
 
 def recommendation_spread(rows: list[dict]) -> dict:
