@@ -84,7 +84,7 @@ def test_study_curves_and_scores():
         j: list(means[(j, c)] + (10.0 if j == 'ankle' else 0.0))
         for j in ('hip', 'knee', 'ankle', 'toe') if (j, c) in means}}
         for c in ('0', '0.56', '0.98', '1.4', 'inf')]
-    rows = {(r['joint'], r['group']): r for r in curve_scores(points, study, STUDY, GROUPS)}
+    rows = {(r['joint'], r['group']): r for r in curve_scores(points, study, curves, GROUPS)}
     assert rows[('hip', 'Total')]['mean_r2'] == pytest.approx(1.0)
     assert rows[('ankle', 'Total')]['scored'] == 'r2_shape'
     assert rows[('ankle', 'Total')]['mean_r2'] == pytest.approx(1.0)

@@ -67,17 +67,17 @@ def _study(args):
     return load_study(args.study)
 
 
-def _curve_scores(points, study, data_dir):
+def _curve_scores(points, study, curves):
     from toe_study.joint_curves import curve_scores
     from toe_study.model_comparison import GROUPS
-    return curve_scores(points, study, data_dir, GROUPS)
+    return curve_scores(points, study, curves, GROUPS)
 
 
-def _figures(doc: dict, study, data_dir: str, json_path: str) -> list[str]:
+def _figures(doc: dict, study, curves: dict, json_path: str) -> list[str]:
     """One stance-curve PNG per variant beside the JSON file (Total group)."""
     from toe_study.joint_curves import study_curve_table
     from .model_study_plots import plot_stance_curves
-    table = study_curve_table(study, data_dir)
+    table = study_curve_table(study, curves)
     stem = os.path.splitext(json_path)[0]
     return [plot_stance_curves(v, table, f'{stem}_curves_{v["name"]}.png')
             for v in doc['variants']]
@@ -120,6 +120,10 @@ def main(argv=None) -> int:
               f'variant(s) x {len(conds)} condition(s), {args.nodes} points per domain '
               f'({doc["machine"]})', flush=True)
         t0 = time.perf_counter()
+        curves = None               # the study's joint-angle curves, read once
+        if study is not None:
+            from toe_study.joint_curves import load_angle_curves
+            curves = load_angle_curves(args.study)
         seeds = None                # a speed-matched variant's solutions seed the next one
         for v in variants:
             print(f'variant {v.name}: {v.reason}', flush=True)
@@ -135,7 +139,7 @@ def main(argv=None) -> int:
                 from toe_study.model_comparison import preference_ranking, scoreboard
                 entry['scoreboard'] = scoreboard(points, study, args.study)
                 entry['ranking'] = preference_ranking(points, study)
-                entry['curve_scores'] = _curve_scores(points, study, args.study)
+                entry['curve_scores'] = _curve_scores(points, study, curves)
             doc['variants'].append(entry)
             if args.json:                       # after every variant: a long run keeps it
                 write_json_atomic(args.json, doc)
@@ -150,7 +154,7 @@ def main(argv=None) -> int:
             write_json_atomic(args.json, doc)
             print(f'wrote {args.json}')
             if study is not None:
-                for path in _figures(doc, study, args.study, args.json):
+                for path in _figures(doc, study, curves, args.json):
                     print(f'wrote {path}')
         except OSError as exc:
             print(f'model_study: error: {exc}', file=sys.stderr)

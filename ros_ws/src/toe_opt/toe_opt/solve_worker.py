@@ -124,8 +124,8 @@ def _run(jobs, events, cancel_id, cache_dir: str):
                     warm = StepSolution.load(job.warm_from)
                 except ToeOptError:
                     warm = None
-            if warm is None or warm.model != job.model or not warm.stats['success']:
-                warm = None
+            if warm is not None and (warm.model != job.model or not warm.stats['success']):
+                warm = None                          # not a start for this job
 
             def progress(it, cost, inf, _id=job.job_id):
                 events.put(('progress', _id, it, cost, inf))

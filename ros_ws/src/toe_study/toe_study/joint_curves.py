@@ -135,12 +135,12 @@ def fit(model, study) -> dict:
             'rms_shape_deg': math.sqrt(res_shape / n)}
 
 
-def curve_scores(points: list[dict], study: StudyData, data_dir: str,
+def curve_scores(points: list[dict], study: StudyData, curves: dict,
                  groups: dict) -> list[dict]:
     """Per joint and group: the fit of each condition's model stance curve
     (``point['stance_curves_deg'][joint]``) to the group's mean curve, and the scored R^2
-    (shape for SHAPE_ONLY joints, absolute otherwise) averaged over the conditions."""
-    curves = load_angle_curves(data_dir)
+    (shape for SHAPE_ONLY joints, absolute otherwise) averaged over the conditions.
+    ``curves``: :func:`load_angle_curves` (read once, scored for every variant)."""
     by = {canonical(p['condition']): p for p in points}
     rows = []
     for g, label in groups.items():
@@ -162,9 +162,10 @@ def curve_scores(points: list[dict], study: StudyData, data_dir: str,
     return rows
 
 
-def study_curve_table(study: StudyData, data_dir: str, subjects=None) -> dict:
-    """joint -> condition -> mean stance curve (list of deg), for reports and figures."""
-    means = group_stance_curves(load_angle_curves(data_dir), study, subjects)
+def study_curve_table(study: StudyData, curves: dict, subjects=None) -> dict:
+    """joint -> condition -> mean stance curve (list of deg), for reports and figures;
+    ``curves``: :func:`load_angle_curves`."""
+    means = group_stance_curves(curves, study, subjects)
     out: dict = {}
     for (joint, cond), y in means.items():
         out.setdefault(joint, {})[cond] = [float(v) for v in y]

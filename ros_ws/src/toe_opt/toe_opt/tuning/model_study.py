@@ -161,14 +161,15 @@ def _ok(sol: StepSolution | None) -> bool:
 
 
 def _first(run: _Sequence, cond: str, target: float | None, seed: StepSolution,
-           log: Log) -> StepSolution:
-    """The first condition of a sequence: from ``seed`` (cold or primal), for a speed-matched
-    variant along a speed ramp from the seed's own speed."""
+           log: Log, same: bool = False) -> StepSolution:
+    """The first condition of a sequence: from ``seed`` (``same``: the same NLP structure,
+    a dual warm start; else cold or primal), for a speed-matched variant along a speed ramp
+    from the seed's own speed, each later step warm from the one before."""
     if target is None or not run.variant.speed_matched:
-        return run.solve(cond, target, seed, False)
+        return run.solve(cond, target, seed, same)
     ramp = [round(v, 4) for v in speed_ramp(seed, run.params, target)]
     log(f'  {run.variant.name} {run.sequence} {cond}: speed ramp {ramp} m/s')
-    sol, same = seed, False
+    sol = seed
     for v in ramp:
         sol = run.solve(cond, v, sol, same)
         if not sol.stats['success']:

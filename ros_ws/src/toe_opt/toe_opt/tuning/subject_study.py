@@ -17,8 +17,7 @@ from ..model.anthropometry import Anthropometry
 from ..model.stiffness import DEG
 from ..solutions.reference import load_reference
 from ..solutions.solution import StepSolution
-from .model_study import ORDER, Log, Variant, _ok, _Sequence
-from .speed_ramp import speed_ramp
+from .model_study import ORDER, Log, Variant, _first, _ok, _Sequence
 
 
 @dataclass(frozen=True)
@@ -27,20 +26,6 @@ class Subject:
     height_m: float
     mass_kg: float
     speeds_m_s: dict          # condition -> measured speed [m/s]
-
-
-def _ramp_solve(run: _Sequence, cond: str, target: float | None, seed: StepSolution,
-                same: bool) -> StepSolution:
-    """``cond`` at ``target`` from ``seed``: a speed ramp for a speed-matched variant (the
-    first step from the seed, the rest warm from each result)."""
-    if target is None or not run.variant.speed_matched:
-        return run.solve(cond, target, seed, same)
-    sol = seed
-    for i, v in enumerate(speed_ramp(seed, run.params, target)):
-        sol = run.solve(cond, round(v, 4), sol, same if i == 0 else True)
-        if not sol.stats['success']:
-            break
-    return sol
 
 
 def _k_star(run: _Sequence, speed: float | None, seed: StepSolution) -> StepSolution:
@@ -81,10 +66,10 @@ def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOption
                 continue
             speed = subj.speeds_m_s.get(cond)
             if parent in done:                           # this subject's neighbour
-                sol = _ramp_solve(run, cond, speed, done[parent], True)
+                sol = _first(run, cond, speed, done[parent], log, same=True)
             else:                                        # another body, or the reference
                 seed = previous.get(cond) or next(iter(done.values()), None) or ref
-                sol = _ramp_solve(run, cond, speed, seed, False)
+                sol = _first(run, cond, speed, seed, log)
             points[cond] = {'cost': float(sol.stats['cost']),
                             'converged': bool(sol.stats['success']),
                             'verified': bool(sol.verified)}

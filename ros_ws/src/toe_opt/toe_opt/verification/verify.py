@@ -41,8 +41,7 @@ from scipy.integrate import solve_ivp
 
 from ..model.anthropometry import G
 from ..errors import VerificationError
-from ..model.gait_domains import Domain, domains_for, sequence_named
-from ..model.toe_models import toe_locked
+from ..model.gait_domains import Domain
 from ..collocation.hermite_simpson import interpolate, quadratic, simpson_weights
 from ..model.walker import SIDES, CONTACT_POINTS, Walker
 
@@ -210,9 +209,10 @@ def _unstable_rate(w, dd, q, dq, u) -> float:
 
 
 def _matched_domains(sol) -> tuple[Domain, ...]:
+    """The solution's domains (StepSolution.domains), as a VerificationError if its domain
+    names are no known sequence."""
     try:
-        return domains_for(sol.model, sequence_named(sol.model, sol.domain_names),
-                           toe_locked(sol.options or {}))
+        return sol.domains
     except ValueError as exc:
         raise VerificationError(str(exc)) from None
 
