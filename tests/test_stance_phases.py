@@ -6,6 +6,7 @@ the loading-response rise a heel-off detector must not take for heel rise."""
 import numpy as np
 import pytest
 
+from gait_analysis.events.height_fits import lift_off
 from gait_analysis.events.offline import detect_events, match_events
 from gait_analysis.events.stance_phases import heel_rise, hinge_onset
 from test_gait_events import MOT, TRC, read_mot, read_trc
@@ -107,3 +108,39 @@ def test_hinge_finds_the_onset_and_heel_rise_ignores_a_v_dip():
     dip = np.where(t < 0.12, -0.015 * (1 - np.abs(t - 0.06) / 0.06), 0.0)
     ho = heel_rise(t, z + dip, 0, len(t), 100.0)
     assert ho is not None and ho[0] == pytest.approx(0.313, abs=0.005), ho
+
+
+def test_a_fast_lift_at_200_hz_is_timed_from_where_it_starts():
+    # a filtered MTP height at 200 Hz (synthetic trial, seed 1200): it dips 1.8 mm below its
+    # level and then rises 13 mm in 40 ms; the model's toe-joint-off is at 2.0067 s. The
+    # lift's root lies more than three frames before the band between the levels.
+    mm = [-1.41, -1.26, -1.14, -1.14, -1.30, -1.55, -1.76, -1.73, -1.29, -0.38, 1.03, 2.95,
+          5.37, 8.29, 11.63]
+    t = 1.97 + 0.005 * np.arange(len(mm))
+    got = lift_off(t, 1e-3 * np.array(mm), 0, len(t), 0.0022, 0.0055)
+    assert got is not None and got[0] == pytest.approx(2.0067, abs=0.005), got
+
+
+def test_a_lift_within_one_frame_of_its_level_is_interpolated_from_that_level():
+    # a live MTP at 60 Hz decided as soon as it has risen: the rise comes in one frame from
+    # the level sample (4.1167 s); its low crossing lies between those two samples
+    mm = [0.00, -0.26, -0.28, -0.20, -0.46, -1.11, -0.66, 0.32, -0.36, -0.45, -0.34, -0.67,
+          -0.27, -0.54, -0.12, -0.09, -1.04, -0.31, -0.23, -0.40, 4.12]
+    t = 3.8 + np.arange(len(mm)) / 60.0
+    got = lift_off(t, 1e-3 * np.array(mm), 0, len(t), 0.002, 0.005)
+    assert got is not None and t[-2] <= got[0] <= t[-1], got
+
+
+def test_live_heel_strikes_after_the_first_stance_are_within_a_frame(trial):
+    rec, _ = trial
+    # the first stance of a foot may begin before the levels are known (learnt over the
+    # first second): its heel's touch-down level still comes from that stance
+    frame = 1.0 / rec.markers.rate_hz
+    live = [e for e, _ in _stream(rec.markers) if e.type == 'heel_strike']
+    for side in ('left', 'right'):
+        truth = sorted(e.time_s for e in rec.truth if e.side == side and
+                       e.type == 'heel_strike')[1:]
+        got = [e.time_s for e in live if e.side == side]
+        err = [min((g - t for g in got), key=abs) for t in truth]
+        assert len(truth) >= 3 and all(abs(e) <= frame for e in err), \
+            (side, np.round(np.array(err) * 1e3, 1))

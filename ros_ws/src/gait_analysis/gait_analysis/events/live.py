@@ -13,7 +13,7 @@
   Contact levels: the lowest heights of the first ``learn_s``, then the 10th percentile of
   each stance (as offline). The touch-down / lift levels and the impact speed start fixed
   (``LIVE_*``) and, unless configured, are learnt from each stance and swing just ended by
-  the offline rules (:func:`events.offline.learn_thresholds`): the past only.
+  the offline rules (:func:`events.thresholds.learn_thresholds`): the past only.
 
 Times are the stream's stamps [s]; each ``push`` returns the events it decided.
 """
@@ -25,8 +25,10 @@ from dataclasses import replace
 import numpy as np
 from scipy.signal import butter, group_delay, sos2tf, sosfilt, sosfilt_zi
 
-from .offline import (DetectionConfig, _crossings, _impact_time, _lift_off, _noise_sigma,
-                      _percentile, heel_strike_level, impact_speed_from, levels_from_noise)
+from .config import DetectionConfig
+from .height_fits import heel_strike_level, impact_time, lift_off
+from .signals import crossings, noise_sigma, percentile
+from .thresholds import impact_speed_from, levels_from_noise
 from .stance_phases import foot_flat, heel_rise
 from ..gait_event import GaitEvent
 from ..io.marker_sets import recognise
@@ -121,6 +123,7 @@ class FootStream:
         self._stance_start = 0
         self._swing_start = None            # sample where the current swing began
         self._struck = False                # this stance began with a detected heel strike
+        self._heel_was_down = False         # this stance's samples include the heel down
         self._flat: dict[str, tuple] = {}   # this stance's forefoot arrivals, per marker
         self._flat_said = False             # foot-flat published in this stance
         self._tjo_done = False              # toe-joint-off decided in this stance
@@ -214,11 +217,11 @@ class FootStream:
     def _lift(self, z: list[float], n: int):
         """(lifted, lift-off): whether heights ``z`` have risen ``heel_rise_high_m`` above
         their minimum since the phase began, and if so the lift-off (time, confidence) by
-        :func:`events._lift_off` over those past samples (None if it finds none)."""
+        :func:`events.lift_off` over those past samples (None if it finds none)."""
         seg = np.asarray(z[self._i_phase:n + 1])
         if n - self._i_phase < 2 or seg[-1] - seg.min() <= self.cfg.heel_rise_high_m:
             return False, None
-        return True, _lift_off(np.asarray(self.t), np.asarray(z), self._i_phase, n + 1,
+        return True, lift_off(np.asarray(self.t), np.asarray(z), self._i_phase, n + 1,
                                self.cfg.heel_rise_low_m, self.cfg.heel_rise_high_m)
 
     def _foot_flat(self, n: int) -> list[GaitEvent]:
@@ -254,7 +257,7 @@ class FootStream:
             return []
         h_prev = zh[n - 1] - self.levels[0]
         if h <= low < h_prev:                      # entering the last ``low`` metres
-            t0 = _impact_time(t[n - 1], t[n], h_prev, h, self.cfg.impact_speed_m_s)
+            t0 = impact_time(t[n - 1], t[n], h_prev, h, self.cfg.impact_speed_m_s)
             if t0 is not None:
                 return self._strike(t0, 0.9, n)
         if self._landed is None:
@@ -265,7 +268,7 @@ class FootStream:
         # heel vertical velocity by backward differences, which belong half a frame back
         tt, zz = np.asarray(t[max(j - 4, 0):n + 1]), np.asarray(zh[max(j - 4, 0):n + 1])
         dt = np.diff(tt)
-        c = _crossings(tt[1:] - 0.5 * dt, np.diff(zz) / dt, 0.0, True)
+        c = crossings(tt[1:] - 0.5 * dt, np.diff(zz) / dt, 0.0, True)
         if len(c):
             return self._strike(float(c[0]), 0.9, n)
         if t[n] - t[j] > 0.2:
@@ -277,7 +280,7 @@ class FootStream:
         self._swing_impact(n)
         i_hs = int(np.searchsorted(self.t, t0))
         self._stance_start = min(i_hs, n)
-        self._struck = True
+        self._struck = self._heel_was_down = True
         self._flat, self._flat_said, self._tjo_done = {}, False, False
         self._enter('stance', min(i_hs + 2, n))          # heel-off searched after it, as offline
         return [self._event(t0, 'heel_strike', conf, self.heel_name)]
@@ -295,19 +298,22 @@ class FootStream:
         phase = 'stance' if h < hi else 'heel_up' if g < hi else 'swing'
         self._stance_start = n
         self._struck = False
+        self._heel_was_down = phase == 'stance'
         self._enter(phase, n)
 
     def _stance_levels(self, n: int) -> None:
-        """Contact levels from a whole stance (heel strike to toe-off) just ended."""
+        """Contact levels from a stance just ended: a whole one (heel strike to toe-off), or
+        the first, begun before the levels were known, if its heel was still down then
+        (else its heel samples are all lifted)."""
         a = self._stance_start
-        if self._struck and n - a >= 3:
+        if self._heel_was_down and n - a >= 3:
             # the heel's: its lowest around the strike, as offline (a calcaneus marker sits
             # lower while the foot is pitched toes-up than in flat foot)
             k = int(np.searchsorted(self.t, self.t[a] + 0.2))
             heel = heel_strike_level(np.asarray(self.zh[max(a - 2, 0):max(k, a + 1)]),
-                                     _percentile(np.asarray(self.zh[a:n + 1]), 10),
+                                     percentile(np.asarray(self.zh[a:n + 1]), 10),
                                      self.cfg.heel_rise_low_m)
-            self.levels = (heel, _percentile(np.asarray(self.zt[a:n + 1]), 10))
+            self.levels = (heel, percentile(np.asarray(self.zt[a:n + 1]), 10))
 
     def _learn_noise(self, n: int) -> None:
         """Touch-down / lift levels (unless configured) from the raw heel heights of the
@@ -316,7 +322,7 @@ class FootStream:
         a = self._stance_start
         if not (self._learn_levels and self._struck and n - a > 6):
             return
-        sig = _noise_sigma(np.asarray(self.rh[a:n + 1]))
+        sig = noise_sigma(np.asarray(self.rh[a:n + 1]))
         if math.isfinite(sig):
             low, high = levels_from_noise(sig)
             self.cfg = replace(self.cfg, heel_rise_low_m=low, heel_rise_high_m=high)

@@ -14,9 +14,9 @@ range, so a V-shaped dip, whose mean slope is zero, is not taken for flat).
   a frame.
 - Foot-flat: the forefoot marker (metatarsal head, else toe) coming down onto its own
   plateau level, extrapolated to that level (as heel strike is, see
-  :func:`offline._transition`).
+  :func:`height_fits.transition`).
 - Toe-joint-off: the metatarsal-head marker leaving its level after heel rise while the toe
-  tip is still down (:func:`offline._lift_off`, as toe-off is).
+  tip is still down (:func:`height_fits.lift_off`, as toe-off is).
 
 Heights are [m], z up, in the recording's frame; times [s] in its clock.
 """
@@ -25,6 +25,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from .height_fits import transition
 
 PLATEAU_S = 0.1          # width of the window a plateau is found in [s]
 RISE_FIT_M = 0.010       # the heel-rise fit ends once the heel is this far above its plateau
@@ -123,9 +125,8 @@ def foot_flat(t, zf, i_from: int, i_to: int, fs: float, low: float, high: float,
     onto their plateau, the first ``PLATEAU_S`` window after i_from whose range is within
     ``flat_m`` (causal: decided at the end of that window). The time is the descent's
     arrival at the plateau level, extrapolated as a heel strike's is
-    (:func:`offline._transition`; the window start when the forefoot was already down).
+    (:func:`height_fits.transition`; the window start when the forefoot was already down).
     (time, confidence, plateau) or None."""
-    from .offline import _transition
     width = max(3, int(round(PLATEAU_S * fs)))
     zf = np.asarray(zf, float)
     i_from, i_to = max(i_from, 0), min(i_to, len(zf))
@@ -138,7 +139,7 @@ def foot_flat(t, zf, i_from: int, i_to: int, fs: float, low: float, high: float,
     s0 = i_from + int(ok[0])
     level = float(np.median(zf[s0:s0 + width]))
     p = Plateau(s0, s0 + width, level, float(r[ok[0]]))
-    td = _transition(t, zf - level, i_from, s0 + width, low, high, rising=False)
+    td = transition(t, zf - level, i_from, s0 + width, low, high, rising=False)
     if td is None or not t[i_from] <= td[0] <= t[s0 + width - 1]:
         return float(t[s0]), 0.5, p
     return td[0], td[1], p

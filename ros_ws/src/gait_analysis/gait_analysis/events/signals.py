@@ -1,0 +1,78 @@
+"""Sampled-signal helpers of the event detectors: low-pass filtering, level crossings,
+sub-sample extrema, percentiles and noise. ROS-free; samples along axis 0."""
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import butter, filtfilt, lfilter
+
+
+def lowpass(x: np.ndarray, fs: float, fc: float, causal: bool = False) -> np.ndarray:
+    """4th-order Butterworth low-pass along axis 0; NaN gaps bridged linearly first."""
+    x = np.asarray(x, float)
+    if fc is None or fc >= 0.5 * fs:
+        return x.copy()
+    b, a = butter(4, fc / (0.5 * fs))
+    y = x.copy()
+    flat = y.reshape(len(y), -1)
+    t = np.arange(len(y))
+    for j in range(flat.shape[1]):
+        col = flat[:, j]
+        ok = np.isfinite(col)
+        if ok.sum() < 2:
+            continue
+        col[~ok] = np.interp(t[~ok], t[ok], col[ok])
+        if causal:
+            flat[:, j] = lfilter(b, a, col - col[0]) + col[0]
+        elif len(col) > 3 * max(len(a), len(b)):
+            flat[:, j] = filtfilt(b, a, col)
+    return y
+
+
+def crossings(t, x, level, rising: bool) -> np.ndarray:
+    """Interpolated times where x crosses ``level`` upward (rising) or downward."""
+    above = x > level
+    idx = np.flatnonzero(above[1:] != above[:-1])
+    idx = idx[above[idx + 1]] if rising else idx[~above[idx + 1]]
+    x0, x1 = x[idx], x[idx + 1]
+    frac = (level - x0) / (x1 - x0)
+    return t[idx] + frac * (t[idx + 1] - t[idx])
+
+
+def refine_peak(t, y, i) -> float:
+    """Sub-sample time of an extremum at sample i (parabola through i-1, i, i+1)."""
+    if i <= 0 or i >= len(y) - 1:
+        return float(t[i])
+    y0, y1, y2 = float(y[i - 1]), float(y[i]), float(y[i + 1])
+    den = y0 - 2 * y1 + y2
+    if den == 0 or not np.isfinite(den):
+        return float(t[i])
+    off = 0.5 * (y0 - y2) / den
+    return float(t[i] + min(max(off, -1.0), 1.0) * (t[i + 1] - t[i]))
+
+
+def percentile(x: np.ndarray, q: float) -> float:
+    """``np.nanpercentile(x, q)`` (linear) of a 1-D array, without its per-call overhead."""
+    x = x[np.isfinite(x)]
+    if not len(x):
+        return float('nan')
+    pos = q / 100.0 * (len(x) - 1)
+    k = int(pos)
+    if k + 1 >= len(x):
+        return float(np.max(x))
+    p = np.partition(x, (k, k + 1))
+    return float(p[k] + (pos - k) * (p[k + 1] - p[k]))
+
+
+def run_start(mask: np.ndarray, j: int) -> int:
+    """Smallest i <= j with mask[i:j] all true (the start of the run ending before j)."""
+    false = np.flatnonzero(~mask[:j])
+    return int(false[-1]) + 1 if len(false) else 0
+
+
+def noise_sigma(z: np.ndarray) -> float:
+    """Robust sigma of white noise on a smooth signal: MAD of the second difference
+    (var(d2) = 6 sigma^2 for white noise), NaN-safe."""
+    d2 = np.diff(z[np.isfinite(z)], 2)
+    if len(d2) < 5:
+        return float('nan')
+    return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / np.sqrt(6.0))

@@ -1,0 +1,78 @@
+"""Per-trial touch-down / lift levels and impact speed of one foot, learnt from its own
+marker noise and swing speed rather than from one lab's markers. ROS-free; heights [m],
+speeds [m/s], times [s]."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import DetectionConfig
+from .signals import lowpass, noise_sigma
+
+
+@dataclass(frozen=True)
+class LearntThresholds:
+    """Per-trial levels of one foot (see :func:`learn_thresholds`)."""
+    noise_m: float                # marker height noise in stance (robust sigma)
+    low_m: float                  # touch-down / lift level over the contact height
+    high_m: float                 # a lift has risen this far above the contact height
+    impact_speed_m_s: float       # arriving faster than this at low_m: an impact
+
+
+NOISE_LOW = 4.0                   # low level: this many noise sigmas ...
+MIN_LOW_M = 0.001                 # ... and at least 1 mm
+HIGH_PER_LOW = 2.5                # high level: this many low levels
+IMPACT_FRACTION = 0.15            # of the heel's peak descent speed in swing
+
+
+def levels_from_noise(noise_m: float) -> tuple[float, float]:
+    """(low, high) levels [m] for a marker height noise sigma [m]: ``NOISE_LOW`` sigmas, at
+    least ``MIN_LOW_M``; high ``HIGH_PER_LOW`` times low. (Offline and live share it.)"""
+    low = max(NOISE_LOW * noise_m, MIN_LOW_M)
+    return low, HIGH_PER_LOW * low
+
+
+def impact_speed_from(peak_descent_m_s: float) -> float:
+    """Impact speed [m/s] for a heel's peak descent speed in swing [m/s]."""
+    return IMPACT_FRACTION * max(peak_descent_m_s, 0.0)
+
+
+def learn_thresholds(t, heel_z, toe_z, stances, fs: float,
+                     cfg: DetectionConfig) -> LearntThresholds:
+    """Levels of one foot, learnt from its own trial (values set in ``cfg`` win).
+
+    Noise: from the heel and toe heights within the stances (where the markers are nearly
+    still). Low level: ``NOISE_LOW`` sigmas, at least ``MIN_LOW_M``; high level:
+    ``HIGH_PER_LOW`` low levels. Impact speed: ``IMPACT_FRACTION`` of the heel's median peak
+    descent speed in the swings (a heel that arrives with a sizeable part of its swing speed
+    lands with an impact; one that settles slowly lands softly)."""
+    inside = np.zeros(len(t), bool)
+    for a, b in stances:
+        a = t[0] if not np.isfinite(a) else a
+        b = t[-1] if not np.isfinite(b) else b
+        inside |= (t >= a) & (t <= b)
+    cuts = np.flatnonzero(np.diff(inside.astype(int))) + 1       # stance / swing runs
+    in_stance = [run[0] for run in np.split(inside, cuts)]
+    sig = []
+    for z in (heel_z, toe_z):
+        vals = [noise_sigma(r) for r, f in zip(np.split(z, cuts), in_stance)
+                if f and len(r) > 6]
+        vals = [v for v in vals if np.isfinite(v)]
+        if vals:
+            sig.append(float(np.median(vals)))
+    noise = max(sig) if sig else 0.0
+    low = cfg.heel_rise_low_m or levels_from_noise(noise)[0]
+    high = cfg.heel_rise_high_m or HIGH_PER_LOW * low
+    if cfg.impact_speed_m_s:
+        impact = cfg.impact_speed_m_s
+    else:
+        v = np.gradient(lowpass(heel_z, fs, cfg.marker_cutoff_hz), t)
+        peaks = []
+        for (_, b0), (a1, _) in zip(stances, stances[1:]):        # each swing
+            sw = (t > b0) & (t < a1)
+            if sw.sum() >= 3:
+                peaks.append(-float(np.nanmin(v[sw])))
+        peak = float(np.median(peaks)) if peaks else -float(np.nanmin(v))
+        impact = impact_speed_from(peak) if np.isfinite(peak) else 0.5
+    return LearntThresholds(noise, low, high, impact)
