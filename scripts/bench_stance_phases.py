@@ -9,7 +9,9 @@ Synthetic trials: the shipped 9-link optimum, 8 steps, 0.5 mm marker noise, each
 strike than in flat foot and rises as the foot rotates flat, as on real recordings), every
 marker off its point by a constant N(0, 5 mm) offset. Truth: heel-off when the heel leaves
 the ground, foot-flat and toe-joint-off at the model's domain boundaries. Live events are
-scored after each foot's first stance (its levels are learnt there).
+scored after each foot's first stance (its levels are learnt there) and up to
+``LIVE_DECISION_S`` before the recording ends (a stream that stops cannot decide later), both
+against the truth and against the offline events (``live-offline``: the live = offline check).
 
 Real trial (the shared one, 60 Hz): per full stance between plate heel strike and toe-off,
 the marker heel-off, its share of the stance, and the centre of pressure then, as a fraction
@@ -27,6 +29,10 @@ import sys
 import numpy as np
 
 KINDS = ('heel_strike', 'foot_flat', 'heel_off', 'toe_joint_off', 'toe_off')
+# a live event is scored only if the stream goes on this long after it [s]: foot-flat is
+# decided at the end of its plateau window (stance_phases.PLATEAU_S = 0.1 s), and the
+# causal filter lags by its group delay
+LIVE_DECISION_S = 0.15
 COP_FOREFOOT = 0.8
 
 
@@ -45,7 +51,7 @@ def synthetic(rates, n_seeds: int) -> list[dict]:
     walker, contacts = Walker(sol.params), [d.contacts for d in domains_for('9link')]
     rows = []
     for rate in rates:
-        errs = {(k, s): [] for k in KINDS for s in ('offline', 'live')}
+        errs = {(k, s): [] for k in KINDS for s in ('offline', 'live', 'live-offline')}
         for k in range(n_seeds):
             rec = synthesize(sol, walker, contacts, steps=8, marker_rate_hz=rate,
                              seed=int(rate) + 1000 * k, heel_marker_m=(0.03, 0.03),
@@ -54,16 +60,28 @@ def synthetic(rates, n_seeds: int) -> list[dict]:
                                  if e.source == 'markers'], 'live': _live(rec.markers)}
             second_hs = {s: sorted(e.time_s for e in rec.truth if e.side == s and
                                    e.type == 'heel_strike')[1] for s in ('left', 'right')}
+            t_end = float(rec.markers.t[-1])
+
+            def scored_live(e):
+                return second_hs[e.side] <= e.time_s <= t_end - LIVE_DECISION_S
+
             for tr in rec.truth:
                 if tr.type == 'heel_off' and tr.source_id != 'heel_lift':
                     continue                       # the lift, not the unloading
                 for src, ev in found.items():
-                    if src == 'live' and tr.time_s < second_hs[tr.side]:
+                    if src == 'live' and not scored_live(tr):
                         continue
                     c = [e.time_s - tr.time_s for e in ev if e.side == tr.side and
                          e.type == tr.type]
                     e = min(c, key=abs) if c else np.nan
                     errs[(tr.type, src)].append(e if abs(e) < 0.5 else np.nan)
+            # live against offline: each offline event the live detector could decide
+            for o in found['offline']:
+                if scored_live(o):
+                    c = [e.time_s - o.time_s for e in found['live'] if e.side == o.side and
+                         e.type == o.type]
+                    e = min(c, key=abs) if c else np.nan
+                    errs[(o.type, 'live-offline')].append(e if abs(e) < 0.5 else np.nan)
         frame = 1.0 / rate
         for (kind, src), v in errs.items():
             v = np.asarray(v, float)
