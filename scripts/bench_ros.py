@@ -26,7 +26,9 @@ def node_under_test(pkg: str, exe: str, *ros_args: str, client: str):
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     rclpy.init()
-    node = rclpy.create_node(client)
+    # a lean client (no parameter services, no rosout): its executor's work per message
+    # is part of every round trip measured here
+    node = rclpy.create_node(client, start_parameter_services=False, enable_rosout=False)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     spin = threading.Thread(target=ex.spin, daemon=True)

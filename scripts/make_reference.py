@@ -10,7 +10,10 @@ independent verification (toe_opt.verification.verify) is kept. Prints one line 
 ``--toe passive`` / ``--toe per-domain`` make the spring-toe references (9-link) from the
 actuated one: the passive spring fixed at each of ``--springs`` (Nm/deg), then k freed from
 every verified one; the per-domain device warm from the passive reference and from the
-actuated one. The lowest verified cost is kept in either case.
+actuated one. The lowest verified cost is kept in either case. With ``--sequence`` (another
+contact sequence of gait_domains.SEQUENCES) the spring references of that sequence are made
+the same way, from that sequence's own references where they exist, else from the paper
+sequence's (resequenced: the motion kept, the domain boundaries moved).
 
 ``--refresh`` re-solves the existing references of ``--models`` (and ``--toe``) warm from
 themselves after a change of the transcription, keeping each only if it converges and passes
@@ -27,7 +30,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, '..', 'ros_ws', 'src', 'toe_opt'))
 
 from toe_opt.model.anthropometry import Anthropometry  # noqa: E402
-from toe_opt.solutions.reference import load_reference, reference_path  # noqa: E402
+from toe_opt.solutions.reference import load_reference, reference_path, start_from  # noqa: E402
 from toe_opt.model.stiffness import DEG  # noqa: E402
 from toe_opt.solutions.solution import StepSolution  # noqa: E402
 from toe_opt.collocation.transcription import SolveOptions, StepProblem  # noqa: E402
@@ -46,6 +49,8 @@ def main() -> int:
     ap.add_argument('--toe', choices=('actuated', 'passive', 'per-domain'), default='actuated')
     ap.add_argument('--springs', nargs='+', type=float, default=[0.56, 0.98, 1.4],
                     help='--toe passive: fixed springs [Nm/deg] to start from')
+    ap.add_argument('--sequence', default='paper',
+                    help='--toe passive / per-domain: the 9-link contact sequence')
     ap.add_argument('--refresh', action='store_true',
                     help='re-solve the existing references warm (after a formulation change)')
     args = ap.parse_args()
@@ -121,11 +126,16 @@ def refresh(args) -> int:
 
 
 def spring_reference(args) -> int:
-    """The passive or per-domain 9-link reference, from the shipped references."""
+    """The passive or per-domain 9-link reference of ``args.sequence``, from the shipped
+    references (that sequence's own first, else the paper sequence's)."""
+    seq = args.sequence
     params = Anthropometry.from_subject(1.83, 80.0, '9link')
     pb = StepProblem(params, SolveOptions(nodes_per_domain=11, max_iter=args.max_iter,
-                                          toe=args.toe))
-    actuated = load_reference('9link')
+                                          toe=args.toe, sequence=seq))
+
+    def ref(toe):
+        return load_reference('9link', toe, seq) or load_reference('9link', toe)
+    actuated = ref('actuated')
     best = None
 
     def run(k, seed, label):
@@ -133,7 +143,7 @@ def spring_reference(args) -> int:
         t0 = time.perf_counter()
         pb.fix_stiffness(k)
         # primal-dual warm start only from a solution of this same NLP (a spring's)
-        pb.warm_start(seed.traj, seed.params, dual=seed.toe_model == args.toe)
+        start_from(pb, seed, dual=seed.toe_model == args.toe)
         traj, st = pb.solve()
         sol = StepSolution.from_problem(pb, traj, st)
         ks = ' '.join(f'{v * DEG:.3f}' for v in traj.stiffness)
@@ -144,23 +154,24 @@ def spring_reference(args) -> int:
             best = sol
         return sol if ok else None
 
-    if args.toe == 'passive':
+    if args.toe == 'passive' and seq == 'paper':
         for k in args.springs:
             fixed = run(k / DEG, actuated, f'k = {k} Nm/deg from the actuated reference')
             if fixed is not None:
                 run(None, fixed, f'k free from {k} Nm/deg')
     else:
-        for name, seed in (('passive', load_reference('9link', 'passive')),
-                           ('actuated', actuated)):
+        seeds = (('passive', ref('passive')),) if args.toe == 'passive' else \
+            (('passive', ref('passive')), ('actuated', actuated))
+        for name, seed in seeds:
             if seed is not None:
-                run(None, seed, f'k_n free from the {name} reference')
+                run(None, seed, f'k free from the {name} reference ({seed.sequence})')
     if best is None:
-        print(f'9link {args.toe}: no start converged and verified; reference left unchanged',
-              file=sys.stderr)
+        print(f'9link {args.toe} {seq}: no start converged and verified; reference left '
+              'unchanged', file=sys.stderr)
         return 1
-    path = reference_path('9link', args.toe)
+    path = reference_path('9link', args.toe, seq)
     best.save(path, pb.walker)
-    print(f'9link {args.toe}: kept cost {best.stats["cost"]:.4f} -> {path}')
+    print(f'9link {args.toe} {seq}: kept cost {best.stats["cost"]:.4f} -> {path}')
     return 0
 
 

@@ -14,6 +14,8 @@ from toe_msgs.msg import GaitEvent, StiffnessSchedule, StiffnessSetpoint, Stride
 from toe_msgs.srv import GetStiffness
 
 from ros_helpers import LATCHED, REPO_ROOT, Launched, RosClient, wait_for
+from toe_opt.event_codes import domain_walk, full_steps, opening_codes
+from toe_opt.model.gait_domains import domains_for
 
 pytestmark = pytest.mark.slow
 RUN = os.path.join(REPO_ROOT, 'scripts', 'run')
@@ -227,16 +229,43 @@ def test_run_pipeline_starts_the_launch_file_executables(tmp_path, client):
     assert proc.returncode is not None
 
 
-def test_replay_of_the_real_trial(tmp_path, client):
-    """The shared real trial, converted to a bag and replayed: live force-plate events equal
-    the offline ones, and the optimizer answers each with a setpoint."""
+# The real trial's contact sequence (the other foot comes down flat only after this foot's
+# toe-off): the optimizer runs in it, so that its schedule's domains are the subject's.
+SEQUENCE = 'ts-after-to'
+NAMES = [d.name for d in domains_for('9link', SEQUENCE)]
+# the domain the other foot's heel strike opens: a step is full once its stance foot's own
+# heel strike (that domain, one step earlier) is in the recording
+STRUCK = NAMES[opening_codes(NAMES)['LHS']]
+FIX = os.path.join(REPO_ROOT, 'tests', 'fixtures', 'opensim_walk')
+TRC, MOT = (os.path.join(FIX, f) for f in ('subject01_walk1.trc', 'subject01_walk1_grf.mot'))
+
+
+def _full_steps(walk):
+    return [s for s in full_steps(walk, NAMES[0])
+            if any(n == STRUCK and t < s[0][0] for t, n in walk)]
+
+
+def _offline_events():
     from gait_analysis.events.offline import detect_events
     from gait_analysis.io.lab_data import read_mot, read_trc
-    fix = os.path.join(REPO_ROOT, 'tests', 'fixtures', 'opensim_walk')
-    trc, mot = (os.path.join(fix, f) for f in ('subject01_walk1.trc',
-                                               'subject01_walk1_grf.mot'))
+    return detect_events(read_trc(TRC), read_mot(MOT))[0]
+
+
+def test_the_offline_walk_of_the_real_trial_has_full_steps_in_order():
+    walk = domain_walk(NAMES, [(e.time_s, e.side, e.type) for e in _offline_events()])
+    steps = _full_steps(walk)
+    assert len(steps) >= 2, walk
+    for step in steps:
+        assert [name for _, name in step] == NAMES, step
+
+
+def test_replay_of_the_real_trial(tmp_path, client):
+    """The shared real trial, converted to a bag and replayed: live force-plate events equal
+    the offline ones; the optimizer, in the trial's own contact sequence, answers each event
+    with a setpoint, and its ``~/active_setpoint`` walks through every domain of the schedule
+    in order for each full step, entering each within a frame of the offline events."""
     bag = str(tmp_path / 'walk')
-    r = subprocess.run([RUN, 'gait_analysis', 'import_trc', trc, '--grf', mot, '--out', bag],
+    r = subprocess.run([RUN, 'gait_analysis', 'import_trc', TRC, '--grf', MOT, '--out', bag],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     events, setpoints, schedules = [], [], []
@@ -246,28 +275,58 @@ def test_replay_of_the_real_trial(tmp_path, client):
     client.node.create_subscription(StiffnessSchedule, '/toe_optimizer/stiffness_schedule',
                                     schedules.append, LATCHED)
     ge = Launched('gait_analysis', 'gait_events', log_path=str(tmp_path / 'ge.log'))
-    opt = _optimizer(str(tmp_path / 'cache'), str(tmp_path / 'opt.log'))
+    opt = Launched('toe_opt', 'optimizer', '--ros-args', '-p',
+                   f'cache_dir:={tmp_path / "cache"}', '-p', f'sequence:={SEQUENCE}', '-p',
+                   'toe_model:=passive', log_path=str(tmp_path / 'opt.log'))
+    side = {0: 'left', 1: 'right'}
+
+    def stamp(e):
+        return e.header.stamp.sec + e.header.stamp.nanosec * 1e-9
+
+    def live_walk():
+        return domain_walk(NAMES, [(stamp(e), side[e.side], TYPE[e.type]) for e in events])
+
+    def entered():
+        return [s.domain_name for i, s in enumerate(setpoints)
+                if i == 0 or s.domain_name != setpoints[i - 1].domain_name]
     try:
+        # the shipped passive reference of this sequence answers the nominal subject: no solve
         assert wait_for(lambda: schedules, timeout=120), opt.output()
+        assert schedules[-1].sequence == SEQUENCE
+        assert [sp.domain_name for sp in schedules[-1].setpoints] == NAMES
         assert wait_for(lambda: _graph_ready(client, 2), timeout=30)
         rep = subprocess.run([RUN, 'gait_analysis', 'replay', bag, '--rate', '2'],
                              capture_output=True, text=True, timeout=120)
         assert rep.returncode == 0, rep.stderr
-        offline, _ = detect_events(read_trc(trc), read_mot(mot))
+        offline = _offline_events()
         want = sorted((round(e.time_s, 6), e.side, e.type) for e in offline
                       if e.source == 'force_plate')
-        side = {0: 'left', 1: 'right'}
 
         def live():
-            return sorted((round(e.header.stamp.sec + e.header.stamp.nanosec * 1e-9, 6),
-                           side[e.side], TYPE[e.type]) for e in events
+            return sorted((round(stamp(e), 6), side[e.side], TYPE[e.type]) for e in events
                           if e.source == GaitEvent.SOURCE_FORCE_PLATE)
         # live decides toe-offs causally; a contact still open at the end has no toe-off
         assert wait_for(lambda: len(live()) >= len(want) - 1, timeout=20), (live(), want)
         got = live()
         assert all(g in want for g in got), (got, want)
         assert wait_for(lambda: len(setpoints) >= len(got), timeout=10), (len(setpoints), got)
+        # every event that opens a domain is answered with that domain's setpoint
+        assert wait_for(lambda: len(entered()) == len(live_walk()), timeout=10), \
+            (entered(), live_walk())
+        assert entered() == [name for _, name in live_walk()]
         assert ge.alive() and opt.alive()
     finally:
         ge.stop()
         opt.stop()
+    # live misses the first full step: its stance foot's (the right) heel strike at 0.61 s
+    # comes before the live detector knows its levels (learnt over the first second)
+    steps = _full_steps(live_walk())
+    assert len(steps) >= 1 and steps[0][0][0] > 1.0, live_walk()
+    for step in steps:
+        assert [name for _, name in step] == NAMES, step
+    # each domain entered within a frame (60 Hz) of the offline walk's entry into it
+    off = domain_walk(NAMES, [(e.time_s, e.side, e.type) for e in offline])
+    for step in steps:
+        for t, name in step:
+            near = [t0 for t0, n in off if n == name and abs(t0 - t) < 0.2]
+            assert near and abs(near[0] - t) <= 1 / 60, (name, t, near, off)

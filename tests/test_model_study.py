@@ -28,7 +28,11 @@ STUDY = os.path.join(REPO, 'tests', 'fixtures', 'toe_experiment')   # = the shar
 def test_every_sequence_is_a_chain_of_the_same_events(seq):
     doms = domains_for('9link', seq)
     assert sequence_named('9link', [d.name for d in doms]) == seq
-    assert sorted(d.event for d in doms) == sorted(['RHO', 'LHS', 'LTS', 'RTJO', 'RTO'])
+    # the toe strike is the other foot's (LTS), or, where the step opens before it, this
+    # foot's own (RTS: the other foot's one step earlier, under the leg swap)
+    own_ts = 'RTS' in [d.event for d in doms]
+    ts = 'RTS' if own_ts else 'LTS'
+    assert sorted(d.event for d in doms) == sorted(['RHO', 'LHS', ts, 'RTJO', 'RTO'])
     opening = ['LTO'] + [d.event for d in doms[:-1]]
     assert [d.name for d in doms] == [f'{a}_{d.event}' for a, d in zip(opening, doms)]
     assert len(set(opening_codes([d.name for d in doms]).values())) == len(doms)
@@ -39,9 +43,10 @@ def test_every_sequence_is_a_chain_of_the_same_events(seq):
         assert (('r', 'heel') in held) == ('RHO' not in before), dom.name
         assert (('l', 'heel') in held) == ('LHS' in before), dom.name
         assert (('l', 'toe') in held) == ('LTS' in before), dom.name
-        assert (('r', 'mtp') in held) == ('RTJO' not in before), dom.name
-        assert ('r', 'toe') in held
-        assert dom.impact == (dom.event in ('LHS', 'LTS'))
+        forefoot_down = not own_ts or 'RTS' in before
+        assert (('r', 'mtp') in held) == (forefoot_down and 'RTJO' not in before), dom.name
+        assert (('r', 'toe') in held) == forefoot_down, dom.name
+        assert dom.impact == (dom.event in ('LHS', 'LTS', 'RTS'))
     assert doms[-1].name == 'RTJO_RTO'
 
 
@@ -51,6 +56,25 @@ def test_unknown_sequences_and_domain_lists_are_refused():
     with pytest.raises(ValueError, match='no contact sequence'):
         sequence_named('9link', ['LTO_RHO'])
     assert sequences_for('7link') == ('paper',)
+
+
+def test_the_real_trials_sequence_ships_verified_references():
+    # ts-after-to: the order the shared real trial walks; its own passive reference answers
+    # the nominal subject and seeds that sequence (a resequenced start takes hundreds of
+    # iterations); it walks its sequence with the stance foot on its heel alone first
+    from toe_opt.solutions.reference import reference_path
+    assert reference_path('9link', 'passive', 'ts-after-to').endswith(
+        '9link-passive-ts-after-to.json')
+    assert reference_path('9link', 'passive') == reference_path('9link', 'passive', 'paper')
+    for toe in ('passive',):
+        ref = load_reference('9link', toe, 'ts-after-to')
+        assert ref is not None and ref.sequence == 'ts-after-to' and ref.toe_model == toe
+        assert ref.stats['success'] and ref.verified
+        assert ref.domains[0].name == 'LTO_RTS' and \
+            [(c.side, c.point) for c in ref.domains[0].contacts] == [('r', 'heel')]
+    paper = load_reference('9link', 'passive')
+    assert load_reference('9link', 'passive', 'ts-after-to').stats['cost'] < \
+        paper.stats['cost']                          # README: 1.906 against 2.245
 
 
 def test_variants_state_their_reasons():

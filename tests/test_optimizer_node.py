@@ -225,7 +225,7 @@ def test_a_goal_holds_a_walking_speed_in_a_chosen_sequence(node, client):
         subject=_subject(START_HEIGHT, 80.0), model='9link', sequence='sideways'))
     assert wait_for(bad.done, timeout=10) and not bad.result().accepted
     goal = OptimizeStiffness.Goal(subject=_subject(START_HEIGHT, 80.0), model='9link',
-                                  toe_model='passive', speed_m_s=1.05, sequence='paper',
+                                  toe_model='passive', speed_m_s=0.95, sequence='paper',
                                   warm_start=True)
     fut = client.on_executor(ac.send_goal_async, goal)
     assert wait_for(fut.done, timeout=30)
@@ -238,7 +238,7 @@ def test_a_goal_holds_a_walking_speed_in_a_chosen_sequence(node, client):
     res = rfut.result().result
     assert res.success, res.message
     s = res.schedule
-    assert s.speed_m_s == pytest.approx(1.05) and s.sequence == 'paper'
+    assert s.speed_m_s == pytest.approx(0.95) and s.sequence == 'paper'
     assert s.toe_model == 'passive' and s.converged
     assert [p.domain_name for p in s.setpoints] == [
         'LTO_RHO', 'RHO_LHS', 'LHS_LTS', 'LTS_RTJO', 'RTJO_RTO']

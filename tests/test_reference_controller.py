@@ -122,3 +122,26 @@ def test_node_follows_the_schedule_and_the_events(tmp_path):
     finally:
         n.stop()
         c.close()
+
+
+def test_a_late_event_does_not_move_the_domain_back():
+    # detectors decide some events later than others (a foot-flat after its plateau window,
+    # a lagging plate): one stamped before the event that opened the current domain changes
+    # nothing; one far older is a restarted clock (a replay begun again)
+    from toe_opt.event_codes import EventClock, domain_walk
+    c = EventClock(window_s=2.0)
+    assert c.fresh(1.0) and not c.fresh(0.5) and c.fresh(1.0) and c.fresh(1.2)
+    assert c.fresh(-5.0) and c.latest == -5.0
+    walk = domain_walk(DOMAINS, [(1.40, 'right', 'toe_off'), (1.45, 'left', 'heel_off'),
+                                 (0.62, 'right', 'heel_strike'), (1.41, 'left', 'toe_off'),
+                                 (1.60, 'right', 'heel_strike')])
+    assert walk == [(1.40, 'LTO_RHO'), (1.45, 'RHO_LHS'), (1.60, 'LHS_LTS')]
+    hold = ImpedanceHold(SAFE, 1.5)
+    hold.set_schedule('s', _schedule())
+    assert hold.on_event('right', 'toe_off', 0.0, stamp=1.40).domain == 'LTO_RHO'
+    assert hold.on_event('left', 'heel_off', 0.0, stamp=1.45).domain == 'RHO_LHS'
+    assert hold.on_event('right', 'heel_strike', 0.0, stamp=0.62) is None
+    assert hold.command.domain == 'RHO_LHS'
+    assert hold.on_event('right', 'heel_strike', 0.0, stamp=1.60).domain == 'LHS_LTS'
+    # without a stamp the order of arrival decides, as before
+    assert hold.on_event('left', 'toe_off', 0.0).domain == 'LTO_RHO'

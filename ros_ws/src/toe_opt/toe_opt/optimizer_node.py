@@ -6,7 +6,9 @@ collocation options) or solves in a worker process, then publishes:
 - ``~/stiffness_schedule`` (toe_msgs/StiffnessSchedule; reliable, transient local) and
   ``~/impedance_states`` (toe_msgs/ImpedanceSchedule: the four-state impedance mapping);
 - ``~/active_setpoint`` (toe_msgs/StiffnessSetpoint) whenever a gait event arrives on
-  ``events_topic`` (toe_msgs/GaitEvent): the setpoint of the domain the walker is in now;
+  ``events_topic`` (toe_msgs/GaitEvent): the setpoint of the domain the walker is in now (an
+  event stamped before the last one that moved it arrived late and is ignored:
+  :class:`event_codes.EventClock`);
 - ``/diagnostics`` (diagnostic_msgs/DiagnosticArray, 1 Hz): solver state.
 
 Services ``~/get_stiffness`` (by domain, phase or event) and ``~/set_subject`` (answers at
@@ -23,8 +25,9 @@ Gait formulation (parameters ``speed_m_s`` and ``sequence``, also per goal and p
 ``set_subject`` call): ``speed_m_s`` 0 (default) is the paper's (effort per step, step time
 <= 0.7 s); > 0 holds that mean walking speed with the effort per metre, step time and length
 free (reached by a speed ramp from the seed's own speed). ``sequence`` picks the contact
-sequence (``paper``, ``ho-after-lhs``, ``ho-after-lts``); the schedule says which one and
-which speed it holds, and its setpoints and ``get_stiffness`` follow that domain order.
+sequence (``paper``, ``ho-after-lhs``, ``ho-after-lts``, ``ts-after-to``); the schedule says
+which one and which speed it holds, and its setpoints and ``get_stiffness`` follow that
+domain order.
 """
 from __future__ import annotations
 
@@ -51,6 +54,7 @@ from toe_msgs.msg import StiffnessSchedule, StiffnessSetpoint
 from toe_msgs.srv import GetStiffness, SetSubject
 
 from .errors import ToeOptError
+from .event_codes import EventClock
 from .solutions.reference import load_reference
 from .tuning.schedule import Schedule, build_schedule, default_springs_path, load_springs
 from .solutions.solution import StepSolution
@@ -128,6 +132,7 @@ class OptimizerNode(WorkerEvents, OptimizeAction, Node):
                                                     LATCHED)
         self._pub_active = self.create_publisher(StiffnessSetpoint, '~/active_setpoint', 10)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._event_clock = EventClock()    # late events (out of time order) move nothing
         self.create_subscription(GaitEvent, gp('events_topic'), self._on_event, 100,
                                  callback_group=cb)
         self.create_service(GetStiffness, '~/get_stiffness', self._on_get, callback_group=cb)
@@ -182,8 +187,10 @@ class OptimizerNode(WorkerEvents, OptimizeAction, Node):
             self._own_param_update = False
 
     # ------------------------------------------------------------------ solutions
-    def _cached(self, key: str, model: str, toe: str) -> StepSolution | None:
-        """A cached solution, or the shipped reference when it answers exactly this key."""
+    def _cached(self, key: str, model: str, toe: str,
+                sequence: str = 'paper') -> StepSolution | None:
+        """A cached solution, or the shipped reference when it answers exactly this key (the
+        paper's formulation in the reference's own contact sequence)."""
         try:
             sol = self._cache.load(key)
         except CacheCorrupt as exc:
@@ -191,11 +198,13 @@ class OptimizerNode(WorkerEvents, OptimizeAction, Node):
             sol = None
         if sol is not None:
             return sol
-        ref = load_reference(model, toe)
+        ref = load_reference(model, toe, sequence)
         if ref is None:
             return None
         # the reference answers the request solved with default options on its own mesh
         ref_opts = SolveOptions(nodes_per_domain=ref.traj.q[0].shape[1], toe=toe)
+        if sequence != 'paper':
+            ref_opts = replace(ref_opts, sequence=sequence)
         if solution_key(ref.params, ref_opts) != key:
             return None
         self._cache.store(key, ref, Walker(ref.params))
@@ -205,8 +214,9 @@ class OptimizerNode(WorkerEvents, OptimizeAction, Node):
     def _adopt_cached(self, req: Request) -> Schedule | None:
         """Publish the cached answer to ``req``; its schedule, or None when not cached."""
         key, pkey = req.key(), req.passive_key()
-        sol = self._cached(key, req.model, req.options.toe)
-        passive = self._cached(pkey, req.model, 'passive') if pkey else None
+        seq = req.options.sequence
+        sol = self._cached(key, req.model, req.options.toe, seq)
+        passive = self._cached(pkey, req.model, 'passive', seq) if pkey else None
         if sol is None or (pkey and passive is None):
             return None
         sched = self._adopt(sol, key, self._cache.path(key), passive)
@@ -257,8 +267,14 @@ class OptimizerNode(WorkerEvents, OptimizeAction, Node):
         except LookupError as exc:
             self.get_logger().warning(f'ignored gait event: {exc}')
             return
-        if sp is not None:
-            self._pub_active.publish(setpoint_msg(sp, self._damping))
+        if sp is None:
+            return
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        if not self._event_clock.fresh(stamp):
+            self.get_logger().debug(f'late gait event ({stamp:.3f} s, after '
+                                    f'{self._event_clock.latest:.3f} s): ignored')
+            return
+        self._pub_active.publish(setpoint_msg(sp, self._damping))
 
     def _on_get(self, req: GetStiffness.Request, res: GetStiffness.Response):
         sched = self._schedule

@@ -69,7 +69,8 @@ class ReferenceController(Node):
             self.get_logger().warning(f'gait event with side {msg.side} / type {msg.type}: '
                                       'ignored', throttle_duration_sec=1.0)
             return
-        self._emit(self.hold.on_event(side, kind, time.monotonic()))
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        self._emit(self.hold.on_event(side, kind, time.monotonic(), stamp))
 
     def _on_tick(self) -> None:
         self._emit(self.hold.tick(time.monotonic()))

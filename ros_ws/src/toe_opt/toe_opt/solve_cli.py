@@ -45,7 +45,8 @@ def main(argv=None) -> int:
                     'step time and length free (reached by a speed ramp from the guess); '
                     "0: the paper's formulation")
     ap.add_argument('--sequence', default='paper',
-                    help='9-link contact sequence: paper, ho-after-lhs or ho-after-lts')
+                    help='9-link contact sequence: paper, ho-after-lhs, ho-after-lts or '
+                    'ts-after-to')
     ap.add_argument('--json', help='save the solution here (and PATH.npz)')
     ap.add_argument('--plot', metavar='DIR', help='write PNG figures here')
     ap.add_argument('--quiet', action='store_true', help='no per-iteration progress')

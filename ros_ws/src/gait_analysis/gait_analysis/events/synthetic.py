@@ -26,7 +26,8 @@ from ..io.lab_data import MarkerData, PlateData
 # domain-closing event code -> (side of the unswapped step, event type)
 _EVENT = {'RHO': ('right', 'heel_off'), 'LHS': ('left', 'heel_strike'),
           'LTS': ('left', 'foot_flat'), 'RTJO': ('right', 'toe_joint_off'),
-          'RTO': ('right', 'toe_off'), 'LTO': ('left', 'toe_off')}
+          'RTO': ('right', 'toe_off'), 'LTO': ('left', 'toe_off'),
+          'RTS': ('right', 'foot_flat')}
 _SWAP = {'left': 'right', 'right': 'left'}
 MARKER_POINTS = {'Heel': 'heel', 'MTP': 'mtp', 'Toe.Tip': 'toe'}
 LEG_POINTS = {'Knee': 'knee', 'Ankle': 'ankle'}      # joint centres, with leg_markers

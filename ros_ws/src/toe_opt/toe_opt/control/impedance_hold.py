@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..event_codes import EVENT_WORDS, SIDE_LETTER, opening_codes
+from ..event_codes import EVENT_WORDS, SIDE_LETTER, EventClock, opening_codes
 
 
 
@@ -64,6 +64,7 @@ class ImpedanceHold:
         self._domains: dict[str, tuple[str, Impedance | None, str | None]] = {}
         self._schedule_id = ''
         self._last_event: float | None = None
+        self._clock = EventClock()
         self.command = Command(safe, 'safe_passive', 'no schedule yet')
 
     def set_schedule(self, solution_id: str,
@@ -93,8 +94,11 @@ class ImpedanceHold:
                               f'schedule {solution_id}: waiting for a domain-opening event'))
         return problems
 
-    def on_event(self, side: str, kind: str, now: float) -> Command | None:
-        """A gait event at wall time ``now`` [s]; the new command if it changes."""
+    def on_event(self, side: str, kind: str, now: float,
+                 stamp: float | None = None) -> Command | None:
+        """A gait event at wall time ``now`` [s], stamped ``stamp`` [s] (its own time, if
+        known); the new command if it changes. An event stamped before the one that opened
+        the current domain arrived late and changes nothing (:class:`EventClock`)."""
         code = SIDE_LETTER.get(side, '?') + EVENT_WORDS.get(kind, '?')
         self._last_event = now
         if not self._domains:
@@ -102,6 +106,8 @@ class ImpedanceHold:
         hit = self._domains.get(code)
         if hit is None:
             return None                         # not a domain boundary: keep the command
+        if stamp is not None and not self._clock.fresh(stamp):
+            return None                         # late: the walker is past it
         name, imp, bad = hit
         if imp is None:
             return self._set(Command(self.safe, 'safe_passive', f'event {code}: {name} {bad}'))

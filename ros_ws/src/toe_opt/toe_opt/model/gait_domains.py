@@ -97,11 +97,22 @@ NINE_LINK_HO_AFTER_LTS: tuple[Domain, ...] = (
     NINE_LINK[4],
 )
 
+# The stance foot comes down flat only after the other foot's toe-off (the shared real trial:
+# the contralateral foot-flat follows toe-joint-off and toe-off): the step opens on the heel
+# alone, and the MTP leaves the ground after the other heel strike, as in the paper's order.
+NINE_LINK_TS_AFTER_TO: tuple[Domain, ...] = (
+    Domain('LTO_RTS', _c('r.heel:xz'), 'RTS', True, (('r', 'mtp'), ('r', 'toe'))),
+    Domain('RTS_RHO', _c('r.heel:xz r.mtp:z r.toe:z'), 'RHO', False),
+    NINE_LINK[1],
+    Domain('LHS_RTJO', _c('r.mtp:xz r.toe:z l.heel:xz'), 'RTJO', False),
+    Domain('RTJO_RTO', _c('r.toe:xz l.heel:xz'), 'RTO', False),
+)
+
 # model -> sequence name -> domains; 'paper' is the study's order (paper Fig. 2)
 SEQUENCES: dict[str, dict[str, tuple[Domain, ...]]] = {
     '7link': {'paper': SEVEN_LINK},
     '9link': {'paper': NINE_LINK, 'ho-after-lhs': NINE_LINK_HO_AFTER_LHS,
-              'ho-after-lts': NINE_LINK_HO_AFTER_LTS},
+              'ho-after-lts': NINE_LINK_HO_AFTER_LTS, 'ts-after-to': NINE_LINK_TS_AFTER_TO},
 }
 
 

@@ -19,22 +19,31 @@ REFERENCE_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__f
                              'reference')
 
 
-def reference_path(model: str, toe: str = 'actuated') -> str:
+def reference_path(model: str, toe: str = 'actuated', sequence: str = 'paper') -> str:
     """``<model>.json`` for the actuated toe (the paper's formulation), ``<model>-<toe>.json``
-    for the spring toe models."""
+    for the spring toe models; ``-<sequence>`` added for a contact sequence other than the
+    paper's."""
     name = model if toe == 'actuated' else f'{model}-{toe}'
+    name += '' if sequence == 'paper' else f'-{sequence}'
     return os.path.join(REFERENCE_DIR, f'{name}.json')
 
 
-def load_reference(model: str, toe: str = 'actuated') -> StepSolution | None:
-    path = reference_path(model, toe)
+def load_reference(model: str, toe: str = 'actuated',
+                   sequence: str = 'paper') -> StepSolution | None:
+    path = reference_path(model, toe, sequence)
     return StepSolution.load(path) if os.path.exists(path) else None
 
 
 def builtin_guess(pb: StepProblem) -> str:
-    """Set the built-in initial guess on ``pb``: the reference of its toe model, else the
-    actuated-toe reference (resampled), else the interpolation guess; returns which."""
-    ref = load_reference(pb.p.model, pb.opt.toe) or load_reference(pb.p.model)
+    """Set the built-in initial guess on ``pb``: the reference of its toe model and contact
+    sequence, else another toe model's in that sequence (passive, then actuated), else its
+    toe model's in the paper's sequence (resequenced), else the actuated-toe reference
+    (resampled), else the interpolation guess; returns which."""
+    seq = pb.opt.sequence if pb.p.model == '9link' else 'paper'
+    order = [(pb.opt.toe, seq), ('passive', seq), ('actuated', seq), (pb.opt.toe, 'paper'),
+             ('actuated', 'paper')]
+    ref = next((r for r in (load_reference(pb.p.model, toe, sq)
+                            for toe, sq in dict.fromkeys(order)) if r is not None), None)
     if ref is None or ref.coord_names != list(pb.walker.coord_names):
         pb.interpolation_guess()
         return 'interpolation'

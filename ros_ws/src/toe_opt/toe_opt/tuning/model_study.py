@@ -190,8 +190,8 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
                 options: SolveOptions, log: Log, conditions=CONDITIONS,
                 seeds: dict | None = None, solved: dict | None = None) -> list[dict]:
     """Points (CONDITIONS order) of one variant; ``speeds``: condition -> m/s (used only by
-    speed-matched variants). The paper's sequence starts from the shipped passive reference;
-    the other sequences from the paper sequence's first result (a resequenced guess).
+    speed-matched variants). Each sequence starts from its own shipped passive reference;
+    one without one from the paper sequence's first result (a resequenced guess).
     ``seeds``: condition -> sequence -> a converged, verified solution of another variant at
     the same speed (e.g. the effort-only optimum for the work variant), used where this
     variant has no solved neighbour yet. ``solved``: filled the same way with this variant's
@@ -218,7 +218,8 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
                 sol = run.solve(cond, speeds.get(cond), other, False)
             elif seed is None and not done:
                 seeded[cond] = None
-                start = first_result if _ok(first_result) else ref
+                own = load_reference(params.model, 'passive', seq) if seq != 'paper' else None
+                start = own or (first_result if _ok(first_result) else ref)
                 sol = _first(run, cond, speeds.get(cond), start, log)
             else:
                 seed = seed or next(iter(done.values()))
