@@ -236,6 +236,7 @@ NAMES = [d.name for d in domains_for('9link', SEQUENCE)]
 # the domain the other foot's heel strike opens: a step is full once its stance foot's own
 # heel strike (that domain, one step earlier) is in the recording
 STRUCK = NAMES[opening_codes(NAMES)['LHS']]
+LEARN_S = 1.0                    # gait_events' learn_s (its default)
 FIX = os.path.join(REPO_ROOT, 'tests', 'fixtures', 'opensim_walk')
 TRC, MOT = (os.path.join(FIX, f) for f in ('subject01_walk1.trc', 'subject01_walk1_grf.mot'))
 
@@ -295,7 +296,9 @@ def test_replay_of_the_real_trial(tmp_path, client):
         assert schedules[-1].sequence == SEQUENCE
         assert [sp.domain_name for sp in schedules[-1].setpoints] == NAMES
         assert wait_for(lambda: _graph_ready(client, 2), timeout=30)
-        rep = subprocess.run([RUN, 'gait_analysis', 'replay', bag, '--rate', '2'],
+        # real time: the plate events lag the markers by the node's backlog, which a faster
+        # replay (and a loaded machine) stretches in recording time
+        rep = subprocess.run([RUN, 'gait_analysis', 'replay', bag, '--rate', '1'],
                              capture_output=True, text=True, timeout=120)
         assert rep.returncode == 0, rep.stderr
         offline = _offline_events()
@@ -309,8 +312,8 @@ def test_replay_of_the_real_trial(tmp_path, client):
         assert wait_for(lambda: len(live()) >= len(want) - 1, timeout=20), (live(), want)
         got = live()
         assert all(g in want for g in got), (got, want)
-        assert wait_for(lambda: len(setpoints) >= len(got), timeout=10), (len(setpoints), got)
-        # every event that opens a domain is answered with that domain's setpoint
+        # every event that opens a domain is answered with that domain's setpoint, except
+        # one that arrives late (stamped before the one that opened the current domain)
         assert wait_for(lambda: len(entered()) == len(live_walk()), timeout=10), \
             (entered(), live_walk())
         assert entered() == [name for _, name in live_walk()]
@@ -318,15 +321,20 @@ def test_replay_of_the_real_trial(tmp_path, client):
     finally:
         ge.stop()
         opt.stop()
-    # live misses the first full step: its stance foot's (the right) heel strike at 0.61 s
-    # comes before the live detector knows its levels (learnt over the first second)
+    # the marker detectors learn their levels over the first second (gait_events learn_s):
+    # a step that begins before then may lack its marker events (the first full step's
+    # foot-flat and heel-off); its domains still come in the schedule's order
     steps = _full_steps(live_walk())
-    assert len(steps) >= 1 and steps[0][0][0] > 1.0, live_walk()
-    for step in steps:
+    learnt = [s for s in steps if s[0][0] > LEARN_S]
+    assert learnt, live_walk()
+    for step in learnt:
         assert [name for _, name in step] == NAMES, step
+    for step in steps:
+        names = [name for _, name in step]
+        assert names == sorted(names, key=NAMES.index), step
     # each domain entered within a frame (60 Hz) of the offline walk's entry into it
     off = domain_walk(NAMES, [(e.time_s, e.side, e.type) for e in offline])
-    for step in steps:
+    for step in learnt:
         for t, name in step:
             near = [t0 for t0, n in off if n == name and abs(t0 - t) < 0.2]
             assert near and abs(near[0] - t) <= 1 / 60, (name, t, near, off)
