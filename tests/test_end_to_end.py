@@ -102,7 +102,10 @@ def test_replay_through_all_three_nodes(tmp_path, client):
         th.start()
         # half speed: on two cores the five processes of this test share, gait_events needs
         # most of one for the 2 kHz of plate samples (scripts/bench_gait_events.py)
-        rep = subprocess.Popen([RUN, 'gait_analysis', 'replay', bag, '--rate', '0.5'],
+        # (a loaded machine slows it further: the replay waits up to 240 s for gait_events to
+        # acknowledge its last plate samples, not its default 60 s)
+        rep = subprocess.Popen([RUN, 'gait_analysis', 'replay', bag, '--rate', '0.5',
+                                '--drain-timeout', '240'],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         # SIGKILL mid-replay, once the pipeline has delivered (process start-up varies: a
         # fixed delay here once killed the optimizer before its first setpoint)
@@ -111,7 +114,7 @@ def test_replay_through_all_three_nodes(tmp_path, client):
         opt.kill()
         killed_at = time.monotonic()
         opt = _optimizer(cache, str(tmp_path / 'opt2.log'))
-        out, err = rep.communicate(timeout=120)
+        out, err = rep.communicate(timeout=400)
         assert rep.returncode == 0, err
         assert wait_for(lambda: time.monotonic() - killed_at > 3 and answers and
                         answers[-1][1] == sched_id, timeout=60)
