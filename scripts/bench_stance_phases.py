@@ -41,6 +41,14 @@ def _live(markers):
     return [e for e, _ in stream_markers(markers)]
 
 
+def _error(ref, events) -> float:
+    """Signed error [s] of the event nearest ``ref`` of its side and type; NaN if there is
+    none within 0.5 s (a different event)."""
+    c = [e.time_s - ref.time_s for e in events if e.side == ref.side and e.type == ref.type]
+    e = min(c, key=abs) if c else np.nan
+    return e if abs(e) < 0.5 else np.nan
+
+
 def synthetic(rates, n_seeds: int) -> list[dict]:
     from gait_analysis.events.offline import detect_events
     from gait_analysis.events.synthetic import synthesize
@@ -71,17 +79,11 @@ def synthetic(rates, n_seeds: int) -> list[dict]:
                 for src, ev in found.items():
                     if src == 'live' and not scored_live(tr):
                         continue
-                    c = [e.time_s - tr.time_s for e in ev if e.side == tr.side and
-                         e.type == tr.type]
-                    e = min(c, key=abs) if c else np.nan
-                    errs[(tr.type, src)].append(e if abs(e) < 0.5 else np.nan)
+                    errs[(tr.type, src)].append(_error(tr, ev))
             # live against offline: each offline event the live detector could decide
             for o in found['offline']:
                 if scored_live(o):
-                    c = [e.time_s - o.time_s for e in found['live'] if e.side == o.side and
-                         e.type == o.type]
-                    e = min(c, key=abs) if c else np.nan
-                    errs[(o.type, 'live-offline')].append(e if abs(e) < 0.5 else np.nan)
+                    errs[(o.type, 'live-offline')].append(_error(o, found['live']))
         frame = 1.0 / rate
         for (kind, src), v in errs.items():
             v = np.asarray(v, float)

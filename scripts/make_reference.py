@@ -30,7 +30,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, '..', 'ros_ws', 'src', 'toe_opt'))
 
 from toe_opt.model.anthropometry import Anthropometry  # noqa: E402
-from toe_opt.solutions.reference import load_reference, reference_path, start_from  # noqa: E402
+from toe_opt.solutions.reference import (load_reference, reference_path,  # noqa: E402
+                                         sequence_reference, start_from)
 from toe_opt.model.stiffness import DEG  # noqa: E402
 from toe_opt.solutions.solution import StepSolution  # noqa: E402
 from toe_opt.collocation.transcription import SolveOptions, StepProblem  # noqa: E402
@@ -134,7 +135,7 @@ def spring_reference(args) -> int:
                                           toe=args.toe, sequence=seq))
 
     def ref(toe):
-        return load_reference('9link', toe, seq) or load_reference('9link', toe)
+        return sequence_reference('9link', toe, seq)
     actuated = ref('actuated')
     best = None
 

@@ -284,11 +284,8 @@ def test_replay_of_the_real_trial(tmp_path, client):
                    'toe_model:=passive', log_path=str(tmp_path / 'opt.log'))
     side = {0: 'left', 1: 'right'}
 
-    def stamp(e):
-        return e.header.stamp.sec + e.header.stamp.nanosec * 1e-9
-
     def live_walk():
-        return domain_walk(NAMES, [(stamp(e), side[e.side], TYPE[e.type]) for e in events])
+        return domain_walk(NAMES, [(_stamp(e), side[e.side], TYPE[e.type]) for e in events])
 
     def entered():
         return [s.domain_name for i, s in enumerate(setpoints)
@@ -309,7 +306,7 @@ def test_replay_of_the_real_trial(tmp_path, client):
                       if e.source == 'force_plate')
 
         def live():
-            return sorted((round(stamp(e), 6), side[e.side], TYPE[e.type]) for e in events
+            return sorted((round(_stamp(e), 6), side[e.side], TYPE[e.type]) for e in events
                           if e.source == GaitEvent.SOURCE_FORCE_PLATE)
         # live decides toe-offs causally; a contact still open at the end has no toe-off
         assert wait_for(lambda: len(live()) >= len(want) - 1, timeout=20), (live(), want)

@@ -202,9 +202,8 @@ class OptimizerNode(WorkerEvents, OptimizeAction, Node):
         if ref is None:
             return None
         # the reference answers the request solved with default options on its own mesh
-        ref_opts = SolveOptions(nodes_per_domain=ref.traj.q[0].shape[1], toe=toe)
-        if sequence != 'paper':
-            ref_opts = replace(ref_opts, sequence=sequence)
+        ref_opts = SolveOptions(nodes_per_domain=ref.traj.q[0].shape[1], toe=toe,
+                                sequence=sequence)
         if solution_key(ref.params, ref_opts) != key:
             return None
         self._cache.store(key, ref, Walker(ref.params))

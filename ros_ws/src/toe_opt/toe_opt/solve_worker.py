@@ -51,7 +51,8 @@ def _run(jobs, events, cancel_id, cache_dir: str):
     # imported here: the parent process need not load casadi
     from .model.anthropometry import Anthropometry
     from .errors import ToeOptError
-    from .solutions.reference import builtin_guess, load_reference, start_from
+    from .solutions.reference import (builtin_guess, load_reference, sequence_reference,
+                                      start_from)
     from .tuning.speed_ramp import solve_along_ramp
     from .solutions.solution import StepSolution
     from .solutions.solution_cache import SolutionCache
@@ -78,8 +79,8 @@ def _run(jobs, events, cancel_id, cache_dir: str):
                 builtin_guess(pb)
             return pb.solve(progress)
         if seed is None:
-            seed = load_reference(params.model, pb.opt.toe, pb.opt.sequence) or \
-                load_reference(params.model, pb.opt.toe) or load_reference(params.model)
+            seed = sequence_reference(params.model, pb.opt.toe, pb.opt.sequence) or \
+                load_reference(params.model)
         return solve_along_ramp(pb, seed, job.speed_m_s, progress,
                                 lambda: cancel_id.value == job.job_id)
 
@@ -90,8 +91,7 @@ def _run(jobs, events, cancel_id, cache_dir: str):
         own solution (same speed and sequence). Cached under job.passive_key."""
         pb = problem(params, replace(opts, toe='passive', max_wall_time_s=PASSIVE_WALL_S))
         pb.fix_stiffness(None)
-        ref = load_reference(params.model, 'passive', opts.sequence) or \
-            load_reference(params.model, 'passive')
+        ref = sequence_reference(params.model, 'passive', opts.sequence)
         order = (seed, ref) if opts.speed_matched else (ref, seed)
         for src in [r for r in order if r is not None]:
             if opts.speed_matched:

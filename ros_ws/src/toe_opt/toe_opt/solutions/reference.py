@@ -34,6 +34,12 @@ def load_reference(model: str, toe: str = 'actuated',
     return StepSolution.load(path) if os.path.exists(path) else None
 
 
+def sequence_reference(model: str, toe: str, sequence: str) -> StepSolution | None:
+    """The reference of ``toe`` in ``sequence``, else that toe model's in the paper's
+    sequence (a resequenced start), else None."""
+    return load_reference(model, toe, sequence) or load_reference(model, toe)
+
+
 def builtin_guess(pb: StepProblem) -> str:
     """Set the built-in initial guess on ``pb``: the reference of its toe model and contact
     sequence, else another toe model's in that sequence (passive, then actuated), else its
