@@ -1,0 +1,275 @@
+"""Live detection over one mocap stream and several force plates, one message at a time.
+ROS-free: the ``gait_events`` node only turns messages into calls of :class:`LiveSession`.
+
+- Marker frames go through one :class:`FootStream` per foot (heel, toe and MTP heights,
+  markers recognised from the first frame's names unless configured).
+- Plate samples go through one :class:`PlateStream` per plate name. A contact event of a
+  plate with a configured side is returned at once; otherwise it waits for a marker frame at
+  its time and goes to the foot whose heel-toe midpoint lies nearest the centre of pressure.
+- A stamp more than ``NEW_RECORDING_S`` before the previous one of its source is a new
+  recording (a replayed or looped bag, a restarted mocap system): that source's detectors
+  start afresh. Sources restart on their own because a lagging node serves its streams out
+  of time order; a plate event waits for the marker frames of its own recording.
+- Marker frames of the last ``window_s`` before the slowest plate stream are kept (at most
+  ``MAX_STREAM_LAG_S`` of lag).
+
+Times are the streams' stamps [s]; positions in the lab frame, z up [m]. Bad input is
+reported through ``log(level, text)`` (``level`` 'info' or 'warning'; repeated warnings of
+one kind at most once per ``THROTTLE_S`` of ``clock``) and never raises.
+"""
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import DetectionConfig
+from .live import FootStream, PlateStream
+from ..gait_event import GaitEvent
+from ..io.marker_sets import MarkerSetError, recognise
+
+NEW_RECORDING_S = 1.0  # a stamp this far back starts a new recording (less: out of order)
+MAX_PLATES = 16        # distinct plate names kept (a stream of new names is not unbounded state)
+MAX_PENDING = 256      # plate events waiting for marker frames to tell the foot
+MAX_STREAM_LAG_S = 60.0  # marker frames kept while a plate stream lags this far behind them
+THROTTLE_S = 1.0       # a repeated warning of one kind at most this often [s of clock]
+SIDES = ('left', 'right')
+
+Log = Callable[[str, str], None]
+
+
+@dataclass
+class _Pending:
+    """A plate contact event waiting for the marker frames that tell its foot."""
+    kind: str
+    t: float                      # contact time [s]
+    plate: str
+    cop: tuple[float, float]      # centre of pressure at the event (lab x, y) [m]
+    recording: int                # the plate's recording number when it was decided
+
+
+class LiveSession:
+    """Causal gait events of one live session; see the module docstring."""
+
+    def __init__(self, cfg: DetectionConfig, learn_s: float, window_s: float, log: Log,
+                 clock: Callable[[], float] = time.monotonic):
+        self.cfg, self.learn_s, self.window_s = cfg, learn_s, window_s
+        self._log, self._clock = log, clock
+        self._said: dict[str, float] = {}       # warning kind -> clock time last said
+        self._plates: dict[str, PlateStream] = {}
+        self._plate_recording: dict[str, int] = {}
+        self._pending: list[_Pending] = []
+        self._ignored_plates: set[str] = set()
+        self._mocap_recording = 0
+        self._reset_markers()
+
+    # ---------------------------------------------------------------- logging
+    def _warn(self, text: str, kind: str | None = None) -> None:
+        """Warn; with ``kind``, at most once per THROTTLE_S for that kind."""
+        if kind is not None:
+            now = self._clock()
+            if now - self._said.get(kind, -math.inf) < THROTTLE_S:
+                return
+            self._said[kind] = now
+        self._log('warning', text)
+
+    # ---------------------------------------------------------------- markers
+    def _reset_markers(self) -> None:
+        """Fresh marker detectors (the plates keep theirs)."""
+        self._frames: deque[tuple[float, np.ndarray]] = deque()
+        self._names: list[str] | None = None
+        self._last_frame_t = -math.inf
+        self._last_frame_wall = -math.inf       # clock time the last frame came [s]
+        self._evicted_to = -math.inf            # stamp of the newest frame dropped [s]
+        self._feet = {side: FootStream(side, self.cfg, self.learn_s) for side in SIDES}
+        self._foot_idx: dict[str, tuple[int, int, int | None]] | None = None
+
+    def on_frame(self, t: float, names: Sequence[str], xyz: np.ndarray) -> list[GaitEvent]:
+        """One marker frame: names and their positions (n, 3) [m]; the events it decides
+        (plate events waiting for it included)."""
+        xyz = np.asarray(xyz, dtype=float).reshape(-1, 3) if len(xyz) else np.empty((0, 3))
+        if len(xyz) != len(names):
+            self._warn('marker frame with names/positions of different length; ignored',
+                       'frame_length')
+            return []
+        if not names:
+            self._warn('empty marker frame; ignored', 'frame_empty')
+            return []
+        if self._last_frame_t - NEW_RECORDING_S <= t <= self._last_frame_t:
+            self._warn(f'mocap stamp {t:.6f} s not after the previous frame; ignored',
+                       'frame_order')
+            return []
+        if t < self._last_frame_t:
+            self._warn(f'mocap stamp {t:.3f} s before the previous frame '
+                       f'({self._last_frame_t:.3f} s): a new recording, marker detectors '
+                       'restarted')
+            self._reset_markers()
+            self._mocap_recording += 1
+        if self._names is None:
+            self._names = list(names)
+            self._choose_markers()
+        pos = np.full((len(self._names), 3), np.nan)
+        idx = {n: k for k, n in enumerate(names)}
+        for j, n in enumerate(self._names):
+            if n in idx:
+                pos[j] = xyz[idx[n]]
+        self._last_frame_t = t
+        self._last_frame_wall = self._clock()
+        self._frames.append((t, pos))
+        self._evict_frames(t)
+        out = self._assign_pending() if self._pending else []
+        return out + self._marker_events(t, pos)
+
+    def _evict_frames(self, t: float) -> None:
+        """Drop frames older than window_s before the slowest stream that may still ask for
+        them: the plates of this recording lag the markers when the node is behind (its
+        streams are taken in turn, the 100 Hz markers catch up before the 1 kHz plates)."""
+        horizon = t
+        for name, ps in self._plates.items():
+            if ps.last is not None and self._plate_recording[name] == self._mocap_recording:
+                horizon = min(horizon, ps.last[0])
+        horizon = max(horizon, t - MAX_STREAM_LAG_S) - self.window_s
+        while self._frames and self._frames[0][0] < horizon:
+            self._evicted_to = self._frames.popleft()[0]
+
+    def _choose_markers(self) -> None:
+        """Heel and toe markers of each foot from the first frame's names (recognised unless
+        configured); said once in the log."""
+        if not self._names or all(fs.heel_name and fs.toe_name for fs in self._feet.values()):
+            return
+        try:
+            choice = recognise(self._names, self.cfg.heel, self.cfg.toe, self.cfg.pelvis)
+        except MarkerSetError as exc:
+            self._warn(f'no marker events: {exc}')
+            return
+        for side, fs in self._feet.items():
+            fs.heel_name, fs.toe_name = choice.heel[side], choice.toe[side]
+            fs.mtp_name = choice.mtp.get(side)
+        self._log('info', choice.describe())
+        if choice.missing_mtp():
+            self._warn(choice.missing_mtp())
+
+    def _marker_events(self, t: float, pos: np.ndarray) -> list[GaitEvent]:
+        """Push the frame's heel, toe and MTP heights through each foot's causal detector."""
+        if self._foot_idx is None:
+            self._foot_idx = {}
+            self._choose_markers()
+            for side, fs in self._feet.items():
+                if fs.heel_name in self._names and fs.toe_name in self._names:
+                    self._foot_idx[side] = (self._names.index(fs.heel_name),
+                                            self._names.index(fs.toe_name),
+                                            self._names.index(fs.mtp_name)
+                                            if fs.mtp_name in self._names else None)
+                else:
+                    self._warn(f'{side}: no {fs.heel_name} / {fs.toe_name} markers; no marker '
+                               'events for that foot')
+        out: list[GaitEvent] = []
+        for side, (i, j, k) in self._foot_idx.items():
+            mtp = float(pos[k, 2]) if k is not None else math.nan
+            out += self._feet[side].push(t, float(pos[i, 2]), float(pos[j, 2]), mtp)
+        return out
+
+    # ---------------------------------------------------------------- plates
+    def _new_plate(self, name: str) -> PlateStream:
+        return PlateStream(name, self.cfg.contact_on_n, self.cfg.contact_off_n,
+                           self.cfg.min_flight_s)
+
+    def on_plate(self, name: str, t: float, fz: float,
+                 cop_xy: tuple[float, float]) -> list[GaitEvent]:
+        """One plate sample: vertical force [N] and centre of pressure (lab x, y) [m]; the
+        contact events it decides whose foot is known."""
+        if name not in self._plates and len(self._plates) >= MAX_PLATES:
+            if name not in self._ignored_plates and len(self._ignored_plates) < MAX_PLATES:
+                self._ignored_plates.add(name)
+                self._warn(f'more than {MAX_PLATES} plate names; samples of {name!r} (and '
+                           'later new names) ignored')
+            return []
+        ps = self._plates.get(name)
+        if ps is None:
+            ps = self._plates[name] = self._new_plate(name)
+            self._plate_recording.setdefault(name, 0)
+        if ps.last is not None and t < ps.last[0] - NEW_RECORDING_S:
+            self._warn(f'{name}: stamp {t:.3f} s before the previous sample '
+                       f'({ps.last[0]:.3f} s): a new recording, plate detector restarted')
+            ps = self._plates[name] = self._new_plate(name)
+            self._plate_recording[name] += 1
+        if ps.last is not None and ps.period and t - ps.last[0] > 5 * ps.period:
+            self._warn(f'{name}: {1e3 * (t - ps.last[0]):.1f} ms without samples before '
+                       f'{t:.3f} s (dropped?)', f'gap {name}')
+        try:
+            crossed = ps.push(t, float(fz), cop_xy)
+        except ValueError as exc:
+            self._warn(f'{exc}; sample ignored', f'order {name}')
+            return []
+        out: list[GaitEvent] = []
+        for kind, tc in crossed:
+            side = self.cfg.plate_sides.get(name)
+            if side is not None:
+                out.append(GaitEvent(tc, side, kind, 'force_plate', 1.0, name))
+                continue
+            if len(self._pending) >= MAX_PENDING:      # the foot is told by the markers at tc
+                dropped = self._pending.pop(0)
+                self._warn(f'{dropped.plate}: contact event at {dropped.t:.3f} s not assigned '
+                           'to a foot (no marker frames came; set plate_sides)', 'pending')
+            self._pending.append(_Pending(kind, tc, name, ps.cop, self._plate_recording[name]))
+        return out + self._assign_pending()
+
+    def _assign_pending(self) -> list[GaitEvent]:
+        """Plate events whose foot the marker frames now tell (the others keep waiting, or
+        are given up with a warning)."""
+        keep, out = [], []
+        for p in self._pending:
+            if p.recording < self._mocap_recording:     # the markers moved on to a newer one
+                self._warn(f'{p.plate}: contact event at {p.t:.3f} s not assigned to a foot '
+                           '(the markers restarted first)')
+                continue
+            if p.recording > self._mocap_recording:     # the markers are still in the one before
+                keep.append(p)
+                continue
+            if not self._frames or self._frames[-1][0] < p.t:
+                # wait while the markers still come (a lagging node serves its streams out
+                # of step); give up once they have been silent for window_s
+                if self._plate_recording[p.plate] == p.recording and \
+                        self._plates[p.plate].last[0] - p.t > self.window_s and \
+                        self._clock() - self._last_frame_wall > self.window_s:
+                    self._warn(f'{p.plate}: no marker frames at {p.t:.3f} s; event not '
+                               'assigned to a foot (set plate_sides)')
+                    continue
+                keep.append(p)
+                continue
+            if p.t <= self._evicted_to:
+                self._warn(f'{p.plate}: the marker frames at {p.t:.3f} s are gone (plates '
+                           f'more than {MAX_STREAM_LAG_S:g} s behind); event not assigned to '
+                           'a foot (set plate_sides)')
+                continue
+            side = self._side_near(p.cop, p.t)
+            if side is None:
+                self._warn(f'{p.plate}: contact event at {p.t:.3f} s not assigned to a foot '
+                           '(no markers; set plate_sides)')
+                continue
+            out.append(GaitEvent(p.t, side, p.kind, 'force_plate', 1.0, p.plate))
+        self._pending = keep
+        return out
+
+    def _side_near(self, cop_xy, t: float) -> str | None:
+        """Foot whose heel-toe midpoint is nearest the CoP in the frame nearest time t."""
+        if not self._frames or not all(math.isfinite(c) for c in cop_xy):
+            return None
+        _, pos = min(self._frames, key=lambda f: abs(f[0] - t))
+        best, dist = None, math.inf
+        for side in SIDES:
+            fs = self._feet[side]
+            try:
+                i = self._names.index(fs.heel_name)
+                j = self._names.index(fs.toe_name)
+            except ValueError:
+                continue
+            mid = 0.5 * (pos[i, :2] + pos[j, :2])
+            d = float(np.hypot(mid[0] - cop_xy[0], mid[1] - cop_xy[1]))
+            if d < dist:
+                best, dist = side, d
+        return best
