@@ -42,7 +42,7 @@ def _messages(m, plates, plate_lag_s=0.0):
 
 
 def _feed(session, m, plates, clock, **kw):
-    out, warnings = [], []
+    out = []
     for arrival, _, kind, payload in _messages(m, plates, **kw):
         clock.now = arrival
         if kind == 'frame':
