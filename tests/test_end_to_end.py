@@ -17,7 +17,7 @@ from ros_helpers import LATCHED, REPO_ROOT, Launched, RosClient, wait_for
 from toe_opt.event_codes import domain_walk, full_steps, opening_codes
 from toe_opt.model.gait_domains import domains_for
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.serial]   # live timing: alone on the machine
 RUN = os.path.join(REPO_ROOT, 'scripts', 'run')
 RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 TYPE = {0: 'heel_strike', 1: 'foot_flat', 2: 'heel_off', 3: 'toe_off', 4: 'toe_strike',
