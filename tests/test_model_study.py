@@ -371,3 +371,52 @@ def test_a_solution_on_the_mesh_acceleration_limit_says_so():
     assert all(b in ref.active_bounds(Walker(ref.params)) for b in got)
     ref.options = dict(ref.options, max_joint_accel_rad_s2=10 * lim)
     assert ref.acceleration_bounds() == []
+
+
+def test_a_sequence_whose_own_start_fails_starts_again_from_an_earlier_optimum(monkeypatch):
+    """The orchestration alone (fake solves): ts-after-to's own reference does not reach the
+    speed, the paper sequence's optimum at that speed does; every later condition of
+    ts-after-to is then warm from its own first result."""
+    from types import SimpleNamespace
+    from toe_opt.tuning import model_study as ms
+
+    calls = []
+
+    def sol(seq, cond, ok, seed):
+        return SimpleNamespace(sequence=seq, stats={'success': ok, 'cost': 1.0, 'status':
+                               'Solve_Succeeded' if ok else 'Maximum_Iterations_Exceeded'},
+                               verified=ok, verification=None, cond=cond, seed=seed,
+                               options={'toe': 'passive'})
+
+    class FakeSequence:
+        def __init__(self, params, variant, sequence, options, log):
+            self.params, self.variant, self.sequence = params, variant, sequence
+            self.spring = self.locked = SimpleNamespace(prepare=lambda _: 0.0)
+
+        def solve(self, cond, speed, seed, same):
+            # ts-after-to fails from its own shipped reference, succeeds from the paper's
+            ok = not (self.sequence == 'ts-after-to' and seed.sequence == 'ts-after-to'
+                      and seed.cond == 'reference')
+            calls.append((self.sequence, cond, seed.sequence, seed.cond, ok))
+            return sol(self.sequence, cond, ok, seed)
+
+    refs = {seq: sol(seq, 'reference', True, None) for seq in ('paper', 'ts-after-to')}
+    monkeypatch.setattr(ms, '_Sequence', FakeSequence)
+    monkeypatch.setattr(ms, 'load_reference', lambda model, toe=None, seq='paper':
+                        refs.get(seq))
+    monkeypatch.setattr(ms, 'speed_ramp', lambda seed, params, target: [target])
+    monkeypatch.setattr(ms, 'toe_locked', lambda options: False)
+    monkeypatch.setattr(ms, 'point_dict', lambda cond, s, tried: {
+        'condition': cond, 'sequence': s and s.sequence, 'tried': tried})
+    monkeypatch.setattr(ms, 'verification_note', lambda v: ('', 'verified'))
+    variant = ms.Variant('v', 'a reason', 'effort-per-distance', True,
+                         ('paper', 'ts-after-to'))
+    points = ms.run_variant(Anthropometry.from_subject(1.83, 80.0, '9link'), variant,
+                            {c: 1.1 for c in ms.CONDITIONS}, SolveOptions(), lambda s: None,
+                            conditions=('0.98', '1.4'))
+    ts = [c for c in calls if c[0] == 'ts-after-to']
+    assert ts[0] == ('ts-after-to', '0.98', 'ts-after-to', 'reference', False)
+    assert ts[1] == ('ts-after-to', '0.98', 'paper', '0.98', True)     # the paper's optimum
+    assert ts[2] == ('ts-after-to', '1.4', 'ts-after-to', '0.98', True)  # then its own chain
+    assert len(ts) == 3
+    assert all(p['tried']['ts-after-to']['verified'] for p in points)

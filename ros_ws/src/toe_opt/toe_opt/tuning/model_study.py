@@ -191,7 +191,8 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
                 seeds: dict | None = None, solved: dict | None = None) -> list[dict]:
     """Points (CONDITIONS order) of one variant; ``speeds``: condition -> m/s (used only by
     speed-matched variants). Each sequence starts from its own shipped passive reference;
-    one without one from the paper sequence's first result (a resequenced guess).
+    one without one, or whose own start fails, from the first converged, verified result of
+    an earlier sequence (a resequenced guess).
     ``seeds``: condition -> sequence -> a converged, verified solution of another variant at
     the same speed (e.g. the effort-only optimum for the work variant), used where this
     variant has no solved neighbour yet. ``solved``: filled the same way with this variant's
@@ -221,6 +222,14 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
                 own = load_reference(params.model, 'passive', seq) if seq != 'paper' else None
                 start = own or (first_result if _ok(first_result) else ref)
                 sol = _first(run, cond, speeds.get(cond), start, log)
+                if not _ok(sol) and start is not first_result and _ok(first_result):
+                    # the sequence's own seed did not reach the speed: start again from the
+                    # optimum an earlier sequence found (its gait at this speed, resequenced)
+                    seeded[cond] = f'{first_result.sequence} optimum'
+                    log(f'  {variant.name} {seq} {cond}: again, from the '
+                        f'{first_result.sequence} sequence\'s optimum')
+                    again = _first(run, cond, speeds.get(cond), first_result, log)
+                    sol = again if _ok(again) else sol
             else:
                 seed = seed or next(iter(done.values()))
                 seeded[cond] = next((c for c, x in done.items() if x is seed), None)
