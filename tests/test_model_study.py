@@ -375,15 +375,17 @@ def test_a_solution_on_the_mesh_acceleration_limit_says_so():
 
 def test_a_sequence_whose_own_start_fails_starts_again_from_an_earlier_optimum(monkeypatch):
     """The orchestration alone (fake solves): ts-after-to's own reference does not reach the
-    speed, the paper sequence's optimum at that speed does; every later condition of
+    speed; it starts again from the cheapest optimum an earlier sequence found at that
+    condition (ho-after-lhs here, not the first sequence), and every later condition of
     ts-after-to is then warm from its own first result."""
     from types import SimpleNamespace
     from toe_opt.tuning import model_study as ms
 
     calls = []
+    cost = {'paper': 2.0, 'ho-after-lhs': 1.5, 'ts-after-to': 1.8}
 
     def sol(seq, cond, ok, seed):
-        return SimpleNamespace(sequence=seq, stats={'success': ok, 'cost': 1.0, 'status':
+        return SimpleNamespace(sequence=seq, stats={'success': ok, 'cost': cost[seq], 'status':
                                'Solve_Succeeded' if ok else 'Maximum_Iterations_Exceeded'},
                                verified=ok, verification=None, cond=cond, seed=seed,
                                options={'toe': 'passive'})
@@ -394,13 +396,13 @@ def test_a_sequence_whose_own_start_fails_starts_again_from_an_earlier_optimum(m
             self.spring = self.locked = SimpleNamespace(prepare=lambda _: 0.0)
 
         def solve(self, cond, speed, seed, same):
-            # ts-after-to fails from its own shipped reference, succeeds from the paper's
+            # ts-after-to fails from its own shipped reference
             ok = not (self.sequence == 'ts-after-to' and seed.sequence == 'ts-after-to'
                       and seed.cond == 'reference')
             calls.append((self.sequence, cond, seed.sequence, seed.cond, ok))
             return sol(self.sequence, cond, ok, seed)
 
-    refs = {seq: sol(seq, 'reference', True, None) for seq in ('paper', 'ts-after-to')}
+    refs = {seq: sol(seq, 'reference', True, None) for seq in cost}
     monkeypatch.setattr(ms, '_Sequence', FakeSequence)
     monkeypatch.setattr(ms, 'load_reference', lambda model, toe=None, seq='paper':
                         refs.get(seq))
@@ -409,14 +411,14 @@ def test_a_sequence_whose_own_start_fails_starts_again_from_an_earlier_optimum(m
     monkeypatch.setattr(ms, 'point_dict', lambda cond, s, tried: {
         'condition': cond, 'sequence': s and s.sequence, 'tried': tried})
     monkeypatch.setattr(ms, 'verification_note', lambda v: ('', 'verified'))
-    variant = ms.Variant('v', 'a reason', 'effort-per-distance', True,
-                         ('paper', 'ts-after-to'))
+    variant = ms.Variant('v', 'a reason', 'effort-per-distance', True, tuple(cost))
     points = ms.run_variant(Anthropometry.from_subject(1.83, 80.0, '9link'), variant,
                             {c: 1.1 for c in ms.CONDITIONS}, SolveOptions(), lambda s: None,
                             conditions=('0.98', '1.4'))
     ts = [c for c in calls if c[0] == 'ts-after-to']
     assert ts[0] == ('ts-after-to', '0.98', 'ts-after-to', 'reference', False)
-    assert ts[1] == ('ts-after-to', '0.98', 'paper', '0.98', True)     # the paper's optimum
-    assert ts[2] == ('ts-after-to', '1.4', 'ts-after-to', '0.98', True)  # then its own chain
+    assert ts[1] == ('ts-after-to', '0.98', 'ho-after-lhs', '0.98', True)   # the cheapest
+    assert ts[2] == ('ts-after-to', '1.4', 'ts-after-to', '0.98', True)     # its own chain
     assert len(ts) == 3
     assert all(p['tried']['ts-after-to']['verified'] for p in points)
+    assert [p['sequence'] for p in points] == ['ho-after-lhs', 'ho-after-lhs']

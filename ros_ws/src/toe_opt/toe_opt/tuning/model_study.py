@@ -178,6 +178,12 @@ def _first(run: _Sequence, cond: str, target: float | None, seed: StepSolution,
     return sol
 
 
+def _cheapest_other(tried: dict[str, StepSolution], seq: str) -> StepSolution | None:
+    """The cheapest converged, verified solution of another sequence at one condition."""
+    ok = [x for s, x in tried.items() if s != seq and _ok(x)]
+    return min(ok, key=lambda x: x.stats['cost']) if ok else None
+
+
 def _nearest(cond: str, done: dict) -> str | None:
     """The solved condition next to ``cond`` in stiffness order (the stiffer one on a tie)."""
     i = CONDITIONS.index(cond)
@@ -222,13 +228,14 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
                 own = load_reference(params.model, 'passive', seq) if seq != 'paper' else None
                 start = own or (first_result if _ok(first_result) else ref)
                 sol = _first(run, cond, speeds.get(cond), start, log)
-                if not _ok(sol) and start is not first_result and _ok(first_result):
+                other = _cheapest_other(results[cond], seq) or first_result
+                if not _ok(sol) and start is not other and _ok(other):
                     # the sequence's own seed did not reach the speed: start again from the
                     # optimum an earlier sequence found (its gait at this speed, resequenced)
-                    seeded[cond] = f'{first_result.sequence} optimum'
+                    seeded[cond] = f'{other.sequence} optimum'
                     log(f'  {variant.name} {seq} {cond}: again, from the '
-                        f'{first_result.sequence} sequence\'s optimum')
-                    again = _first(run, cond, speeds.get(cond), first_result, log)
+                        f'{other.sequence} sequence\'s optimum')
+                    again = _first(run, cond, speeds.get(cond), other, log)
                     sol = again if _ok(again) else sol
             else:
                 seed = seed or next(iter(done.values()))
