@@ -245,6 +245,8 @@ def main(argv=None) -> int:
                     (args.model_study, section_model_study)):
         if not arg:
             continue
+        print(f'report: {fn.__name__.replace("section_", "").replace("_", " ")} '
+              f'({arg}) ...', flush=True)
         try:
             parts.append(fn(arg, args.out))
         except Exception as exc:                        # noqa: BLE001 - report, go on
