@@ -37,8 +37,9 @@ def _subset(df: pd.DataFrame, group: str) -> pd.DataFrame:
     return df if group == 'total' else df[df.group == group]
 
 
-def analyse(study: StudyData) -> dict:
-    """All tables and tests as a JSON-ready dict."""
+def analyse(study: StudyData, progress=None) -> dict:
+    """All tables and tests as a JSON-ready dict; ``progress(text)`` is told each parameter
+    before its tests (they take seconds)."""
     out: dict = {'conditions': list(CONDITIONS),
                  'groups': {g: sorted(int(s) for s in _subset(study.subjects, g).subject)
                             for g in GROUPS},
@@ -46,6 +47,8 @@ def analyse(study: StudyData) -> dict:
                  'procedures': st.DESCRIPTIONS,
                  'spatiotemporal': {}, 'preference': {}}
     for col in PARAMETERS:
+        if progress:
+            progress(col)
         per_group = {}
         for g in GROUPS:
             d = _subset(study.spatiotemporal, g)

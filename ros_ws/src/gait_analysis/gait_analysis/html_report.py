@@ -152,7 +152,8 @@ def section_experiment(data_dir: str, out: str) -> str:
     from toe_study.conditions import CONDITIONS
     from toe_study.study_data import load_study
     study = load_study(data_dir)
-    result = analyse(study)
+    result = analyse(study, lambda col: print(f'report:   statistics: {col} ...', flush=True))
+    print('report:   figures ...', flush=True)
     figs = plot(study, result, os.path.join(out, 'experiment'))
     parts = ['<h2>Human experiment (published per-subject data)</h2>']
     rows = []
