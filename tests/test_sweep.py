@@ -55,9 +55,10 @@ def test_sweep_converges_with_warm_start_chains(client):
 
 def test_subjects_start_from_the_nearest_sweep_point(client):
     opts = asdict(SolveOptions(nodes_per_domain=11, max_iter=1000))
-    res = run_sweep('9link', [1.62], [], opts, client, [('S1', 1.67, 58.0)])
+    # (1.72 m, not the paper's 1.62 m: the 1.83 -> 1.62 m chain step alone took 30 s)
+    res = run_sweep('9link', [1.72], [], opts, client, [('S1', 1.67, 58.0)])
     s1 = next(r for r in res if r.role == 'subject')
-    assert s1.converged and s1.verified and s1.label == 'S1' and s1.warm_from == (1.62, 80.0)
+    assert s1.converged and s1.verified and s1.label == 'S1' and s1.warm_from == (1.72, 80.0)
     assert s1.push_off_nm_per_deg is not None
 
 
