@@ -313,10 +313,17 @@ def test_replay_of_the_real_trial(tmp_path, client):
         got = live()
         assert all(g in want for g in got), (got, want)
         # every event that opens a domain is answered with that domain's setpoint, except
-        # one that arrives late (stamped before the one that opened the current domain)
-        assert wait_for(lambda: len(entered()) == len(live_walk()), timeout=10), \
-            (entered(), live_walk())
-        assert entered() == [name for _, name in live_walk()]
+        # one that arrives late (stamped before the one that opened the current domain).
+        # Events gait_events publishes before its publisher has matched the optimizer's
+        # subscription are dropped by DDS (volatile QoS): the replay's first events, within
+        # the learning second, may go unanswered (seen once in four CI runs); none after
+
+        def answered():
+            walk, e = live_walk(), entered()
+            lost = len(walk) - len(e)
+            return bool(e) and lost >= 0 and [n for _, n in walk[lost:]] == e and \
+                all(t < LEARN_S for t, _ in walk[:lost])
+        assert wait_for(answered, timeout=10), (entered(), live_walk())
         assert ge.alive() and opt.alive()
     finally:
         ge.stop()
