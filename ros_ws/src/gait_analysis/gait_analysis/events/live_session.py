@@ -86,7 +86,8 @@ class LiveSession:
         self._last_frame_wall = -math.inf       # clock time the last frame came [s]
         self._evicted_to = -math.inf            # stamp of the newest frame dropped [s]
         self._feet = {side: FootStream(side, self.cfg, self.learn_s) for side in SIDES}
-        self._foot_idx: dict[str, tuple[int, int, int | None]] | None = None
+        # side -> (heel, toe, MTP or None) rows of the first frame's names, once chosen
+        self._foot_idx: dict[str, tuple[int, int, int | None]] = {}
 
     def on_frame(self, t: float, names: Sequence[str], xyz: np.ndarray) -> list[GaitEvent]:
         """One marker frame: names and their positions (n, 3) [m]; the events it decides
@@ -111,7 +112,7 @@ class LiveSession:
             self._mocap_recording += 1
         if self._names is None:
             self._names = list(names)
-            self._choose_markers()
+            self._foot_idx = self._foot_indices()
         pos = np.full((len(self._names), 3), np.nan)
         idx = {n: k for k, n in enumerate(names)}
         for j, n in enumerate(self._names):
@@ -139,8 +140,6 @@ class LiveSession:
     def _choose_markers(self) -> None:
         """Heel and toe markers of each foot from the first frame's names (recognised unless
         configured); said once in the log."""
-        if not self._names or all(fs.heel_name and fs.toe_name for fs in self._feet.values()):
-            return
         try:
             choice = recognise(self._names, self.cfg.heel, self.cfg.toe, self.cfg.pelvis)
         except MarkerSetError as exc:
@@ -153,20 +152,23 @@ class LiveSession:
         if choice.missing_mtp():
             self._warn(choice.missing_mtp())
 
+    def _foot_indices(self) -> dict[str, tuple[int, int, int | None]]:
+        """Rows of each foot's heel, toe and MTP markers in the first frame's names (feet
+        without their heel or toe marker are left out, and said so)."""
+        self._choose_markers()
+        idx = {}
+        for side, fs in self._feet.items():
+            if fs.heel_name in self._names and fs.toe_name in self._names:
+                idx[side] = (self._names.index(fs.heel_name), self._names.index(fs.toe_name),
+                             self._names.index(fs.mtp_name)
+                             if fs.mtp_name in self._names else None)
+            else:
+                self._warn(f'{side}: no {fs.heel_name} / {fs.toe_name} markers; no marker '
+                           'events for that foot')
+        return idx
+
     def _marker_events(self, t: float, pos: np.ndarray) -> list[GaitEvent]:
         """Push the frame's heel, toe and MTP heights through each foot's causal detector."""
-        if self._foot_idx is None:
-            self._foot_idx = {}
-            self._choose_markers()
-            for side, fs in self._feet.items():
-                if fs.heel_name in self._names and fs.toe_name in self._names:
-                    self._foot_idx[side] = (self._names.index(fs.heel_name),
-                                            self._names.index(fs.toe_name),
-                                            self._names.index(fs.mtp_name)
-                                            if fs.mtp_name in self._names else None)
-                else:
-                    self._warn(f'{side}: no {fs.heel_name} / {fs.toe_name} markers; no marker '
-                               'events for that foot')
         out: list[GaitEvent] = []
         for side, (i, j, k) in self._foot_idx.items():
             mtp = float(pos[k, 2]) if k is not None else math.nan
@@ -261,13 +263,7 @@ class LiveSession:
             return None
         _, pos = min(self._frames, key=lambda f: abs(f[0] - t))
         best, dist = None, math.inf
-        for side in SIDES:
-            fs = self._feet[side]
-            try:
-                i = self._names.index(fs.heel_name)
-                j = self._names.index(fs.toe_name)
-            except ValueError:
-                continue
+        for side, (i, j, _) in self._foot_idx.items():
             mid = 0.5 * (pos[i, :2] + pos[j, :2])
             d = float(np.hypot(mid[0] - cop_xy[0], mid[1] - cop_xy[1]))
             if d < dist:
