@@ -27,12 +27,6 @@ SHARED = os.path.join(os.path.dirname(REPO_ROOT), 'shared')
 os.environ.setdefault('TOETUNE_SOLVER_CACHE', os.path.join(REPO_ROOT, '.cache', 'solvers'))
 
 
-def pytest_configure(config):
-    config.addinivalue_line('markers', 'slow: long end-to-end test (still run in CI)')
-    config.addinivalue_line('markers', 'serial: live replay whose timing is asserted (run '
-                            'alone, after the rest, by scripts/test.sh)')
-
-
 @pytest.fixture
 def repo_root():
     return REPO_ROOT
