@@ -12,12 +12,13 @@ import pytest
 
 from toe_opt.collocation.hermite_simpson import simpson_weights
 from toe_opt.collocation.transcription import SolveOptions, StepProblem
-from toe_opt.event_codes import opening_codes
+from toe_opt.event_codes import domain_walk, opening_codes
 from toe_opt.model.anthropometry import Anthropometry
-from toe_opt.model.gait_domains import domains_for, sequence_named, sequences_for
+from toe_opt.model.gait_domains import (closing_events, closing_index, domains_for, event_order,
+                                        sequence_named, sequences_for)
 from toe_opt.model.walker import Walker
 from toe_opt.solutions.reference import load_reference
-from toe_opt.solutions.solution import StepSolution
+from toe_opt.solutions.solution import StepSolution, is_push_off
 from toe_opt.tuning.model_study import VARIANTS, active_bounds, collapsed_domains
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -30,24 +31,46 @@ def test_every_sequence_is_a_chain_of_the_same_events(seq):
     assert sequence_named('9link', [d.name for d in doms]) == seq
     # the toe strike is the other foot's (LTS), or, where the step opens before it, this
     # foot's own (RTS: the other foot's one step earlier, under the leg swap)
-    own_ts = 'RTS' in [d.event for d in doms]
+    events = event_order(doms)                  # events at one instant: both, in order
+    own_ts = 'RTS' in events
     ts = 'RTS' if own_ts else 'LTS'
-    assert sorted(d.event for d in doms) == sorted(['RHO', 'LHS', ts, 'RTJO', 'RTO'])
+    assert sorted(events) == sorted(['RHO', 'LHS', ts, 'RTJO', 'RTO'])
     opening = ['LTO'] + [d.event for d in doms[:-1]]
     assert [d.name for d in doms] == [f'{a}_{d.event}' for a, d in zip(opening, doms)]
     assert len(set(opening_codes([d.name for d in doms]).values())) == len(doms)
     # contacts follow the events: a point is held from its strike until its release
     for d, dom in enumerate(doms):
         held = {(c.side, c.point) for c in dom.contacts}
-        before = [x.event for x in doms[:d]]
+        before = event_order(doms[:d])
         assert (('r', 'heel') in held) == ('RHO' not in before), dom.name
         assert (('l', 'heel') in held) == ('LHS' in before), dom.name
         assert (('l', 'toe') in held) == ('LTS' in before), dom.name
         forefoot_down = not own_ts or 'RTS' in before
         assert (('r', 'mtp') in held) == (forefoot_down and 'RTJO' not in before), dom.name
         assert (('r', 'toe') in held) == forefoot_down, dom.name
-        assert dom.impact == (dom.event in ('LHS', 'LTS', 'RTS'))
-    assert doms[-1].name == 'RTJO_RTO'
+        assert dom.impact == any(e in ('LHS', 'LTS', 'RTS') for e in dom.events)
+        assert closing_events(dom.name) == dom.events
+        # a point touching down is a point of the next domain, and only the impact's
+        assert {(s, pt) for s, pt in dom.new_contacts} <= (
+            {(c.side, c.point) for c in doms[d + 1].contacts} if d + 1 < len(doms) else set())
+    assert doms[-1].name.endswith('_RTO') and 'RTJO' in event_order(doms[:-1])
+    assert is_push_off(doms[-1].name) and not any(is_push_off(d.name) for d in doms[:-1])
+
+
+def test_events_at_one_instant_open_one_domain():
+    names = [d.name for d in domains_for('9link', 'coincident')]
+    assert names == ['LTO_RHO+LHS', 'RHO+LHS_LTS+RTJO', 'LTS+RTJO_RTO']
+    codes = opening_codes(names)
+    # on a person the heel rises before the other heel strikes: either opens the domain
+    assert codes['RHO'] == codes['LHS'] == codes['LHO'] == codes['RHS'] == 1
+    assert codes['LTS'] == codes['RTJO'] == 2 and codes['LTO'] == 0
+    walk = domain_walk(names, [(0.0, 'left', 'toe_off'), (0.30, 'right', 'heel_off'),
+                               (0.35, 'left', 'heel_strike'), (0.55, 'right', 'toe_joint_off'),
+                               (0.58, 'left', 'foot_flat'), (0.70, 'right', 'toe_off')])
+    assert walk == [(0.0, names[0]), (0.30, names[1]), (0.55, names[2]), (0.70, names[0])]
+    assert closing_index(names, 'LHS') == closing_index(names, 'RHO') == 0
+    with pytest.raises(ValueError, match='ends with RTS'):
+        closing_index(names, 'RTS')
 
 
 def test_unknown_sequences_and_domain_lists_are_refused():

@@ -2,7 +2,9 @@
 
 A domain is named by the events that open and close it (``RHO_LHS``: right heel-off to left
 heel strike). The step is periodic under the leg swap, so an event of either foot opens the
-same domain: ``RHO`` and its mirror ``LHO`` both open ``RHO_LHS``.
+same domain: ``RHO`` and its mirror ``LHO`` both open ``RHO_LHS``. Events joined by ``+``
+happen at one instant in the model; on a person one comes first, and either opens the domain
+(``RHO+LHS_LTS+RTJO`` opens at the heel-off or at the other heel strike, whichever is news).
 """
 from __future__ import annotations
 
@@ -18,11 +20,11 @@ def opening_codes(domain_names) -> dict[str, int]:
     first code is not a side letter and an event."""
     out = {}
     for i, name in enumerate(domain_names):
-        opening = name.split('_')[0]                        # e.g. 'LTO'
-        if len(opening) < 2 or opening[0] not in 'LR':
-            raise ValueError(f'domain {name!r}: no opening event code')
-        mirror = {'L': 'R', 'R': 'L'}[opening[0]] + opening[1:]
-        out[opening] = out[mirror] = i
+        for opening in name.split('_')[0].split('+'):      # e.g. 'LTO'; 'RHO+LHS': both
+            if len(opening) < 2 or opening[0] not in 'LR':
+                raise ValueError(f'domain {name!r}: no opening event code')
+            mirror = {'L': 'R', 'R': 'L'}[opening[0]] + opening[1:]
+            out[opening] = out[mirror] = i
     return out
 
 

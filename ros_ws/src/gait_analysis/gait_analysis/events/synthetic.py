@@ -129,13 +129,13 @@ def synthesize(sol, walker, domain_contacts, steps: int = 8, marker_rate_hz: flo
     # events of one unswapped step: (time in the step [s], side, type, source_id)
     step_events = []
     for name, t_end in zip(sol.domain_names, edges[1:]):
-        code = name.split('_')[1]
-        if code in _EVENT and t_end < T - 1e-12 or code == 'RTO':
-            side, typ = _EVENT[code]
-            step_events.append((float(t_end), side, typ, 'domain'))
-            lift = _heel_lift(sol, walker, side[0], t_end) if typ == 'heel_off' else None
-            if lift is not None:
-                step_events.append((lift, side, typ, 'heel_lift'))
+        for code in name.split('_')[1].split('+'):          # 'RHO+LHS': both at t_end
+            if code in _EVENT and t_end < T - 1e-12 or code == 'RTO':
+                side, typ = _EVENT[code]
+                step_events.append((float(t_end), side, typ, 'domain'))
+                lift = _heel_lift(sol, walker, side[0], t_end) if typ == 'heel_off' else None
+                if lift is not None:
+                    step_events.append((lift, side, typ, 'heel_lift'))
     for k in range(steps):
         swap = k % 2 == 1
         sm = (tm >= k * T) & (tm < (k + 1) * T)

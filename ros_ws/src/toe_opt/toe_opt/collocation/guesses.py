@@ -131,8 +131,9 @@ class GuessMixin:
         solver: small initial barrier, no multipliers).
 
         The source step is resampled in time; this sequence's events take the source's
-        event times in their own order (the k-th event at the k-th earliest source event), so
-        the motion is kept and only the domain boundaries move. Contact forces are taken where
+        event times in their own order (the k-th event at the k-th earliest source event;
+        a domain closed by events at one instant ends at the mean of theirs), so the motion
+        is kept and only the domain boundaries move. Contact forces are taken where
         the source domain at that instant holds the same point, else zero; impulses zero.
         Lengths, times and velocities are scaled to this subject as in :meth:`warm_start`.
         """
@@ -143,12 +144,21 @@ class GuessMixin:
         src_mg = src.total_mass * G
         src_doms = domains_for(src.model, sequence_named(src.model, domain_names))
         ends = np.cumsum(traj.durations)
+        # the source's events in time order (events at one instant repeated), and this
+        # sequence's domain ends at the mean time of the events each one joins
+        src_times = np.sort(np.concatenate([[e] * len(d.events) for e, d in
+                                            zip(ends, src_doms)]))
+        if len(src_times) == sum(len(d.events) for d in self.domains):
+            cuts = np.cumsum([len(d.events) for d in self.domains])
+            mine = [float(np.mean(src_times[a:b])) for a, b in zip(np.r_[0, cuts[:-1]], cuts)]
+        else:
+            mine = list(np.sort(ends))
         t_all = np.concatenate(traj.t)
         order = np.argsort(t_all, kind='stable')
         t_all = t_all[order]
         cat = {k: np.concatenate(getattr(traj, k), axis=1)[:, order]
                for k in ('q', 'dq', 'ddq', 'u')}
-        bounds = np.concatenate([[0.0], np.sort(ends)])
+        bounds = np.concatenate([[0.0], mine])
         pos = np.ones(self.walker.nq)
         pos[:2] = lr
         M = self.opt.nodes_per_domain

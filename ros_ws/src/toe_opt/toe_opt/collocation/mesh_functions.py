@@ -15,6 +15,11 @@ from .hermite_simpson import defects, interpolate
 from .options import SolveOptions
 
 
+
+def _ident(domain_name: str) -> str:
+    """A CasADi Function name for a domain: events at one instant ('RHO+LHS') as 'RHO_and_LHS'."""
+    return domain_name.replace('+', '_and_')
+
 def contact_terms(w: Walker, subject: ca.SX, dom: Domain, q, dq):
     """Stacked constraint rows: (phi, J, Jdot dq) for the domain's active axes (SX, with
     the symbolic walker)."""
@@ -57,7 +62,7 @@ def point_function(w: Walker, s: ca.SX, opt: SolveOptions, dom: Domain) -> ca.Fu
     held = {(c.side, c.point) for c in dom.contacts}
     ineq += [w.point_expr(q, side, pt)[1] for side in SIDES for pt in CONTACT_POINTS
              if (side, pt) not in held]
-    return ca.Function(f'point_{dom.name}', [q, dq, ddq, us, fs, s],
+    return ca.Function(f'point_{_ident(dom.name)}', [q, dq, ddq, us, fs, s],
                        [dyn, J @ ddq + jd, phi, J @ dq, ca.vertcat(*ineq)])
 
 
@@ -89,5 +94,5 @@ def interval_function(w: Walker, subject: ca.SX, dom: Domain) -> ca.Function:
                           side, pt)[1]
              for s in (0.25, 0.75) for side in SIDES for pt in CONTACT_POINTS
              if (side, pt) not in held]
-    return ca.Function(f'interval_{dom.name}', [sym[k] for k in names] + [gam, dt, subject],
+    return ca.Function(f'interval_{_ident(dom.name)}', [sym[k] for k in names] + [gam, dt, subject],
                        [res, ca.vertcat(*clear)])

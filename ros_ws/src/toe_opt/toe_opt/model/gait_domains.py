@@ -5,6 +5,8 @@ point fixed on the ground, ``'z'`` only keeps it on the ground. The sets are cho
 the constraints are independent: a flat rigid foot is held by its heel (x, z) and a second
 point (z) only, never by two full point constraints (that would repeat the horizontal one).
 ``event`` is the event that ends the domain; ``impact`` marks events that create contact.
+Events that happen at one instant are joined by ``+`` (``RHO+LHS``: the heel rises as the
+other heel strikes), in the event and in the domain names.
 """
 from __future__ import annotations
 
@@ -25,6 +27,11 @@ class Domain:
     event: str                       # event closing the domain, e.g. 'RHO'
     impact: bool                     # True if the closing event creates contact
     new_contacts: tuple[tuple[str, str], ...] = ()   # (side, point) touching down at event
+
+    @property
+    def events(self) -> tuple[str, ...]:
+        """The events closing the domain, e.g. ('RHO', 'LHS') for 'RHO+LHS'."""
+        return tuple(self.event.split('+'))
 
     @property
     def n_constraints(self) -> int:
@@ -108,11 +115,24 @@ NINE_LINK_TS_AFTER_TO: tuple[Domain, ...] = (
     Domain('RTJO_RTO', _c('r.toe:xz l.heel:xz'), 'RTO', False),
 )
 
+# The paper's order with the events the optimum brings together joined: every verified
+# paper-order optimum ends RHO->LHS and LTS->RTJO on their minimum duration (the heel stays
+# down until the other heel strikes, the toe joint until the other toe strikes), so here the
+# heel rises at the other heel strike and the toe joint at the other toe strike, and neither
+# domain is squeezed to a bound. At each impact the released point carries no impulse.
+NINE_LINK_COINCIDENT: tuple[Domain, ...] = (
+    Domain('LTO_RHO+LHS', NINE_LINK[0].contacts, 'RHO+LHS', True, (('l', 'heel'),)),
+    Domain('RHO+LHS_LTS+RTJO', NINE_LINK[2].contacts, 'LTS+RTJO', True,
+           (('l', 'mtp'), ('l', 'toe'))),
+    Domain('LTS+RTJO_RTO', NINE_LINK[4].contacts, 'RTO', False),
+)
+
 # model -> sequence name -> domains; 'paper' is the study's order (paper Fig. 2)
 SEQUENCES: dict[str, dict[str, tuple[Domain, ...]]] = {
     '7link': {'paper': SEVEN_LINK},
     '9link': {'paper': NINE_LINK, 'ho-after-lhs': NINE_LINK_HO_AFTER_LHS,
-              'ho-after-lts': NINE_LINK_HO_AFTER_LTS, 'ts-after-to': NINE_LINK_TS_AFTER_TO},
+              'ho-after-lts': NINE_LINK_HO_AFTER_LTS, 'ts-after-to': NINE_LINK_TS_AFTER_TO,
+              'coincident': NINE_LINK_COINCIDENT},
 }
 
 
@@ -170,5 +190,20 @@ def sequence_named(model: str, domain_names) -> str:
 
 
 def event_order(domains) -> list[str]:
-    """The events of a step in order, e.g. ['RHO', 'LHS', 'LTS', 'RTJO', 'RTO']."""
-    return [d.event for d in domains]
+    """The events of a step in order, e.g. ['RHO', 'LHS', 'LTS', 'RTJO', 'RTO']; events
+    at one instant in their written order."""
+    return [e for d in domains for e in d.events]
+
+
+def closing_events(domain_name: str) -> tuple[str, ...]:
+    """The events that close the domain named ``domain_name``: 'RHO+LHS_LTS+RTJO' ->
+    ('LTS', 'RTJO')."""
+    return tuple(domain_name.split('_')[-1].split('+'))
+
+
+def closing_index(domain_names, event: str) -> int:
+    """Index of the domain that ``event`` (e.g. 'RHO') closes; ValueError if none does."""
+    for i, name in enumerate(domain_names):
+        if event in closing_events(name):
+            return i
+    raise ValueError(f'no domain of {list(domain_names)} ends with {event}')

@@ -16,16 +16,17 @@ import numpy as np
 
 from ..collocation.hermite_simpson import simpson_weights
 from .solution import StepSolution
+from ..model.gait_domains import closing_index
 from ..model.stiffness import DEG
 
 
 def _event_time(sol: StepSolution, event: str) -> float:
-    """Time [s] into the step of the event that closes the domain named ``*_<event>``."""
-    ends = np.cumsum(sol.traj.durations)
-    for name, t in zip(sol.domain_names, ends):
-        if name.split('_')[-1] == event:
-            return float(t)
-    raise ValueError(f'the {sol.model} step has no {event} event')
+    """Time [s] into the step of ``event`` (the end of the domain it closes)."""
+    try:
+        i = closing_index(sol.domain_names, event)
+    except ValueError:
+        raise ValueError(f'the {sol.model} step has no {event} event') from None
+    return float(np.sum(sol.traj.durations[:i + 1]))
 
 
 def gait_metrics(sol: StepSolution, walker) -> dict:

@@ -26,8 +26,13 @@ UNITS = {'t': 's', 'q': 'm (x, z), rad (angles)', 'dq': 'm/s, rad/s', 'ddq': 'm/
          'impulse': 'N s (rows as the next domain\'s contacts)', 'durations': 's',
          'stiffness': 'N m/rad (and Nm/deg for display)'}
 
-# Domain whose mean stiffness is the representative push-off value (paper: D5, RTJO -> RTO).
-PUSH_OFF_DOMAIN = 'RTJO_RTO'
+
+def is_push_off(domain_name: str) -> bool:
+    """Whether the domain's mean stiffness is the representative push-off value: the one
+    from toe-joint-off to toe-off, on the toe tip alone (paper: D5, RTJO -> RTO;
+    'LTS+RTJO_RTO' where the toe joint rises as the other toe strikes)."""
+    opening, _, closing = domain_name.partition('_')
+    return 'RTJO' in opening.split('+') and closing == 'RTO'
 
 
 @dataclass
@@ -109,7 +114,7 @@ class StepSolution:
         """Stiffness of the push-off domain [N m/rad]; NaN if absent or undefined.
         ``stiffness``: an already computed :meth:`toe_stiffness` list."""
         for d in self.toe_stiffness() if stiffness is None else stiffness:
-            if d.name == PUSH_OFF_DOMAIN:
+            if is_push_off(d.name):
                 return d.stiffness_nm_per_rad
         return math.nan
 

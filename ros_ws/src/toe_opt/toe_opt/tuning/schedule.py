@@ -27,7 +27,8 @@ import yaml
 from ..errors import SpringCatalogueError
 from ..event_codes import EVENT_TYPE_CODES, EVENT_WORDS, opening_codes
 from ..verification.verify import verification_note
-from ..solutions.solution import PUSH_OFF_DOMAIN, StepSolution
+from ..solutions.solution import StepSolution, is_push_off
+from ..model.gait_domains import closing_index
 from ..model.stiffness import DEG, domain_stiffness, profile
 
 
@@ -204,11 +205,6 @@ def _pooled(sol: StepSolution, side: str, names: list[str], label: str) -> float
     return domain_stiffness(label, theta, tau).stiffness_nm_per_rad
 
 
-def _event_index(names: list[str], event: str) -> int:
-    """Index of the domain that ends with ``event`` (e.g. 'RHO')."""
-    return next(i for i, n in enumerate(names) if n.split('_')[-1] == event)
-
-
 def impedance_states(sol: StepSolution, setpoints: list[Setpoint],
                      damping: float = 0.0) -> list[ImpedanceState]:
     """Four-state impedance controller mapping (early/late stance, early/late swing), by the
@@ -229,7 +225,7 @@ def impedance_states(sol: StepSolution, setpoints: list[Setpoint],
     if 'r_mtp' not in sol.coord_names:
         return [ImpedanceState(n, 0.0, 0.0, damping, 0.0, 1.0)
                 for n in ('early_stance', 'late_stance', 'early_swing', 'late_swing')]
-    rho, lhs = _event_index(names, 'RHO'), _event_index(names, 'LHS')
+    rho, lhs = closing_index(names, 'RHO'), closing_index(names, 'LHS')
     swing = (phases[0], phases[lhs])
     if lhs == 0:
         mid = 0.5 * (phases[0][0] + phases[0][1])
@@ -295,7 +291,7 @@ def build_schedule(sol: StepSolution, walker, solution_id: str, springs: list[Sp
     else:
         k_t = per_sample
     phase = np.concatenate(sol.traj.t) / T
-    po = [sp for sp in setpoints if sp.name == PUSH_OFF_DOMAIN]
+    po = [sp for sp in setpoints if is_push_off(sp.name)]
     k_po = po[0].stiffness_nm_per_rad if po else math.nan
     k_star, p_ok = math.nan, False
     if passive is not None and passive.traj.stiffness is not None and passive.verified \
