@@ -445,3 +445,37 @@ def test_a_sequence_whose_own_start_fails_starts_again_from_an_earlier_optimum(m
     assert len(ts) == 3
     assert all(p['tried']['ts-after-to']['verified'] for p in points)
     assert [p['sequence'] for p in points] == ['ho-after-lhs', 'ho-after-lhs']
+
+
+def test_joined_events_take_the_mean_time_of_the_source_events():
+    from toe_opt.collocation.guesses import domain_ends_from
+    paper = [0.30, 0.32, 0.55, 0.57, 0.70]                 # RHO LHS LTS RTJO RTO
+    assert domain_ends_from(paper, [1] * 5, [2, 2, 1]) == pytest.approx([0.31, 0.56, 0.70])
+    # and back: a joined source event stands for both of its events
+    assert domain_ends_from([0.31, 0.56, 0.70], [2, 2, 1], [1] * 5) == pytest.approx(
+        [0.31, 0.31, 0.56, 0.56, 0.70])
+    # the same events in another order: the k-th takes the k-th earliest time (as before)
+    assert domain_ends_from([0.2, 0.5, 0.7], [1, 1, 1], [1, 1, 1]) == [0.2, 0.5, 0.7]
+
+
+def test_the_coincident_reference_has_no_collapsed_domain_and_beats_the_paper_order():
+    """The shipped passive references (paper formulation, k free): joining the events the
+    paper-order optimum squeezes onto its 0.02 s minimum removes those domains; README:
+    1.6422 against 2.2451, heel-off at the other heel strike, 50 % of the gait cycle."""
+    from toe_opt.solutions.gait_metrics import gait_metrics
+    from gait_analysis.events.synthetic import synthesize
+    ref, paper = load_reference('9link', 'passive', 'coincident'), load_reference('9link', 'passive')
+    assert ref.sequence == 'coincident' and ref.verified and ref.stats['success']
+    w = Walker(ref.params)
+    assert collapsed_domains(ref) == [] and collapsed_domains(paper) == ['RHO_LHS', 'LTS_RTJO']
+    assert ref.stats['cost'] < 0.8 * paper.stats['cost']
+    m = gait_metrics(ref, w)
+    assert m['heel_off_pct_gait_cycle'] == pytest.approx(50.0, abs=1e-9)
+    assert 0 < m['heel_off_pct_gait_cycle'] < m['stance_pct_gait_cycle'] < 100
+    assert not math.isnan(ref.push_off_stiffness_nm_per_rad())
+    # a synthetic recording of it has both events of each joined pair, at one instant
+    rec = synthesize(ref, w, [d.contacts for d in ref.domains], steps=2, marker_rate_hz=100)
+    truth = [e for e in rec.truth if e.source_id == 'domain']
+    first = {(e.side, e.type): e.time_s for e in reversed(truth)}
+    assert first[('right', 'heel_off')] == first[('left', 'heel_strike')]
+    assert first[('right', 'toe_joint_off')] == first[('left', 'foot_flat')]

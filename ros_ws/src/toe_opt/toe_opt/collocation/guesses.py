@@ -12,6 +12,19 @@ from .options import Trajectory
 DUAL_HEIGHT_CHANGE = 0.10       # relative height change up to which duals are reused
 
 
+
+def domain_ends_from(src_ends, src_counts, counts) -> list[float]:
+    """End times [s] of this sequence's domains from another sequence's (``src_ends``),
+    each domain closed by ``counts[d]`` events at one instant (the source's by
+    ``src_counts``): the k-th event takes the time of the k-th earliest source event, a
+    domain of several events ends at the mean of theirs. Without the same number of events,
+    the source's ends in time order."""
+    times = np.sort(np.repeat(np.asarray(src_ends, float), src_counts))
+    if len(times) != sum(counts):
+        return [float(e) for e in np.sort(src_ends)][:len(counts)]
+    cuts = np.cumsum(counts)
+    return [float(np.mean(times[a:b])) for a, b in zip(np.r_[0, cuts[:-1]], cuts)]
+
 class GuessMixin:
     """Guesses for :class:`~toe_opt.collocation.transcription.StepProblem` (which it is mixed
     into): they set ``_x0`` (the primal start), ``_warm`` and ``_lam0`` (dual start)."""
@@ -144,15 +157,8 @@ class GuessMixin:
         src_mg = src.total_mass * G
         src_doms = domains_for(src.model, sequence_named(src.model, domain_names))
         ends = np.cumsum(traj.durations)
-        # the source's events in time order (events at one instant repeated), and this
-        # sequence's domain ends at the mean time of the events each one joins
-        src_times = np.sort(np.concatenate([[e] * len(d.events) for e, d in
-                                            zip(ends, src_doms)]))
-        if len(src_times) == sum(len(d.events) for d in self.domains):
-            cuts = np.cumsum([len(d.events) for d in self.domains])
-            mine = [float(np.mean(src_times[a:b])) for a, b in zip(np.r_[0, cuts[:-1]], cuts)]
-        else:
-            mine = list(np.sort(ends))
+        mine = domain_ends_from(ends, [len(d.events) for d in src_doms],
+                                [len(d.events) for d in self.domains])
         t_all = np.concatenate(traj.t)
         order = np.argsort(t_all, kind='stable')
         t_all = t_all[order]
