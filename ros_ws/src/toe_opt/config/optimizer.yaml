@@ -11,4 +11,4 @@ toe_optimizer:
     events_topic: /gait_events/events
     damping_nm_s_per_rad: 0.0  # damping reported with every setpoint
     speed_m_s: 0.0             # > 0: hold this walking speed [m/s]; 0: the paper's formulation
-    sequence: paper            # contact sequence: paper, ho-after-lhs, ho-after-lts or ts-after-to
+    sequence: paper            # contact sequence: paper, ho-after-lhs, ho-after-lts, ts-after-to or coincident

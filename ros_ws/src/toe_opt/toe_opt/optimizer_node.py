@@ -25,7 +25,7 @@ Gait formulation (parameters ``speed_m_s`` and ``sequence``, also per goal and p
 ``set_subject`` call): ``speed_m_s`` 0 (default) is the paper's (effort per step, step time
 <= 0.7 s); > 0 holds that mean walking speed with the effort per metre, step time and length
 free (reached by a speed ramp from the seed's own speed). ``sequence`` picks the contact
-sequence (``paper``, ``ho-after-lhs``, ``ho-after-lts``, ``ts-after-to``); the schedule says
+sequence (``gait_domains.SEQUENCES``: ``paper``, ``coincident``, ...); the schedule says
 which one and which speed it holds, and its setpoints and ``get_stiffness`` follow that
 domain order.
 """

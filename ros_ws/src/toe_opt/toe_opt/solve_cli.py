@@ -12,6 +12,7 @@ import argparse
 import sys
 
 from .model.anthropometry import Anthropometry
+from .model.gait_domains import sequences_for
 from .optimizer_requests import gait_options
 from .solutions.reference import builtin_guess, load_reference, start_from
 from .tuning.speed_ramp import solve_along_ramp
@@ -45,8 +46,8 @@ def main(argv=None) -> int:
                     'step time and length free (reached by a speed ramp from the guess); '
                     "0: the paper's formulation")
     ap.add_argument('--sequence', default='paper',
-                    help='9-link contact sequence: paper, ho-after-lhs, ho-after-lts or '
-                    'ts-after-to')
+                    help='9-link contact sequence: '
+                    f"{', '.join(sequences_for('9link'))}")
     ap.add_argument('--json', help='save the solution here (and PATH.npz)')
     ap.add_argument('--plot', metavar='DIR', help='write PNG figures here')
     ap.add_argument('--quiet', action='store_true', help='no per-iteration progress')
