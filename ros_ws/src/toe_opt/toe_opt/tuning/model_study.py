@@ -197,8 +197,8 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
                 seeds: dict | None = None, solved: dict | None = None) -> list[dict]:
     """Points (CONDITIONS order) of one variant; ``speeds``: condition -> m/s (used only by
     speed-matched variants). Each sequence starts from its own shipped passive reference;
-    one without one, or whose own start fails, from the first converged, verified result of
-    an earlier sequence (a resequenced guess).
+    one without one, or whose own start fails, from the cheapest converged, verified optimum
+    an earlier sequence found at that condition, else the first one (a resequenced guess).
     ``seeds``: condition -> sequence -> a converged, verified solution of another variant at
     the same speed (e.g. the effort-only optimum for the work variant), used where this
     variant has no solved neighbour yet. ``solved``: filled the same way with this variant's
@@ -226,9 +226,11 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
             elif seed is None and not done:
                 seeded[cond] = None
                 own = load_reference(params.model, 'passive', seq) if seq != 'paper' else None
-                start = own or (first_result if _ok(first_result) else ref)
-                sol = _first(run, cond, speeds.get(cond), start, log)
+                # one rule for a borrowed start (here and for the retry below): the cheapest
+                # verified optimum another sequence found at this condition, else the first
                 other = _cheapest_other(results[cond], seq) or first_result
+                start = own or (other if _ok(other) else ref)
+                sol = _first(run, cond, speeds.get(cond), start, log)
                 if not _ok(sol) and start is not other and _ok(other):
                     # the sequence's own seed did not reach the speed: start again from the
                     # optimum an earlier sequence found (its gait at this speed, resequenced)
