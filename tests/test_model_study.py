@@ -479,3 +479,34 @@ def test_the_coincident_reference_has_no_collapsed_domain_and_beats_the_paper_or
     first = {(e.side, e.type): e.time_s for e in reversed(truth)}
     assert first[('right', 'heel_off')] == first[('left', 'heel_strike')]
     assert first[('right', 'toe_joint_off')] == first[('left', 'foot_flat')]
+
+
+def test_the_locked_toe_is_held_at_rate_and_acceleration_too():
+    """Held at the angle alone (every point), the toe could swing between the points: the
+    Hermite-Simpson cubic through zero angles with equal non-zero end rates, on the
+    acceleration bound, with a free holding torque. Each domain therefore also pins the
+    toe's rate and acceleration at its first point (the defects carry zero on from there)."""
+    import casadi as ca
+    pb = StepProblem(Anthropometry.from_subject(1.83, 80, '9link'),
+                     SolveOptions(nodes_per_domain=5, toe='locked', sequence='coincident'))
+    ti = pb.opti
+    jac = ca.Function('j', [ti.x, ti.p], [ca.jacobian(ti.g, ti.x)])(
+        np.zeros(ti.nx), np.ones(ti.np)).sparse().tocsr()
+    lbg, ubg = (np.asarray(b, float).ravel() for b in pb._bounds(np.ones(ti.np)))
+    single = {}                            # column -> an equality row that holds it alone
+    for r in range(jac.shape[0]):
+        a, b = jac.indptr[r], jac.indptr[r + 1]
+        if b - a == 1 and lbg[r] == ubg[r] == 0:
+            single[int(jac.indices[a])] = r
+
+    def column(expr):
+        c = ca.Function('c', [ti.x], [ca.jacobian(expr, ti.x)])(np.zeros(ti.nx)).sparse()
+        (col,) = c.nonzero()[1]
+        return int(col)
+
+    names = pb.walker.coord_names
+    for V in pb.vars:
+        for side in ('r', 'l'):
+            i = names.index(f'{side}_mtp')
+            assert column(V['dq'][i, 0]) in single and column(V['ddq'][i, 0]) in single
+            assert all(column(V['q'][i, j]) in single for j in range(5))

@@ -170,7 +170,12 @@ class StepProblem(GuessMixin, ParameterMixin):
                     lo, hi = opt.joint_bounds[key]
                     ti.subject_to(ti.bounded(lo, V['q'][i, :].T, hi))
                 if self.locked and key == 'mtp':
+                    # held at angle, rate and acceleration: held at the angle alone, the
+                    # toe swung between the points (the cubic through zeros with non-zero
+                    # slopes, on the acceleration bound) and its free holding torque did work
                     ti.subject_to(V['q'][i, :].T == 0)
+                    ti.subject_to(V['dq'][i, 0] == 0)
+                    ti.subject_to(V['ddq'][i, 0] == 0)
             toe.constrain(ti, d, V['u_s'], V['q'])
             cost += dt * ca.sum2(ca.sum1(V['u'][charged, :] ** 2) * weights) / mg
             if with_work:
