@@ -206,6 +206,11 @@ def test_cli_refuses_bad_arguments_in_one_line():
     r = subprocess.run([sys.executable, '-m', 'toe_opt.model_study_cli', '--per-subject',
                         '--variants', 'paper'], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and '--per-subject needs --study DIR' in r.stderr
+    r = subprocess.run([sys.executable, '-m', 'toe_opt.model_study_cli', '--per-subject',
+                        '--study', STUDY, '--sequence', 'moonwalk'],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "--sequence: unknown 'moonwalk'" in r.stderr
+    assert 'coincident' in r.stderr and len(r.stderr.strip().splitlines()) == 1
 
 
 def test_per_subject_spread_says_why_recommendations_agree():

@@ -22,6 +22,7 @@ import time
 from .collocation.transcription import SolveOptions
 from .errors import ToeOptError
 from .model.anthropometry import Anthropometry
+from .model.gait_domains import sequences_for
 from .solutions.solution_cache import write_json_atomic
 from .tuning.model_study import CONDITIONS, VARIANTS, run_variant, variant_named
 
@@ -53,9 +54,11 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--max-wall-time', type=float, default=240.0, help='seconds per solve')
     ap.add_argument('--per-subject', action='store_true',
                     help="instead: every study subject at their own height, mass and measured "
-                    "speed (needs --study; the paper's sequence; conditions default "
-                    '0.56,0.98,1.4), the recommendation against their preference')
+                    "speed (needs --study; one contact sequence, --sequence; conditions "
+                    'default 0.56,0.98,1.4), the recommendation against their preference')
     ap.add_argument('--subjects', help='with --per-subject: comma-separated subject numbers')
+    ap.add_argument('--sequence', default='paper',
+                    help='with --per-subject: the 9-link contact sequence (default paper)')
     ap.add_argument('--json', metavar='PATH', help='write the results here')
     return ap
 
@@ -109,6 +112,9 @@ def main(argv=None) -> int:
         params = Anthropometry.from_subject(args.height, args.mass, '9link')
         if args.per_subject and study is None:
             raise ValueError('--per-subject needs --study DIR')
+        if args.sequence not in sequences_for('9link'):
+            raise ValueError(f'--sequence: unknown {args.sequence!r}; use '
+                             f'{", ".join(sequences_for("9link"))}')
         options = SolveOptions(nodes_per_domain=args.nodes, max_iter=args.max_iter,
                                max_wall_time_s=args.max_wall_time)
         if args.per_subject:
@@ -175,7 +181,7 @@ def _per_subject(args, variants, study, options) -> int:
         if not subjects:
             raise ValueError(f'--subjects: none of {sorted(want)} in the study')
     doc = {'nodes_per_domain': args.nodes, 'machine': _cpu(), 'conditions': conds,
-           'sequence': 'paper', 'per_subject': []}
+           'sequence': args.sequence, 'per_subject': []}
     print(f'model study per subject: {len(subjects)} subject(s) x {len(conds)} condition(s), '
           f'{len(variants)} variant(s) ({doc["machine"]})', flush=True)
     t0 = time.perf_counter()
@@ -191,7 +197,7 @@ def _per_subject(args, variants, study, options) -> int:
             if args.json:                       # after every subject: a long run keeps it
                 write_json_atomic(args.json, doc)
         save(run_subjects(subjects, v, options, lambda s: print(s, flush=True), conds,
-                          on_subject=save))
+                          sequence=args.sequence, on_subject=save))
         entry = doc['per_subject'][-1]
         a = entry['agreement']
         print(f'{v.name}: recommendations {entry["spread"]["recommendations"]}; hit rate '
