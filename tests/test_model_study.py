@@ -401,11 +401,10 @@ def test_a_solution_on_the_mesh_acceleration_limit_says_so():
     assert ref.acceleration_bounds() == []
 
 
-def test_a_sequence_whose_own_start_fails_starts_again_from_an_earlier_optimum(monkeypatch):
-    """The orchestration alone (fake solves): ts-after-to's own reference does not reach the
-    speed; it starts again from the cheapest optimum an earlier sequence found at that
-    condition (ho-after-lhs here, not the first sequence), and every later condition of
-    ts-after-to is then warm from its own first result."""
+def _fake_study(monkeypatch, fails):
+    """run_variant with fake solves (paper, ho-after-lhs, ts-after-to at 0.98 and 1.4): a
+    solve of ``seq`` from ``seed`` fails when ``fails(seq, seed)``. Returns (the calls as
+    (sequence, condition, seed sequence, seed condition, ok), the points)."""
     from types import SimpleNamespace
     from toe_opt.tuning import model_study as ms
 
@@ -424,9 +423,7 @@ def test_a_sequence_whose_own_start_fails_starts_again_from_an_earlier_optimum(m
             self.spring = self.locked = SimpleNamespace(prepare=lambda _: 0.0)
 
         def solve(self, cond, speed, seed, same):
-            # ts-after-to fails from its own shipped reference
-            ok = not (self.sequence == 'ts-after-to' and seed.sequence == 'ts-after-to'
-                      and seed.cond == 'reference')
+            ok = not fails(self.sequence, seed)
             calls.append((self.sequence, cond, seed.sequence, seed.cond, ok))
             return sol(self.sequence, cond, ok, seed)
 
@@ -443,13 +440,32 @@ def test_a_sequence_whose_own_start_fails_starts_again_from_an_earlier_optimum(m
     points = ms.run_variant(Anthropometry.from_subject(1.83, 80.0, '9link'), variant,
                             {c: 1.1 for c in ms.CONDITIONS}, SolveOptions(), lambda s: None,
                             conditions=('0.98', '1.4'))
-    ts = [c for c in calls if c[0] == 'ts-after-to']
+    return [c for c in calls if c[0] == 'ts-after-to'], points
+
+
+def test_a_sequence_whose_own_start_fails_starts_again_from_an_earlier_optimum(monkeypatch):
+    """The orchestration alone (fake solves): ts-after-to's own reference does not reach the
+    speed; it starts again from the cheapest optimum an earlier sequence found at that
+    condition (ho-after-lhs here, not the first sequence), and every later condition of
+    ts-after-to is then warm from its own first result."""
+    ts, points = _fake_study(monkeypatch, lambda seq, seed: seq == 'ts-after-to' and
+                             seed.sequence == 'ts-after-to' and seed.cond == 'reference')
     assert ts[0] == ('ts-after-to', '0.98', 'ts-after-to', 'reference', False)
     assert ts[1] == ('ts-after-to', '0.98', 'ho-after-lhs', '0.98', True)   # the cheapest
     assert ts[2] == ('ts-after-to', '1.4', 'ts-after-to', '0.98', True)     # its own chain
     assert len(ts) == 3
     assert all(p['tried']['ts-after-to']['verified'] for p in points)
     assert [p['sequence'] for p in points] == ['ho-after-lhs', 'ho-after-lhs']
+
+
+def test_when_the_cheapest_borrowed_start_fails_too_the_first_optimum_is_tried(monkeypatch):
+    ts, points = _fake_study(monkeypatch, lambda seq, seed: seq == 'ts-after-to' and
+                             seed.sequence in ('ts-after-to', 'ho-after-lhs') and
+                             seed.cond in ('reference', '0.98'))
+    assert [c[2:] for c in ts[:3]] == [('ts-after-to', 'reference', False),
+                                      ('ho-after-lhs', '0.98', False),
+                                      ('paper', '0.98', True)]       # the first sequence's
+    assert points[0]['tried']['ts-after-to']['verified']
 
 
 def test_joined_events_take_the_mean_time_of_the_source_events():

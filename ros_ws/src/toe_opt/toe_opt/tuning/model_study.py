@@ -226,14 +226,21 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
             elif seed is None and not done:
                 seeded[cond] = None
                 own = load_reference(params.model, 'passive', seq) if seq != 'paper' else None
-                # one rule for a borrowed start (here and for the retry below): the cheapest
-                # verified optimum another sequence found at this condition, else the first
-                other = _cheapest_other(results[cond], seq) or first_result
-                start = own or (other if _ok(other) else ref)
+                # borrowed starts (one rule, here and for a failed own start): the cheapest
+                # verified optimum another sequence found at this condition, then the first
+                # one; neither is better everywhere (from the cheapest, ts-after-to at 1.4
+                # converged unverified where the first had verified it)
+                cheapest = _cheapest_other(results[cond], seq)
+                borrowed = [x for x in (cheapest, first_result) if _ok(x)]
+                if len(borrowed) == 2 and borrowed[0] is borrowed[1]:
+                    borrowed.pop()
+                start = own or (borrowed.pop(0) if borrowed else ref)
                 sol = _first(run, cond, speeds.get(cond), start, log)
-                if not _ok(sol) and start is not other and _ok(other):
-                    # the sequence's own seed did not reach the speed: start again from the
-                    # optimum an earlier sequence found (its gait at this speed, resequenced)
+                for other in borrowed:
+                    if _ok(sol):
+                        break
+                    # the seed did not reach the speed: start again from the optimum an
+                    # earlier sequence found (its gait at this speed, resequenced)
                     seeded[cond] = f'{other.sequence} optimum'
                     log(f'  {variant.name} {seq} {cond}: again, from the '
                         f'{other.sequence} sequence\'s optimum')
