@@ -211,6 +211,12 @@ def test_cli_refuses_bad_arguments_in_one_line():
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "--sequence: unknown 'moonwalk'" in r.stderr
     assert 'coincident' in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    for args, msg in ((['--sequences', 'paper,moonwalk'], "--sequences: unknown ['moonwalk']"),
+                      (['--variants', 'paper', '--sequences', 'coincident'],
+                       '--sequences: variant paper tries none of coincident')):
+        r = subprocess.run([sys.executable, '-m', 'toe_opt.model_study_cli', *args],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and msg in r.stderr, r.stderr
 
 
 def test_per_subject_spread_says_why_recommendations_agree():
@@ -494,6 +500,8 @@ def test_the_coincident_reference_has_no_collapsed_domain_and_beats_the_paper_or
     assert m['heel_off_pct_gait_cycle'] == pytest.approx(50.0, abs=1e-9)
     assert 0 < m['heel_off_pct_gait_cycle'] < m['stance_pct_gait_cycle'] < 100
     assert not math.isnan(ref.push_off_stiffness_nm_per_rad())
+    from toe_opt.solutions.stance_curves import stance_curves
+    assert set(stance_curves(ref)) == {'hip', 'knee', 'ankle', 'toe'}   # from RHO+LHS
     # a synthetic recording of it has both events of each joined pair, at one instant
     rec = synthesize(ref, w, [d.contacts for d in ref.domains], steps=2, marker_rate_hz=100)
     truth = [e for e in rec.truth if e.source_id == 'domain']

@@ -59,8 +59,28 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--subjects', help='with --per-subject: comma-separated subject numbers')
     ap.add_argument('--sequence', default='paper',
                     help='with --per-subject: the 9-link contact sequence (default paper)')
+    ap.add_argument('--sequences', help='comma-separated contact sequences each variant tries '
+                    '(default: its own; a subset makes a partial study, and the file says so)')
     ap.add_argument('--json', metavar='PATH', help='write the results here')
     return ap
+
+
+def _only_sequences(variants, text: str):
+    """``variants`` restricted to the sequences named in ``text``; ValueError for an unknown
+    sequence or a variant left with none."""
+    from dataclasses import replace
+    want = [x.strip() for x in text.split(',') if x.strip()]
+    known = sequences_for('9link')
+    if not want or set(want) - set(known):
+        raise ValueError(f'--sequences: unknown {sorted(set(want) - set(known))}; use '
+                         f'{", ".join(known)}')
+    out = []
+    for v in variants:
+        seqs = tuple(s for s in (v.sequences or known) if s in want)
+        if not seqs:
+            raise ValueError(f'--sequences: variant {v.name} tries none of {", ".join(want)}')
+        out.append(replace(v, sequences=seqs))
+    return out
 
 
 def _study(args):
@@ -90,6 +110,8 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
         variants = [variant_named(v.strip()) for v in args.variants.split(',') if v.strip()]
+        if args.sequences:
+            variants = _only_sequences(variants, args.sequences)
         conds = tuple(c for c in CONDITIONS
                       if c in {x.strip() for x in args.conditions.split(',')})
         unknown = {x.strip() for x in args.conditions.split(',')} - set(CONDITIONS)
@@ -121,7 +143,7 @@ def main(argv=None) -> int:
             return _per_subject(args, variants, study, options)
         doc = {'height_m': args.height, 'mass_kg': args.mass, 'nodes_per_domain': args.nodes,
                'speeds_m_s': {c: speeds.get(c) for c in conds}, 'machine': _cpu(),
-               'variants': []}
+               'sequences': args.sequences or 'every variant\'s own', 'variants': []}
         print(f'model study {args.height:.2f} m / {args.mass:.1f} kg, {len(variants)} '
               f'variant(s) x {len(conds)} condition(s), {args.nodes} points per domain '
               f'({doc["machine"]})', flush=True)
@@ -140,7 +162,8 @@ def main(argv=None) -> int:
             if v.speed_matched:
                 seeds = solved
             entry = {'name': v.name, 'reason': v.reason, 'objective': v.objective,
-                     'speed_matched': v.speed_matched, 'points': points}
+                     'speed_matched': v.speed_matched,
+                     'sequences': list(v.sequences or sequences_for('9link')), 'points': points}
             if study is not None:
                 from toe_study.model_comparison import preference_ranking, scoreboard
                 entry['scoreboard'] = scoreboard(points, study, args.study)

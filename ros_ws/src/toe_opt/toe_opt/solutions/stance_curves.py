@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model.gait_domains import closing_index
 from ..model.stiffness import DEG
 from .solution import StepSolution
 
@@ -31,7 +32,7 @@ def stance_curves(sol: StepSolution, samples: int = STANCE_SAMPLES) -> dict[str,
     strike to toe-off). Keys ``hip``, ``knee``, ``ankle`` and, with toe joints, ``toe``."""
     T = sol.step_time_s
     ends = np.cumsum(sol.traj.durations)
-    t_lhs = next(float(t) for n, t in zip(sol.domain_names, ends) if n.endswith('_LHS'))
+    t_lhs = float(ends[closing_index(sol.domain_names, 'LHS')])
     t = np.concatenate(sol.traj.t)
     stance = 2 * T - t_lhs
     s = np.linspace(0.0, stance, samples)
