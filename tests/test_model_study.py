@@ -474,6 +474,16 @@ def test_when_the_cheapest_borrowed_start_fails_too_the_first_optimum_is_tried(m
     assert points[0]['tried']['ts-after-to']['verified']
 
 
+def test_a_later_condition_that_fails_from_its_neighbour_tries_another_sequences_optimum(
+        monkeypatch):
+    ts, points = _fake_study(monkeypatch, lambda seq, seed: seq == 'ts-after-to' and
+                             seed.sequence == 'ts-after-to' and seed.cond == '0.98')
+    assert [c[1:] for c in ts] == [('0.98', 'ts-after-to', 'reference', True),
+                                  ('1.4', 'ts-after-to', '0.98', False),
+                                  ('1.4', 'ho-after-lhs', '1.4', True)]
+    assert points[1]['tried']['ts-after-to']['verified']
+
+
 def test_joined_events_take_the_mean_time_of_the_source_events():
     from toe_opt.collocation.guesses import domain_ends_from
     paper = [0.30, 0.32, 0.55, 0.57, 0.70]                 # RHO LHS LTS RTJO RTO

@@ -258,23 +258,31 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
                     first_result = sol
                 if solved is not None:
                     solved.setdefault(cond, {})[seq] = sol
-        # a condition that failed gets one more start, from its nearest solved neighbour
+        # a condition that failed gets more starts: from its nearest solved neighbour, then
+        # from the cheapest optimum another sequence found there (resequenced); none for a
+        # sequence that solved no condition at all
         for cond in [c for c, _ in ORDER if c in conditions and c not in done]:
             near = _nearest(cond, done)
             if near is None:
                 break
-            if near == seeded.get(cond):
-                continue                            # the same start again: the same result
-            seed = done[near]
-            same = (cond == 'inf') == toe_locked(seed.options)
-            log(f'  {variant.name} {seq} {cond}: again, from {near} Nm/deg')
-            sol = run.solve(cond, speeds.get(cond), seed, same)
-            if _ok(sol) or not _ok(results[cond][seq]):
-                results[cond][seq] = sol
-            if _ok(sol):
-                done[cond] = sol
-                if solved is not None:
-                    solved.setdefault(cond, {})[seq] = sol
+            starts = [] if near == seeded.get(cond) else [(f'{near} Nm/deg', done[near])]
+            other = _cheapest_other(results[cond], seq)
+            if _ok(other) and seeded.get(cond) != f'{other.sequence} optimum':
+                starts.append((f"the {other.sequence} sequence's optimum", other))
+            for label, seed in starts:
+                log(f'  {variant.name} {seq} {cond}: again, from {label}')
+                if seed.sequence == seq:
+                    same = (cond == 'inf') == toe_locked(seed.options)
+                    sol = run.solve(cond, speeds.get(cond), seed, same)
+                else:
+                    sol = _first(run, cond, speeds.get(cond), seed, log)
+                if _ok(sol) or not _ok(results[cond][seq]):
+                    results[cond][seq] = sol
+                if _ok(sol):
+                    done[cond] = sol
+                    if solved is not None:
+                        solved.setdefault(cond, {})[seq] = sol
+                    break
         log(f'  {variant.name} {seq}: {time.perf_counter() - t0:.0f} s')
     points = []
     for cond in conditions:
