@@ -55,9 +55,14 @@ def test_report_shows_the_model_study(tmp_path):
                    stance_pct_gait_cycle=70.0, heel_off_pct_gait_cycle=48.6, stance_time_s=1.0,
                    step_length_m=0.7, peak_toe_angle_deg=40.0,
                    active_bounds=['max acceleration 300 rad/s^2 (l_mtp)'],
-                   stance_curves_deg=curve) for c in conds]
+                   stance_curves_deg=curve,
+                   sequences_tried={'paper': {'cost': 2.5, 'verified': c in ('0.56', '0.98'),
+                                              'converged': True},
+                                    'coincident': {'cost': 2.1, 'verified': False,
+                                                   'converged': c != '0'}}) for c in conds]
     fit = {'r2': 0.5, 'rms_deg': 4.0, 'r2_shape': 0.7, 'rms_shape_deg': 3.0}
     variant = {'name': 'speed-effort', 'reason': 'because', 'points': points,
+               'sequences': ['paper', 'coincident'],
                'scoreboard': [{'quantity': 'stance_pct_gait_cycle', 'group': 'Total',
                                'model': [70.0] * 5, 'study': [60.0] * 5, 'error': [10.0] * 5,
                                'model_rho': None, 'study_rho': 0.9, 'agree': False}],
@@ -85,7 +90,9 @@ def test_report_shows_the_model_study(tmp_path):
     for text in ('The model against the study', 'Variant speed-effort', '2 x Test CPU',
                  'max acceleration 300 rad/s^2 (l_mtp)', 'trend agrees', 'r2_shape',
                  '0.98: 0.70', 'by mean preference', 'Per subject, variant speed-effort',
-                 '1/1 = 1.00 (chance 0.20)', 'ms_curves_speed-effort.png'):
+                 '1/1 = 1.00 (chance 0.20)', 'ms_curves_speed-effort.png',
+                 'contact sequences tried: paper, coincident', '2.1000 (not converged)',
+                 '2.1000 (converged, not verified)', '2.5000 (verified)'):
         assert text in page, text
     assert (out / 'ms_curves_speed-effort.png').stat().st_size > 20000
     assert 'could not be made' not in page

@@ -24,6 +24,25 @@ def _points(v: dict) -> str:
                         'active bounds'])
 
 
+def _tried(v: dict) -> str:
+    """Every sequence tried per condition, the losing ones too: cost and verdict."""
+    seqs = v.get('sequences') or sorted({s for p in v['points']
+                                         for s in p.get('sequences_tried') or {}})
+    if not seqs:
+        return ''
+
+    def cell(p, s):
+        x = (p.get('sequences_tried') or {}).get(s)
+        if x is None:
+            return '–'
+        verdict = 'verified' if x.get('verified') else (
+            'converged, not verified' if x.get('converged') else 'not converged')
+        return f'{fmt(x.get("cost"), 4)} ({verdict})'
+    rows = [[p['condition']] + [cell(p, s) for s in seqs] for p in v['points']]
+    return (f'<p>contact sequences tried: {html.escape(", ".join(seqs))}</p>'
+            + table(rows, ['condition [Nm/deg]'] + list(seqs)))
+
+
 def _scoreboard(v: dict) -> str:
     rows = [[r['quantity'], ' '.join(fmt(x, 2) for x in r['model']),
              ' '.join(fmt(x, 2) for x in r['study']), ' '.join(fmt(x, 2) for x in r['error']),
@@ -84,7 +103,7 @@ def section_model_study(path: str, out: str) -> str:
     for v in doc.get('variants', []):
         parts.append(f'<h3>Variant {html.escape(v["name"])}</h3>'
                      f'<p>{html.escape(v.get("reason", ""))}</p>'
-                     + _points(v) + _scoreboard(v) + _curves(v) + _ranking(v))
+                     + _points(v) + _tried(v) + _scoreboard(v) + _curves(v) + _ranking(v))
         fig = f'{stem}_curves_{v["name"]}.png'
         if os.path.isfile(fig):
             dst = os.path.join(out, os.path.basename(fig))
