@@ -35,7 +35,6 @@ import itertools
 import math
 import sys
 import threading
-from dataclasses import replace
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
@@ -49,26 +48,25 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.task import Future
 from toe_msgs.action import OptimizeStiffness
-from toe_msgs.msg import GaitEvent, ImpedanceSchedule, ImpedanceState
+from toe_msgs.msg import GaitEvent, ImpedanceSchedule
 from toe_msgs.msg import StiffnessSchedule, StiffnessSetpoint
 from toe_msgs.srv import GetStiffness, SetSubject
 
 from .errors import ToeOptError
 from .event_codes import EventClock
-from .solutions.reference import load_reference
-from .tuning.schedule import Schedule, build_schedule, default_springs_path, load_springs
-from .solutions.solution import StepSolution
-from .solutions.solution_cache import CacheCorrupt, SolutionCache, solution_key
+from .tuning.schedule import Schedule, default_springs_path, load_springs
+from .solutions.solution_cache import SolutionCache
 from .solve_worker import SolveWorker
 from .collocation.transcription import SolveOptions
-from .model.walker import Walker
 from .optimizer_action import OptimizeAction
-from .optimizer_messages import LATCHED, schedule_msg, setpoint_msg, solver_status
+from .optimizer_messages import LATCHED, setpoint_msg
 from .optimizer_worker_events import WorkerEvents
-from .optimizer_requests import (JobState, Request, checked_damping, default_cache,
-                                 gait_options, toe_for, validate)
+from .optimizer_requests import JobState, checked_damping, default_cache, toe_for
+from .optimizer_services import StiffnessServices
+from .optimizer_solutions import CachedSolutions
 
-class OptimizerNode(WorkerEvents, OptimizeAction, Node):
+
+class OptimizerNode(WorkerEvents, OptimizeAction, CachedSolutions, StiffnessServices, Node):
 
     def __init__(self):
         super().__init__('toe_optimizer')
@@ -176,86 +174,6 @@ class OptimizerNode(WorkerEvents, OptimizeAction, Node):
                 self._publish_schedule(sched)
         return SetParametersResult(successful=True)
 
-    def _report_subject(self, req: Request) -> None:
-        """Keep the height_m / mass_kg parameters equal to the subject being served."""
-        from rclpy.parameter import Parameter
-        self._own_param_update = True
-        try:
-            self.set_parameters([Parameter('height_m', value=float(req.height_m)),
-                                 Parameter('mass_kg', value=float(req.mass_kg))])
-        finally:
-            self._own_param_update = False
-
-    # ------------------------------------------------------------------ solutions
-    def _cached(self, key: str, model: str, toe: str,
-                sequence: str = 'paper') -> StepSolution | None:
-        """A cached solution, or the shipped reference when it answers exactly this key (the
-        paper's formulation in the reference's own contact sequence)."""
-        try:
-            sol = self._cache.load(key)
-        except CacheCorrupt as exc:
-            self.get_logger().error(str(exc))
-            sol = None
-        if sol is not None:
-            return sol
-        ref = load_reference(model, toe, sequence)
-        if ref is None:
-            return None
-        # the reference answers the request solved with default options on its own mesh
-        ref_opts = SolveOptions(nodes_per_domain=ref.traj.q[0].shape[1], toe=toe,
-                                sequence=sequence)
-        if solution_key(ref.params, ref_opts) != key:
-            return None
-        self._cache.store(key, ref, Walker(ref.params))
-        self.get_logger().info(f'seeded the cache with the shipped {toe} reference solution')
-        return self._cache.load(key)
-
-    def _adopt_cached(self, req: Request) -> Schedule | None:
-        """Publish the cached answer to ``req``; its schedule, or None when not cached."""
-        key, pkey = req.key(), req.passive_key()
-        seq = req.options.sequence
-        sol = self._cached(key, req.model, req.options.toe, seq)
-        passive = self._cached(pkey, req.model, 'passive', seq) if pkey else None
-        if sol is None or (pkey and passive is None):
-            return None
-        sched = self._adopt(sol, key, self._cache.path(key), passive)
-        self.get_logger().info(f'loaded cached solution {key}')
-        return sched
-
-    def _adopt(self, sol: StepSolution, key: str, path: str,
-               passive: StepSolution | None = None) -> Schedule:
-        for s in (sol, passive):
-            if s is not None and s.verification is None:    # an entry saved without its check
-                s.verify()
-        sched = build_schedule(sol, Walker(sol.params), key, self._springs, self._damping,
-                               passive)
-        with self._lock:
-            self._schedule, self._schedule_path = sched, path
-            self._state = 'idle'
-        self._publish_schedule(sched)
-        return sched
-
-    # ------------------------------------------------------------------ publishing
-    def _publish_schedule(self, s: Schedule) -> None:
-        stamp = self.get_clock().now().to_msg()
-        self._pub_schedule.publish(schedule_msg(s, stamp, self._damping))
-        imp = ImpedanceSchedule(solution_id=s.solution_id)
-        imp.header.stamp = self.get_clock().now().to_msg()
-        imp.states = [ImpedanceState(name=st.name, stiffness=st.stiffness_nm_per_rad,
-                                     equilibrium_angle=st.equilibrium_angle_rad,
-                                     damping=self._damping, phase_start=st.phase_start,
-                                     phase_end=st.phase_end) for st in s.impedance]
-        self._pub_impedance.publish(imp)
-
-    def _publish_diagnostics(self) -> None:
-        with self._lock:
-            sched, state = self._schedule, self._state
-        st = solver_status(f'{self.get_name()}: solver', sched, state, self._last_problem,
-                           self._last_iteration)
-        arr = DiagnosticArray(status=[st])
-        arr.header.stamp = self.get_clock().now().to_msg()
-        self._pub_diag.publish(arr)
-
     # ------------------------------------------------------------------ callbacks
     def _on_event(self, msg: GaitEvent) -> None:
         sched = self._schedule
@@ -274,75 +192,6 @@ class OptimizerNode(WorkerEvents, OptimizeAction, Node):
                                     f'{self._event_clock.latest:.3f} s): ignored')
             return
         self._pub_active.publish(setpoint_msg(sp, self._damping))
-
-    def _on_get(self, req: GetStiffness.Request, res: GetStiffness.Response):
-        sched = self._schedule
-        if sched is None:
-            res.success, res.message = False, f'no stiffness schedule yet ({self._state})'
-            return res
-        try:
-            if req.selector == GetStiffness.Request.BY_DOMAIN:
-                sp = sched.by_domain(req.domain_index)
-            elif req.selector == GetStiffness.Request.BY_PHASE:
-                sp = sched.by_phase(req.phase)
-            elif req.selector == GetStiffness.Request.BY_EVENT:
-                sp = sched.by_event(req.event)
-            else:
-                raise LookupError(f'unknown selector {req.selector} (0 domain, 1 phase, 2 event)')
-        except LookupError as exc:
-            res.success, res.message = False, str(exc)
-            return res
-        res.success = True
-        res.message = '' if sp.defined else (
-            f'stiffness not identified in {sp.name} (toe angle ~ 0, a negative -tau/theta or '
-            f'no toe joint): sent the nearest defined domain\'s value')
-        res.stiffness, res.equilibrium_angle = sp.stiffness_nm_per_rad, sp.equilibrium_angle_rad
-        res.damping = self._damping
-        res.setpoint = setpoint_msg(sp, self._damping)
-        res.solution_id = sched.solution_id
-        return res
-
-    def _request_from(self, height, mass, model, nodes=0, toe='', speed=0.0,
-                      sequence='') -> Request:
-        """A request from a service call or goal: its own options on top of the node's
-        parameters (a goal's mesh, speed or sequence never carries over to later requests)."""
-        model = model or self._request.model
-        base = self._base_options
-        opts = base if not nodes else replace(base, nodes_per_domain=int(nodes))
-        opts = replace(opts, toe=toe_for(model, toe or self._toe_default))
-        if isinstance(speed, float) and math.isnan(speed):
-            raise ValueError('speed_m_s is NaN (0: the node default)')
-        opts, v = gait_options(opts, model, sequence or self._sequence_default,
-                               float(speed) or self._speed_default)
-        req = Request(model, float(height), float(mass), opts, v)
-        validate(req)
-        return req
-
-    def _warm_path(self, req: Request) -> str | None:
-        with self._lock:
-            sched, path = self._schedule, self._schedule_path
-        return path if sched is not None and sched.model == req.model else None
-
-    def _on_set_subject(self, req: SetSubject.Request, res: SetSubject.Response):
-        try:
-            r = self._request_from(req.subject.height_m, req.subject.mass_kg, req.model,
-                                   toe=req.toe_model, speed=req.speed_m_s)
-        except ValueError as exc:
-            res.success, res.message = False, str(exc)
-            return res
-        if not self._worker_ok():
-            res.success, res.message = False, f'solver unavailable ({self._state}); not accepted'
-            return res
-        self._request = r
-        self._report_subject(r)
-        res.solution_id = r.key()
-        if self._adopt_cached(r) is not None:
-            res.success, res.cached, res.message = True, True, 'cached solution published'
-            return res
-        self._start_job(r, self._warm_path(r))
-        res.success, res.cached = True, False
-        res.message = 'optimisation started; the schedule is published when it converges'
-        return res
 
     def destroy_node(self):
         self._state = 'stopped'
