@@ -549,3 +549,15 @@ def test_the_locked_toe_is_held_at_rate_and_acceleration_too():
             i = names.index(f'{side}_mtp')
             assert column(V['dq'][i, 0]) in single and column(V['ddq'][i, 0]) in single
             assert all(column(V['q'][i, j]) in single for j in range(5))
+
+
+def test_every_sequence_gets_the_paper_sequences_points_per_step():
+    from toe_opt.tuning.model_study import nodes_for
+    for seq in sequences_for('9link'):
+        n = len(domains_for('9link', seq))
+        for nodes in (5, 11, 21):
+            m = nodes_for('9link', seq, nodes)
+            assert m % 2 == 1 and m >= nodes
+            # within one interval per domain of the paper's points per step
+            assert abs(m * n - nodes * 5) <= 2 * n, (seq, nodes, m)
+    assert nodes_for('9link', 'coincident', 11) == 19 and nodes_for('9link', 'paper', 11) == 11

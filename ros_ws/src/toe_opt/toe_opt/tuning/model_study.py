@@ -18,7 +18,7 @@ from typing import Callable
 
 from ..collocation.transcription import SolveOptions, StepProblem
 from ..model.anthropometry import Anthropometry
-from ..model.gait_domains import sequences_for
+from ..model.gait_domains import domains_for, sequences_for
 from ..model.stiffness import DEG
 from ..model.toe_models import toe_locked
 from ..model.walker import Walker
@@ -74,13 +74,27 @@ def _k_nm_per_rad(condition: str) -> float:
     return math.inf if condition == 'inf' else float(condition) / DEG
 
 
+def nodes_for(model: str, sequence: str, nodes_per_domain: int) -> int:
+    """Collocation points per domain that give ``sequence`` the points per step of the
+    paper's sequence at ``nodes_per_domain`` (odd, at least that many): sequences are
+    compared at one time resolution. The coincident sequence's 3 domains on 11 points each
+    had 16 intervals per step against 25, and its solves failed the energy check where the
+    same gait on 19 points passed it (0.023 against 0.004)."""
+    n = len(domains_for(model, sequence))
+    m = nodes_per_domain * len(domains_for(model, 'paper')) / n
+    return max(nodes_per_domain, 2 * int(round((m - 1) / 2)) + 1)
+
+
 class _Sequence:
-    """The two NLPs (spring, locked toe) of one variant and one contact sequence."""
+    """The two NLPs (spring, locked toe) of one variant and one contact sequence, on the
+    points per step of the paper's sequence (:func:`nodes_for`)."""
 
     def __init__(self, params: Anthropometry, variant: Variant, sequence: str,
                  options: SolveOptions, log: Log):
+        nodes = nodes_for(params.model, sequence, options.nodes_per_domain)
         base = replace(options, toe='passive', sequence=sequence, objective=variant.objective,
-                       speed_matched=variant.speed_matched, work_weight=variant.work_weight)
+                       speed_matched=variant.speed_matched, work_weight=variant.work_weight,
+                       nodes_per_domain=nodes)
         self.params, self.variant, self.sequence, self.log = params, variant, sequence, log
         self.spring = StepProblem(params, base)
         self.locked = StepProblem(params, replace(base, toe='locked', toe_stiffness_lock=True))
@@ -288,6 +302,7 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
     for cond in conditions:
         tried = {s: {'cost': float(x.stats['cost']), 'verified': bool(x.verified),
                      'converged': bool(x.stats['success']), 'status': x.stats['status'],
+                     'nodes_per_domain': (x.options or {}).get('nodes_per_domain'),
                      'verification': verification_note(x.verification)[1]}
                  for s, x in results[cond].items()}
         ok = [x for x in results[cond].values() if _ok(x)]
