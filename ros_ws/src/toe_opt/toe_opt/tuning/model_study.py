@@ -256,8 +256,9 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
                     # the seed did not reach the speed: start again from the optimum an
                     # earlier sequence found (its gait at this speed, resequenced)
                     seeded[cond] = f'{other.sequence} optimum'
-                    log(f'  {variant.name} {seq} {cond}: again, from the '
-                        f'{other.sequence} sequence\'s optimum')
+                    which = 'cheapest' if other is cheapest else 'first'
+                    log(f'  {variant.name} {seq} {cond}: again, from the {other.sequence} '
+                        f'sequence\'s optimum (the {which} borrowed start)')
                     again = _first(run, cond, speeds.get(cond), other, log)
                     sol = again if _ok(again) else sol
             else:
