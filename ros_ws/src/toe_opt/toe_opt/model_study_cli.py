@@ -50,8 +50,9 @@ def _parser() -> argparse.ArgumentParser:
                     help='comma-separated variant names (default: all)')
     ap.add_argument('--conditions', default=','.join(CONDITIONS),
                     help='comma-separated subset of 0,0.56,0.98,1.4,inf')
-    ap.add_argument('--nodes', type=int, default=11, help='collocation points per domain of the paper\'s sequence (a sequence with '
-                    'fewer domains gets as many points per step)')
+    ap.add_argument('--nodes', type=int, default=11,
+                    help="collocation points per domain of the paper's sequence (a sequence "
+                    'with fewer domains gets as many points per step)')
     ap.add_argument('--max-iter', type=int, default=500, help='IPOPT iterations per solve')
     ap.add_argument('--max-wall-time', type=float, default=240.0, help='seconds per solve')
     ap.add_argument('--per-subject', action='store_true',

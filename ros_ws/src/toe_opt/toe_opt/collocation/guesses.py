@@ -12,7 +12,6 @@ from .options import Trajectory
 DUAL_HEIGHT_CHANGE = 0.10       # relative height change up to which duals are reused
 
 
-
 def domain_ends_from(src_ends, src_counts, counts) -> list[float]:
     """End times [s] of this sequence's domains from another sequence's (``src_ends``),
     each domain closed by ``counts[d]`` events at one instant (the source's by
@@ -24,6 +23,7 @@ def domain_ends_from(src_ends, src_counts, counts) -> list[float]:
         return [float(e) for e in np.sort(src_ends)][:len(counts)]
     cuts = np.cumsum(counts)
     return [float(np.mean(times[a:b])) for a, b in zip(np.r_[0, cuts[:-1]], cuts)]
+
 
 class GuessMixin:
     """Guesses for :class:`~toe_opt.collocation.transcription.StepProblem` (which it is mixed

@@ -15,10 +15,10 @@ from .hermite_simpson import defects, interpolate
 from .options import SolveOptions
 
 
-
 def _ident(domain_name: str) -> str:
     """A CasADi Function name for a domain: events at one instant ('RHO+LHS') as 'RHO_and_LHS'."""
     return domain_name.replace('+', '_and_')
+
 
 def contact_terms(w: Walker, subject: ca.SX, dom: Domain, q, dq):
     """Stacked constraint rows: (phi, J, Jdot dq) for the domain's active axes (SX, with

@@ -195,6 +195,12 @@ def event_order(domains) -> list[str]:
     return [e for d in domains for e in d.events]
 
 
+def opening_events(domain_name: str) -> tuple[str, ...]:
+    """The events that open the domain named ``domain_name``: 'RHO+LHS_LTS+RTJO' ->
+    ('RHO', 'LHS')."""
+    return tuple(domain_name.split('_')[0].split('+'))
+
+
 def closing_events(domain_name: str) -> tuple[str, ...]:
     """The events that close the domain named ``domain_name``: 'RHO+LHS_LTS+RTJO' ->
     ('LTS', 'RTJO')."""

@@ -12,7 +12,8 @@ import numpy as np
 from ..model.anthropometry import Anthropometry
 from ..atomic_file import atomic_write, atomic_write_text
 from ..errors import SolutionFileError
-from ..model.gait_domains import Domain, domains_for, sequence_named
+from ..model.gait_domains import (Domain, closing_events, domains_for, opening_events,
+                                  sequence_named)
 from ..model.toe_models import toe_locked
 from ..collocation.hermite_simpson import simpson_weights
 from ..model.stiffness import DomainStiffness, domain_stiffness, nm_per_rad_to_nm_per_deg
@@ -31,8 +32,7 @@ def is_push_off(domain_name: str) -> bool:
     """Whether the domain's mean stiffness is the representative push-off value: the one
     from toe-joint-off to toe-off, on the toe tip alone (paper: D5, RTJO -> RTO;
     'LTS+RTJO_RTO' where the toe joint rises as the other toe strikes)."""
-    opening, _, closing = domain_name.partition('_')
-    return 'RTJO' in opening.split('+') and closing == 'RTO'
+    return 'RTJO' in opening_events(domain_name) and closing_events(domain_name) == ('RTO',)
 
 
 @dataclass
