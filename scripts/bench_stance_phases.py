@@ -36,9 +36,15 @@ LIVE_DECISION_S = 0.15
 COP_FOREFOOT = 0.8
 
 
-def _live(markers):
+def _live(markers, delays: dict | None = None):
+    """The live events of ``markers``; ``delays``: event type -> list, gets each event's
+    decision delay [s] (the stamp of the frame that decided it minus the event's time)."""
     from gait_analysis.events.live import stream_markers
-    return [e for e, _ in stream_markers(markers)]
+    out = stream_markers(markers)
+    if delays is not None:
+        for e, i in out:
+            delays.setdefault(e.type, []).append(float(markers.t[i]) - e.time_s)
+    return [e for e, _ in out]
 
 
 def _error(ref, events) -> float:
@@ -60,12 +66,13 @@ def synthetic(rates, n_seeds: int) -> list[dict]:
     rows = []
     for rate in rates:
         errs = {(k, s): [] for k in KINDS for s in ('offline', 'live', 'live-offline')}
+        delays = {}
         for k in range(n_seeds):
             rec = synthesize(sol, walker, contacts, steps=8, marker_rate_hz=rate,
                              seed=int(rate) + 1000 * k, heel_marker_m=(0.03, 0.03),
                              placement_m=0.005)
             found = {'offline': [e for e in detect_events(rec.markers, [])[0]
-                                 if e.source == 'markers'], 'live': _live(rec.markers)}
+                                 if e.source == 'markers'], 'live': _live(rec.markers, delays)}
             second_hs = {s: sorted(e.time_s for e in rec.truth if e.side == s and
                                    e.type == 'heel_strike')[1] for s in ('left', 'right')}
             t_end = float(rec.markers.t[-1])
@@ -94,6 +101,10 @@ def synthetic(rates, n_seeds: int) -> list[dict]:
                          'bias_ms': round(1e3 * float(np.mean(v[ok])), 2) if ok.any() else None,
                          'max_abs_ms': round(1e3 * float(np.max(np.abs(v[ok]))), 2)
                          if ok.any() else None})
+            if src == 'live' and delays.get(kind):
+                d = 1e3 * np.asarray(delays[kind])
+                rows[-1]['decision_delay_ms'] = {'median': round(float(np.median(d)), 1),
+                                                 'p95': round(float(np.percentile(d, 95)), 1)}
         print(f'synthetic {rate:g} Hz done', file=sys.stderr, flush=True)
     return rows
 
@@ -184,7 +195,9 @@ def main(argv=None) -> int:
     for r in rows:
         print(f"  {r['rate_hz']:5g} Hz {r['detector']:8s} {r['event']:14s} "
               f"{r['found']:3d}/{r['n']:<3d} found  {100 * r['within_frame']:5.1f} % "
-              f"within a frame  bias {r['bias_ms']} ms  max {r['max_abs_ms']} ms")
+              f"within a frame  bias {r['bias_ms']} ms  max {r['max_abs_ms']} ms"
+              + (f"  decided after {r['decision_delay_ms']['median']} ms (p95 "
+                 f"{r['decision_delay_ms']['p95']} ms)" if 'decision_delay_ms' in r else ''))
     markers, events, real = real_trial()
     print('real trial, per full stance (plates):')
     for r in real:

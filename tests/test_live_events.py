@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from gait_analysis.events.offline import match_events
-from gait_analysis.events.live import FootStream, PlateStream, stream_markers
+from gait_analysis.events.live import FootStream, stream_markers
+from gait_analysis.events.plate_stream import PlateStream
 from gait_analysis.io.marker_sets import recognise
 from test_gait_events import MOT, TRC, _synthetic, read_mot, read_trc
 from gait_analysis.events.offline import detect_events

@@ -61,6 +61,39 @@ def test_live_phases_agree_with_offline_after_the_first_stance(trial):
         assert hits >= len(err) - 1, (kind, np.round(np.array(err) * 1e3, 1))
 
 
+def test_live_foot_flat_is_decided_at_the_arrival_once_a_stance_has_shown_the_level(trial):
+    """The plateau rule decides 0.1 s (its window) after the forefoot is down; from each
+    foot's second struck stance on, the learnt level decides within a few frames, and the
+    time is the plateau rule's (the test above checks it against offline)."""
+    rec, _ = trial
+    frame = 1.0 / rec.markers.rate_hz
+    hs = {s: sorted(e.time_s for e in rec.truth if e.side == s and e.type == 'heel_strike')
+          for s in ('left', 'right')}
+    delays = {'first': [], 'later': []}
+    for e, t_decided in _stream(rec.markers):
+        if e.type == 'foot_flat':
+            later = e.time_s > hs[e.side][2]    # a struck stance (from the 2nd strike) ended
+            delays['later' if later else 'first'].append(t_decided - e.time_s)
+    assert len(delays['later']) >= 4 and len(delays['first']) >= 2, delays
+    assert min(delays['first']) >= 0.09, delays          # the plateau window: slow
+    assert max(delays['later']) <= 0.03 + 2 * frame, delays
+
+
+def test_arrival_needs_the_descent_and_fits_it_to_the_level():
+    from gait_analysis.events.live_foot_flat import arrival
+    t = np.arange(0.0, 0.1, 0.01)
+    z = 0.05 + np.maximum(0.0, 0.2 * (0.055 - t))      # comes down at 0.2 m/s, lands at 55 ms
+    a = None
+    for n in range(3, len(t) + 1):                     # frame by frame, as a stream
+        a = a or arrival(t[:n], z[:n], 0.05, 0.002, 0.015)
+        if a:
+            assert t[n - 1] == 0.06, n           # the first frame after the landing
+            break
+    assert a is not None and abs(a[0] - 0.055) < 1e-3, a
+    assert arrival(t, np.full(len(t), 0.05), 0.05, 0.002, 0.015) is None     # down all along
+    assert arrival(t[:4], z[:4], 0.05, 0.002, 0.015) is None                 # not yet down
+
+
 def test_real_trial_heel_off_is_heel_rise_not_the_loading_rebound():
     """Every full stance between plate events: one heel-off, after 30 % of the stance (the
     rebound of the heel marker in loading response came 30-40 ms after heel strike), and

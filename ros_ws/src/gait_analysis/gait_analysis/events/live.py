@@ -1,21 +1,23 @@
-"""Causal gait-event detectors for live streams, one sample at a time. ROS-free.
+"""Causal gait events of one foot from its marker heights, one frame at a time. ROS-free.
+(Force-plate contacts, live: :class:`plate_stream.PlateStream`.)
 
-- :class:`PlateStream`: contacts of one force plate (hysteresis thresholds as offline); a
-  heel strike is decided at the sample that crosses the threshold, a toe-off once the plate
-  has stayed unloaded for ``min_flight_s``.
-- :class:`FootStream`: heel strike, heel-off and toe-off of one foot from its heel and toe
-  marker heights, by the rules of :func:`events.kinematic_events` applied to the past only:
-  heights low-passed by a causal 4th-order Butterworth (``event_cutoff_hz``), event times
-  corrected by that filter's low-frequency group delay. Heel strike: an impact is decided at
-  the first frame within ``heel_rise_low_m`` of the contact level; a soft landing when the
-  heel stops descending. Heel-off / toe-off: at the frame the marker has risen
-  ``heel_rise_high_m`` above its running minimum, the time extrapolated back from the rise.
-  Contact levels: the lowest heights of the first ``learn_s``, then the 10th percentile of
-  each stance (as offline). The touch-down / lift levels and the impact speed start fixed
-  (``LIVE_*``) and, unless configured, are learnt from each stance and swing just ended by
-  the offline rules (:func:`events.thresholds.learn_thresholds`): the past only.
+:class:`FootStream` applies the offline rules (:mod:`events.offline`) to the past only.
+Heights are low-passed by a causal 4th-order Butterworth (``event_cutoff_hz``); event times
+are corrected by its low-frequency group delay.
+- Heel strike: an impact is decided at the first frame within ``heel_rise_low_m`` of the
+  contact level; a soft landing when the heel stops descending.
+- Foot-flat: the forefoot markers' arrival on their stance level
+  (:mod:`events.live_foot_flat`: the plateau rule until a stance has shown the level).
+- Heel-off: the heel rising from its plateau (:func:`stance_phases.heel_rise`, decided at
+  the frame it is ``RISE_FIT_M`` above it).
+- Toe-joint-off / toe-off: at the frame the MTP / toe marker has risen ``heel_rise_high_m``
+  above its minimum since heel-off, the time extrapolated back from the rise.
 
-Times are the stream's stamps [s]; each ``push`` returns the events it decided.
+Contact levels: the lowest heights of the first ``learn_s``, then those of each stance (as
+offline). The touch-down / lift levels and the impact speed start fixed (``LIVE_*``) and,
+unless configured, are learnt from each stance and swing just ended by the offline rules
+(:mod:`events.thresholds`): the past only. Times are the stream's stamps [s]; each ``push``
+returns the events it decided.
 """
 from __future__ import annotations
 
@@ -29,61 +31,14 @@ from .config import DetectionConfig
 from .height_fits import heel_strike_level, impact_time, lift_off
 from .signals import crossings, noise_sigma, percentile
 from .thresholds import impact_speed_from, levels_from_noise
-from .stance_phases import foot_flat, heel_rise
+from .live_foot_flat import ForefootArrivals
+from .stance_phases import heel_rise
 from ..gait_event import GaitEvent
 from ..io.marker_sets import recognise
 
 LIVE_LOW_M = 0.002                   # touch-down / lift level over the contact height
 LIVE_HIGH_M = 0.015                  # a lift has risen this far
 LIVE_IMPACT_M_S = 0.5                # arriving faster than this at the low level: impact
-
-
-class PlateStream:
-    """Causal contact detector of one plate: hysteresis thresholds, and unloaded dips
-    shorter than ``min_flight_s`` kept inside one contact (as offline). A heel strike is
-    decided at the sample that crosses the threshold; a toe-off once the plate has stayed
-    unloaded for ``min_flight_s`` (its time is still the interpolated crossing)."""
-
-    def __init__(self, name: str, on_n: float, off_n: float, min_flight_s: float):
-        self.name, self.on_n, self.off_n, self.min_flight = name, on_n, off_n, min_flight_s
-        self.loaded = None
-        self.last = None                   # (t, fz)
-        self.pending_off = None            # crossing time of a fall not yet decided
-        self.cop = (math.nan, math.nan)
-        self.period = None                 # smallest sample interval seen [s]
-
-    def push(self, t: float, fz: float, cop_xy) -> list[tuple[str, float]]:
-        out = []
-        if not math.isfinite(fz):
-            return out
-        if self.last is not None and t <= self.last[0]:
-            raise ValueError(f'{self.name}: stamp {t:.6f} s not after {self.last[0]:.6f} s')
-        if self.last is not None:
-            dt = t - self.last[0]
-            self.period = dt if self.period is None else min(self.period, dt)
-        if fz > self.on_n and all(math.isfinite(c) for c in cop_xy):
-            self.cop = cop_xy
-        if self.loaded is None:
-            self.loaded = fz > self.on_n
-        elif not self.loaded and fz > self.on_n:
-            self.loaded = True
-            if self.pending_off is not None:          # a dip, not a flight
-                self.pending_off = None
-            else:
-                out.append(('heel_strike', self._cross(t, fz, self.on_n)))
-        elif self.loaded and fz < self.off_n:
-            self.loaded = False
-            self.pending_off = self._cross(t, fz, self.off_n)
-        if self.pending_off is not None and not self.loaded and \
-                t - self.pending_off >= self.min_flight:
-            out.append(('toe_off', self.pending_off))
-            self.pending_off = None
-        self.last = (t, fz)
-        return out
-
-    def _cross(self, t, fz, level) -> float:
-        t0, f0 = self.last
-        return t0 + (level - f0) / (fz - f0) * (t - t0) if fz != f0 else t
 
 
 class FootStream:
@@ -124,8 +79,7 @@ class FootStream:
         self._swing_start = None            # sample where the current swing began
         self._struck = False                # this stance began with a detected heel strike
         self._heel_was_down = False         # this stance's samples include the heel down
-        self._flat: dict[str, tuple] = {}   # this stance's forefoot arrivals, per marker
-        self._flat_said = False             # foot-flat published in this stance
+        self._flat = ForefootArrivals()     # foot-flat, and the forefoot's learnt levels
         self._tjo_done = False              # toe-joint-off decided in this stance
 
     # ---------------------------------------------------------------- input
@@ -210,6 +164,8 @@ class FootStream:
                 if to is not None:
                     out.append(self._event(to[0], 'toe_off', to[1], self.toe_name))
                 self._stance_levels(n)
+                if self._struck:
+                    self._flat.end_stance()
                 self._enter('swing', n)
                 self._swing_start = n
         return out
@@ -225,27 +181,19 @@ class FootStream:
                                self.cfg.heel_rise_low_m, self.cfg.heel_rise_high_m)
 
     def _foot_flat(self, n: int) -> list[GaitEvent]:
-        """Foot-flat once every forefoot marker (MTP, toe) has reached its plateau
-        (:func:`stance_phases.foot_flat` on the samples since heel strike, as offline): the
+        """Foot-flat once every forefoot marker (MTP, toe) has arrived on its stance level
+        (:class:`live_foot_flat.ForefootArrivals` on the samples since heel strike): the
         later of their arrivals, said once per stance."""
-        if not self._struck or self._flat_said:
+        if not self._struck:
             return []
         a = self._stance_start                    # the stance's samples only (a hot path)
-        tt = np.asarray(self.t[a:n + 1])
         markers = (('mtp', self.zm, self.mtp_name),) if self.mtp_name else ()
         markers += (('toe', self.zt, self.toe_name),)
-        for key, z, name in markers:
-            if key in self._flat:
-                continue
-            ff = foot_flat(tt, np.asarray(z[a:n + 1]), 0, n + 1 - a, self.fs or 100.0,
-                           self.cfg.heel_rise_low_m, self.cfg.heel_rise_high_m)
-            if ff is not None:
-                self._flat[key] = (ff[0], ff[1], name)
-        if len(self._flat) < len(markers):
-            return []
-        self._flat_said = True
-        t0, conf, name = max(self._flat.values(), key=lambda v: v[0])
-        return [self._event(t0, 'foot_flat', conf, name)]
+        ff = self._flat.push(np.asarray(self.t[a:n + 1]),
+                             [(k, np.asarray(z[a:n + 1]), name) for k, z, name in markers],
+                             self.fs or 100.0, self.cfg.heel_rise_low_m,
+                             self.cfg.heel_rise_high_m)
+        return [self._event(ff[0], 'foot_flat', ff[1], ff[2])] if ff else []
 
     def _touch_down(self, n: int, h: float, low: float) -> list[GaitEvent]:
         """Heel strike: an impact into the last ``low`` metres is extrapolated at once;
@@ -281,7 +229,8 @@ class FootStream:
         i_hs = int(np.searchsorted(self.t, t0))
         self._stance_start = min(i_hs, n)
         self._struck = self._heel_was_down = True
-        self._flat, self._flat_said, self._tjo_done = {}, False, False
+        self._flat.start_stance()
+        self._tjo_done = False
         self._enter('stance', min(i_hs + 2, n))          # heel-off searched after it, as offline
         return [self._event(t0, 'heel_strike', conf, self.heel_name)]
 

@@ -28,7 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import DetectionConfig
-from .live import FootStream, PlateStream
+from .live import FootStream
+from .plate_stream import PlateStream
 from ..gait_event import GaitEvent
 from ..io.marker_sets import MarkerSetError, recognise
 
