@@ -17,7 +17,8 @@ import pytest
 from toe_opt.errors import SolutionFileError
 from toe_opt.solutions.reference import load_reference
 from toe_opt.solutions.solution import StepSolution
-from toe_opt.verification.verify import Limits, verify_solution
+from toe_opt.verification.checks import Limits
+from toe_opt.verification.verify import verify_solution
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 LEAKY = os.path.join(HERE, 'fixtures', 'leaky_reference', '9link.json')

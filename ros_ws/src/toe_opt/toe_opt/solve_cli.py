@@ -20,7 +20,7 @@ from .model.toe_models import TOE_MODELS
 from .solutions.solution import StepSolution
 from .model.stiffness import DEG
 from .collocation.transcription import SolveOptions, StepProblem
-from .verification.verify import Verification
+from .verification.checks import Verification
 
 
 def main(argv=None) -> int:

@@ -19,7 +19,8 @@ from ..collocation.hermite_simpson import simpson_weights
 from ..model.stiffness import DomainStiffness, domain_stiffness, nm_per_rad_to_nm_per_deg
 from ..collocation.transcription import StepProblem, Trajectory
 from ..model.urdf import to_urdf
-from ..verification.verify import Limits, verify_solution
+from ..verification.checks import Limits
+from ..verification.verify import verify_solution
 
 UNITS = {'t': 's', 'q': 'm (x, z), rad (angles)', 'dq': 'm/s, rad/s', 'ddq': 'm/s^2, rad/s^2',
          'u': 'N m (joint torques, joint order of coord_names[3:])',

@@ -26,7 +26,7 @@ from ..solutions.gait_metrics import finite_or_none, gait_metrics
 from ..solutions.reference import load_reference, toes_flat
 from ..solutions.solution import StepSolution
 from ..solutions.stance_curves import stance_curves
-from ..verification.verify import verification_note
+from ..verification.checks import verification_note
 from .speed_ramp import speed_ramp
 
 CONDITIONS = ('0', '0.56', '0.98', '1.4', 'inf')

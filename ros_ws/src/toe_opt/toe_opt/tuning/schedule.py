@@ -26,7 +26,7 @@ import yaml
 
 from ..errors import SpringCatalogueError
 from ..event_codes import EVENT_TYPE_CODES, EVENT_WORDS, opening_codes
-from ..verification.verify import verification_note
+from ..verification.checks import verification_note
 from ..solutions.solution import StepSolution, is_push_off
 from ..model.gait_domains import closing_index
 from ..model.stiffness import DEG, domain_stiffness, profile

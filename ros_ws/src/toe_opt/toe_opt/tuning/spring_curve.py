@@ -40,7 +40,7 @@ from ..solutions.reference import load_reference
 from ..solutions.solution import StepSolution
 from ..model.stiffness import DEG
 from ..collocation.transcription import SolveOptions, StepProblem
-from ..verification.verify import verification_note
+from ..verification.checks import verification_note
 from ..model.walker import Walker
 
 DEFAULT_GRID_NM_PER_DEG = (0.0, 0.1, 0.25, 0.56, 0.75, 0.98, 1.25, 1.4, 2.0, 3.0, 5.0, math.inf)

@@ -76,7 +76,7 @@ def solve_point(model: str, options: dict, height: float, mass: float, parent,
     else:
         builtin_guess(pb)
         warm_from = None
-    from ..verification.verify import verification_note
+    from ..verification.checks import verification_note
     traj, stats = pb.solve()
     sol = StepSolution.from_problem(pb, traj, stats)
     s = sol.summary(pb.walker)

@@ -28,99 +28,22 @@ walker's mass distribution, its equations of motion and the stored arrays):
     (``samples_per_interval`` per interval): held points must not move, free points must not
     penetrate the ground (z >= 0), forces must stay in the friction cone with normal force >= 0.
 
-``verified`` needs every check within its :class:`Limits`.
+``verified`` needs every check within its :class:`checks.Limits`. The numeric dynamics and
+the forward simulation are in :mod:`.constrained_dynamics`.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
 
-import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ..model.anthropometry import G
 from ..errors import VerificationError
 from ..model.gait_domains import Domain
-from ..collocation.hermite_simpson import interpolate, quadratic, simpson_weights
+from ..collocation.hermite_simpson import interpolate, simpson_weights
 from ..model.walker import SIDES, CONTACT_POINTS, Walker
-
-
-@dataclass(frozen=True)
-class Limits:
-    """Acceptance limits (SI units)."""
-
-    momentum_m_s: float = 0.01          # unexplained whole-body velocity per interval / impact
-    # forward simulation vs solution: knot to knot, every interval
-    shot_position_m: float = 0.001
-    shot_velocity_m_s: float = 0.01
-    # ... and open-loop over whole domains whose fastest unstable mode grows at most
-    # ``max_amplification``-fold over the domain (longer domains: reported, not judged)
-    com_position_m: float = 0.01
-    com_velocity_m_s: float = 0.05
-    max_amplification: float = 10.0
-    energy_fraction: float = 0.02       # energy residual / absolute actuator work
-    penetration_m: float = 0.003        # free contact points below the ground between points
-    held_drift_m: float = 0.003         # held contact points moving between points
-    force_fraction: float = 0.02        # friction-cone / unilateral violation [body weights]
-    samples_per_interval: int = 10
-    friction: float = 0.8               # coefficient the solution was made with
-
-
-@dataclass
-class Check:
-    name: str
-    value: float
-    limit: float
-    unit: str
-    where: str = ''
-
-    @property
-    def passed(self) -> bool:
-        return bool(np.isfinite(self.value) and self.value <= self.limit)
-
-    def line(self) -> str:
-        mark = 'ok  ' if self.passed else 'FAIL'
-        at = f'  (worst: {self.where})' if self.where else ''
-        return f'  {mark} {self.name:<34} {self.value:10.4g} {self.unit:<6} limit {self.limit:g}{at}'
-
-
-@dataclass
-class Verification:
-    checks: list[Check]
-    details: dict = field(default_factory=dict)
-
-    @property
-    def verified(self) -> bool:
-        return all(c.passed for c in self.checks)
-
-    def check(self, name: str) -> Check:
-        return next(c for c in self.checks if c.name == name)
-
-    @classmethod
-    def from_dict(cls, doc: dict) -> 'Verification':
-        """Inverse of :meth:`to_dict` (e.g. the ``verification`` of a solution file)."""
-        return cls([Check(c['name'], c['value'], c['limit'], c['unit'], c.get('where', ''))
-                    for c in doc['checks']], doc.get('details', {}))
-
-    def to_dict(self) -> dict:
-        return {'verified': self.verified,
-                'checks': [dict(asdict(c), passed=c.passed) for c in self.checks],
-                'details': self.details}
-
-    def report(self) -> str:
-        head = 'verified' if self.verified else 'NOT verified'
-        return '\n'.join([f'verification: {head}'] + [c.line() for c in self.checks])
-
-
-def verification_note(doc: dict | None) -> tuple[bool, str]:
-    """(verified, one line) of a :meth:`Verification.to_dict` document: 'verified', the failed
-    checks, or 'never checked' for None."""
-    if doc is None:
-        return False, 'never checked'
-    if doc['verified']:
-        return True, 'verified'
-    return False, 'NOT verified: ' + ', '.join(c['name'] for c in doc['checks'] if not c['passed'])
+from .checks import Check, Limits, Verification
+from .constrained_dynamics import DomainDynamics, quadratic_at, shoot, unstable_rate
 
 
 def _worst(values: dict) -> tuple[float, str]:
@@ -128,84 +51,6 @@ def _worst(values: dict) -> tuple[float, str]:
         return 0.0, ''
     k = max(values, key=lambda key: values[key])
     return float(values[k]), k
-
-
-class _DomainDynamics:
-    """Numeric M, h, stacked contact rows (phi, J, J'q') of one domain, one CasADi call."""
-
-    def __init__(self, walker: Walker, dom: Domain):
-        q, dq = ca.SX.sym('q', walker.nq), ca.SX.sym('dq', walker.nq)
-        phis, Js, jds = [], [], []
-        for side, point, axis in dom.force_rows:
-            phi, J, jd = walker.contact(side, point)(q, dq)
-            r = 0 if axis == 'x' else 1
-            phis.append(phi[r]); Js.append(J[r, :]); jds.append(jd[r])
-        self.nc = len(phis)
-        self.f = ca.Function('dyn', [q, dq], [walker.mass_matrix(q), walker.bias(q, dq),
-                                              ca.vertcat(*phis), ca.vertcat(*Js),
-                                              ca.vertcat(*jds)])
-        self.B = walker.B
-
-    def rows(self, q, dq):
-        M, h, phi, J, jd = (np.array(v) for v in self.f(q, dq))
-        return M, h.ravel(), phi.ravel(), J.reshape(self.nc, -1), jd.ravel()
-
-    def accel(self, q, dq, u):
-        """(q'', F) of the constrained dynamics [rad/s^2 | m/s^2, N]."""
-        M, h, _, J, jd = self.rows(q, dq)
-        n = M.shape[0]
-        K = np.zeros((n + self.nc, n + self.nc))
-        K[:n, :n], K[:n, n:], K[n:, :n] = M, -J.T, J
-        rhs = np.concatenate([self.B @ u - h, -jd])
-        sol = np.linalg.solve(K, rhs)
-        return sol[:n], sol[n:]
-
-
-def _quadratic(ya, ym, yb, s):
-    """:func:`hermite_simpson.quadratic` at every s (one column per s)."""
-    return np.stack([quadratic(np.asarray(ya), np.asarray(ym), np.asarray(yb), float(si))
-                     for si in np.atleast_1d(s)], axis=1)
-
-
-def _shoot(w, dd, u, h, K, k, q, dq, com, vcom):
-    """COM (position, velocity) error [m, m/s] of a forward simulation from knot ``k`` to knot
-    ``k + 1`` (``k = None``: from the domain's start to its end), torques quadratic per
-    interval as Hermite-Simpson assumes; inf if the integration fails."""
-    n = w.nq
-    t0, t1 = (0.0, K * h) if k is None else (k * h, (k + 1) * h)
-    a, b = (0, 2 * K) if k is None else (2 * k, 2 * k + 2)
-
-    def rhs(t, y):
-        i = min(int(t / h), K - 1)
-        s = t / h - i
-        ui = _quadratic(u[:, 2 * i], u[:, 2 * i + 1], u[:, 2 * i + 2], [s])[:, 0]
-        return np.concatenate([y[n:], dd.accel(y[:n], y[n:], ui)[0]])
-
-    try:
-        ivp = solve_ivp(rhs, (t0, t1), np.concatenate([q[:, a], dq[:, a]]), method='DOP853',
-                        rtol=1e-10, atol=1e-10)
-    except np.linalg.LinAlgError:
-        return math.inf, math.inf
-    if not ivp.success:
-        return math.inf, math.inf
-    ye = ivp.y[:, -1]
-    return (float(np.linalg.norm(com(ye[:n]) - com(q[:, b]))),
-            float(np.linalg.norm(vcom(ye[:n], ye[n:]) - vcom(q[:, b], dq[:, b]))))
-
-
-def _unstable_rate(w, dd, q, dq, u) -> float:
-    """Largest real part [1/s] of the eigenvalues of the constrained dynamics linearised at
-    (q, q') with the torques held: how fast an open-loop error grows."""
-    n = w.nq
-    y0 = np.concatenate([q, dq])
-    f = lambda y: np.concatenate([y[n:], dd.accel(y[:n], y[n:], u)[0]])  # noqa: E731
-    A = np.zeros((2 * n, 2 * n))
-    eps = 1e-6
-    for i in range(2 * n):
-        e = np.zeros(2 * n)
-        e[i] = eps
-        A[:, i] = (f(y0 + e) - f(y0 - e)) / (2 * eps)
-    return float(np.max(np.linalg.eigvals(A).real))
 
 
 def _matched_domains(sol) -> tuple[Domain, ...]:
@@ -239,7 +84,7 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
                                         f'with an odd number (>= 3) of points')
     m = sol.params.total_mass
     mg = m * G
-    dyn = [_DomainDynamics(w, d) for d in doms]
+    dyn = [DomainDynamics(w, d) for d in doms]
     com = lambda q: np.array(w.com(q)).ravel()                          # noqa: E731
     vcom = lambda q, dq: np.array(w.com_jacobian(q)).reshape(2, -1) @ dq  # noqa: E731
     energy = lambda q, dq: float(sum(float(e) for e in w.energy(q, dq)))  # noqa: E731
@@ -285,11 +130,11 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
         # from every knot to the next (the gap is the local error), and open-loop over the
         # whole domain (reported with the growth rate of its fastest unstable mode)
         for k in range(K):
-            ep, ev = _shoot(w, dyn[d], u, h, K, k, q, dq, com, vcom)
+            ep, ev = shoot(w, dyn[d], u, h, K, k, q, dq, com, vcom)
             key = f'{dom.name} interval {k}'
             sim_pos[key], sim_vel[key] = ep, ev
-        ep, ev = _shoot(w, dyn[d], u, h, K, None, q, dq, com, vcom)
-        rate = _unstable_rate(w, dyn[d], q[:, M // 2], dq[:, M // 2], u[:, M // 2])
+        ep, ev = shoot(w, dyn[d], u, h, K, None, q, dq, com, vcom)
+        rate = unstable_rate(w, dyn[d], q[:, M // 2], dq[:, M // 2], u[:, M // 2])
         sim_detail.append({'domain': dom.name, 'open_loop_com_position_error_m': ep,
                            'open_loop_com_velocity_error_m_s': ev,
                            'fastest_unstable_rate_1_s': rate,
@@ -304,7 +149,7 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
             a, mid, b = 2 * k, 2 * k + 1, 2 * k + 2
             qs = interpolate(q[:, a, None], dq[:, a, None], dq[:, mid, None], dq[:, b, None],
                              h, s[None, :])
-            fs = _quadratic(f[:, a], f[:, mid], f[:, b], s)
+            fs = quadratic_at(f[:, a], f[:, mid], f[:, b], s)
             for j in range(qs.shape[1]):
                 qj = qs[:, j]
                 worst_held = max(worst_held, float(np.max(np.abs(

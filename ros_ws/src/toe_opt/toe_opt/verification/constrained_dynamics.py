@@ -1,0 +1,92 @@
+"""The walker's constrained dynamics, numerically, for verification: accelerations and contact
+forces of a domain, forward simulation knot to knot, the fastest unstable mode. Code the NLP
+never sees (no defects, no corrections). Units: SI; q'' [rad/s^2 | m/s^2], forces [N]."""
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..collocation.hermite_simpson import quadratic
+from ..model.gait_domains import Domain
+from ..model.walker import Walker
+
+
+class DomainDynamics:
+    """Numeric M, h, stacked contact rows (phi, J, J'q') of one domain, one CasADi call."""
+
+    def __init__(self, walker: Walker, dom: Domain):
+        q, dq = ca.SX.sym('q', walker.nq), ca.SX.sym('dq', walker.nq)
+        phis, Js, jds = [], [], []
+        for side, point, axis in dom.force_rows:
+            phi, J, jd = walker.contact(side, point)(q, dq)
+            r = 0 if axis == 'x' else 1
+            phis.append(phi[r]); Js.append(J[r, :]); jds.append(jd[r])
+        self.nc = len(phis)
+        self.f = ca.Function('dyn', [q, dq], [walker.mass_matrix(q), walker.bias(q, dq),
+                                              ca.vertcat(*phis), ca.vertcat(*Js),
+                                              ca.vertcat(*jds)])
+        self.B = walker.B
+
+    def rows(self, q, dq):
+        M, h, phi, J, jd = (np.array(v) for v in self.f(q, dq))
+        return M, h.ravel(), phi.ravel(), J.reshape(self.nc, -1), jd.ravel()
+
+    def accel(self, q, dq, u):
+        """(q'', F) of the constrained dynamics [rad/s^2 | m/s^2, N]."""
+        M, h, _, J, jd = self.rows(q, dq)
+        n = M.shape[0]
+        K = np.zeros((n + self.nc, n + self.nc))
+        K[:n, :n], K[:n, n:], K[n:, :n] = M, -J.T, J
+        rhs = np.concatenate([self.B @ u - h, -jd])
+        sol = np.linalg.solve(K, rhs)
+        return sol[:n], sol[n:]
+
+
+def quadratic_at(ya, ym, yb, s):
+    """:func:`hermite_simpson.quadratic` at every s (one column per s)."""
+    return np.stack([quadratic(np.asarray(ya), np.asarray(ym), np.asarray(yb), float(si))
+                     for si in np.atleast_1d(s)], axis=1)
+
+
+def shoot(w, dd, u, h, K, k, q, dq, com, vcom):
+    """COM (position, velocity) error [m, m/s] of a forward simulation from knot ``k`` to knot
+    ``k + 1`` (``k = None``: from the domain's start to its end), torques quadratic per
+    interval as Hermite-Simpson assumes; inf if the integration fails."""
+    n = w.nq
+    t0, t1 = (0.0, K * h) if k is None else (k * h, (k + 1) * h)
+    a, b = (0, 2 * K) if k is None else (2 * k, 2 * k + 2)
+
+    def rhs(t, y):
+        i = min(int(t / h), K - 1)
+        s = t / h - i
+        ui = quadratic_at(u[:, 2 * i], u[:, 2 * i + 1], u[:, 2 * i + 2], [s])[:, 0]
+        return np.concatenate([y[n:], dd.accel(y[:n], y[n:], ui)[0]])
+
+    try:
+        ivp = solve_ivp(rhs, (t0, t1), np.concatenate([q[:, a], dq[:, a]]), method='DOP853',
+                        rtol=1e-10, atol=1e-10)
+    except np.linalg.LinAlgError:
+        return math.inf, math.inf
+    if not ivp.success:
+        return math.inf, math.inf
+    ye = ivp.y[:, -1]
+    return (float(np.linalg.norm(com(ye[:n]) - com(q[:, b]))),
+            float(np.linalg.norm(vcom(ye[:n], ye[n:]) - vcom(q[:, b], dq[:, b]))))
+
+
+def unstable_rate(w, dd, q, dq, u) -> float:
+    """Largest real part [1/s] of the eigenvalues of the constrained dynamics linearised at
+    (q, q') with the torques held: how fast an open-loop error grows."""
+    n = w.nq
+    y0 = np.concatenate([q, dq])
+    f = lambda y: np.concatenate([y[n:], dd.accel(y[:n], y[n:], u)[0]])  # noqa: E731
+    A = np.zeros((2 * n, 2 * n))
+    eps = 1e-6
+    for i in range(2 * n):
+        e = np.zeros(2 * n)
+        e[i] = eps
+        A[:, i] = (f(y0 + e) - f(y0 - e)) / (2 * eps)
+    return float(np.max(np.linalg.eigvals(A).real))
