@@ -57,7 +57,9 @@ def _tiled(minutes: float, n_markers: int):
 
 
 def offline(minutes: float, n_markers: int, storages: list[str], repeat: int = 1) -> None:
-    from gait_analysis.io.bag_io import read_lab_bag, typestore, write_lab_bag
+    from gait_analysis.io.bag_read import read_lab_bag
+    from gait_analysis.io.bag_types import typestore
+    from gait_analysis.io.bag_write import write_lab_bag
     from gait_analysis.events.offline import detect_events
     m, plates = _tiled(minutes, n_markers)
     typestore()                                  # built once per process (not per bag)

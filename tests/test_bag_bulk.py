@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from rosbags.rosbag2 import Writer
 
-from gait_analysis.io import bag_io
+from gait_analysis.io import bag_read, bag_types, bag_write
 from gait_analysis.io import bulk_read
 from gait_analysis.io import cdr_rows
 from gait_analysis.io.bulk_read import BulkReadError, read_fixed
@@ -31,12 +31,12 @@ def _recording(n_frames=250, n_markers=7, seed=1):
 
 def _per_message(path):
     """The reference: every message deserialized by rosbags."""
-    orig = bag_io._bulk_columns
-    bag_io._bulk_columns = lambda *a, **k: {}
+    orig = bag_read._bulk_columns
+    bag_read._bulk_columns = lambda *a, **k: {}
     try:
-        return bag_io.read_lab_bag(path)
+        return bag_read.read_lab_bag(path)
     finally:
-        bag_io._bulk_columns = orig
+        bag_read._bulk_columns = orig
 
 
 def _same(a, b):
@@ -50,7 +50,7 @@ def _same(a, b):
 
 
 def test_cdr_rows_encode_decode_like_rosbags():
-    store = bag_io.typestore()
+    store = bag_types.typestore()
     m, plates = _recording(20, 3)
     T = store.types
     first = T['toe_msgs/msg/MarkerFrame'](
@@ -98,11 +98,11 @@ def test_cdr_rows_encode_decode_like_rosbags():
 def test_bulk_read_equals_per_message_read(tmp_path, monkeypatch, storage, compressed):
     m, plates = _recording()
     bag = str(tmp_path / 'bag')
-    bag_io.write_lab_bag(bag, m, plates, storage=storage, zstd_chunks=compressed)
+    bag_write.write_lab_bag(bag, m, plates, storage=storage, zstd_chunks=compressed)
     ref = _per_message(bag)
     # the bulk path does not need the rosbags reader at all for such a bag
-    monkeypatch.setattr(bag_io, 'Reader', None)
-    got = bag_io.read_lab_bag(bag)
+    monkeypatch.setattr(bag_read, 'Reader', None)
+    got = bag_read.read_lab_bag(bag)
     monkeypatch.undo()
     assert got.warnings == ref.warnings
     _same(got, ref)
@@ -121,7 +121,7 @@ def test_bulk_read_equals_per_message_read(tmp_path, monkeypatch, storage, compr
 def test_mixed_layouts_fall_back_to_per_message(tmp_path):
     """Frames with another marker set (another length) and a plate whose frame_id changes:
     read per message, values matched by name, nothing lost."""
-    store = bag_io.typestore()
+    store = bag_types.typestore()
     T = store.types
     H, Tm = T['std_msgs/msg/Header'], T['builtin_interfaces/msg/Time']
     P, V = T['geometry_msgs/msg/Point'], T['geometry_msgs/msg/Vector3']
@@ -142,7 +142,7 @@ def test_mixed_layouts_fall_back_to_per_message(tmp_path):
                 plate_name='p', force=V(x=0.0, y=0.0, z=float(k)), moment=V(x=0.0, y=0.0, z=0.0),
                 center_of_pressure=P(x=0.0, y=0.0, z=0.0), free_moment=0.0)
             w.write(cp, k * 10**9 + 1, store.serialize_cdr(fp, 'toe_msgs/msg/ForcePlate'))
-    lab = bag_io.read_lab_bag(bag)
+    lab = bag_read.read_lab_bag(bag)
     assert lab.markers.names == ['A', 'B']
     assert np.array_equal(lab.markers.positions[3], [[3, 1, 0], [3, 0, 0]])   # by name
     assert any('different marker set' in w for w in lab.warnings)
@@ -152,15 +152,15 @@ def test_mixed_layouts_fall_back_to_per_message(tmp_path):
 def test_damaged_mcap_is_reported_not_misread(tmp_path):
     m, plates = _recording(100, 3)
     bag = str(tmp_path / 'cut')
-    bag_io.write_lab_bag(bag, m, plates, storage='mcap')
+    bag_write.write_lab_bag(bag, m, plates, storage='mcap')
     path = [os.path.join(bag, f) for f in os.listdir(bag) if f.endswith('.mcap')][0]
     with pytest.raises(BulkReadError):
         with open(path, 'r+b') as f:
             f.truncate(os.path.getsize(path) * 2 // 3)
         read_fixed([path], 'mcap', ['/mocap/markers'])
     try:
-        lab = bag_io.read_lab_bag(bag)
-    except bag_io.BagError as exc:
+        lab = bag_read.read_lab_bag(bag)
+    except bag_types.BagError as exc:
         assert 'bag' in str(exc)
     else:
         assert lab.warnings, 'a cut mcap must be reported'

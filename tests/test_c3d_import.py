@@ -8,7 +8,7 @@ import pytest
 ezc3d = pytest.importorskip('ezc3d')
 from ezc3d import ezc3d as swig  # noqa: E402
 
-from gait_analysis.io.bag_io import read_lab_bag  # noqa: E402
+from gait_analysis.io.bag_read import read_lab_bag  # noqa: E402
 from gait_analysis.events.offline import DetectionConfig, detect_events  # noqa: E402
 from gait_analysis.import_cli import read_c3d  # noqa: E402
 from ros_helpers import REPO_ROOT  # noqa: E402

@@ -10,7 +10,9 @@ import pytest
 from rosbags.rosbag2 import Writer
 from rosbags.typesys import Stores, get_typestore
 
-from gait_analysis.io.bag_io import BagError, read_lab_bag, typestore, write_lab_bag
+from gait_analysis.io.bag_read import read_lab_bag
+from gait_analysis.io.bag_types import BagError, typestore
+from gait_analysis.io.bag_write import write_lab_bag
 from gait_analysis.events.offline import DetectionConfig, detect_events, match_events, plate_contacts
 from gait_analysis.io.lab_data import LabDataError, read_mot, read_trc
 from gait_analysis.events.synthetic import synthesize

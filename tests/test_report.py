@@ -3,7 +3,7 @@ import json
 import os
 import subprocess
 
-from gait_analysis.io.bag_io import write_lab_bag
+from gait_analysis.io.bag_write import write_lab_bag
 from gait_analysis.io.lab_data import read_mot, read_trc
 from ros_helpers import REPO_ROOT
 

@@ -13,7 +13,9 @@ import sys
 
 from rosbags.rosbag2 import WriterError
 
-from .io.bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag, write_events_bag
+from .io.bag_read import read_lab_bag
+from .io.bag_types import DEFAULT_MOCAP_TOPIC, BagError
+from .io.bag_write import write_events_bag
 from .events.offline import DetectionConfig, detect_events, parse_plate_sides
 from .io.lab_data import LabDataError
 from .gait_event import events_to_csv, events_to_json

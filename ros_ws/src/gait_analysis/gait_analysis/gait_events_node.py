@@ -31,7 +31,9 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import WriterError
 from toe_msgs.msg import ForcePlate, GaitEvent as GaitEventMsg, MarkerFrame
 
-from .io.bag_io import DEFAULT_MOCAP_TOPIC, BagError, read_lab_bag, write_events_bag
+from .io.bag_read import read_lab_bag
+from .io.bag_types import DEFAULT_MOCAP_TOPIC, BagError
+from .io.bag_write import write_events_bag
 from .events.offline import DetectionConfig, detect_events, parse_plate_sides
 from .gait_event import GaitEvent, events_to_csv, events_to_json
 from .json_safe import write_text

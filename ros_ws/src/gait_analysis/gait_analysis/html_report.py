@@ -192,7 +192,7 @@ def section_experiment(data_dir: str, out: str) -> str:
 
 
 def section_bag(bag: str, out: str) -> str:
-    from .io.bag_io import read_lab_bag
+    from .io.bag_read import read_lab_bag
     from .events.offline import detect_events
     lab = read_lab_bag(bag)
     events, warnings = detect_events(lab.markers, lab.plates)

@@ -10,7 +10,8 @@ import sys
 
 import numpy as np
 
-from .io.bag_io import DEFAULT_MOCAP_TOPIC, DEFAULT_PLATE_PREFIX, BagError, write_lab_bag
+from .io.bag_types import DEFAULT_MOCAP_TOPIC, DEFAULT_PLATE_PREFIX, BagError
+from .io.bag_write import write_lab_bag
 from .io.lab_data import LabDataError, MarkerData, PlateData, read_mot, read_trc
 
 

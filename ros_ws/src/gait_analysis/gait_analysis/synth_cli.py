@@ -9,7 +9,8 @@ import argparse
 import math
 import sys
 
-from .io.bag_io import BagError, write_lab_bag
+from .io.bag_types import BagError
+from .io.bag_write import write_lab_bag
 from .gait_event import events_to_json
 from .json_safe import write_text
 from .events.synthetic import synthesize
