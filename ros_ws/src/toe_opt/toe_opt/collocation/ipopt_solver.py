@@ -38,8 +38,13 @@ def ipopt_options(opt, warm: bool) -> dict:
     if warm == 'primal':
         # a near-feasible primal guess without multipliers (another contact sequence or a
         # homotopy step): a small barrier keeps IPOPT next to it (cold, mu 0.1, it left
-        # such guesses for costs ten times higher and stalled MUMPS)
-        ipopt.update({'mu_init': 1e-3, 'bound_push': 1e-6, 'bound_frac': 1e-6})
+        # such guesses for costs ten times higher and stalled MUMPS). The barrier falls
+        # monotonically: with the adaptive rule it dropped to 1e-11 within 60 iterations
+        # while the iterate was still far from the optimum, and IPOPT then crept (a
+        # speed-matched solve from the paper-formulation reference: over 1500 iterations,
+        # cost 3.6605; monotone: 215 iterations, 3.6348, verified)
+        ipopt.update({'mu_init': 1e-3, 'bound_push': 1e-6, 'bound_frac': 1e-6,
+                      'mu_strategy': 'monotone'})
     elif warm:
         # primal-dual start next to a solution: small barrier, no push off the bounds
         ipopt.update({'warm_start_init_point': 'yes', 'mu_init': 1e-6,
