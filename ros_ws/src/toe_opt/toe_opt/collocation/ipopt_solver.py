@@ -41,8 +41,8 @@ def ipopt_options(opt, warm: bool) -> dict:
         # such guesses for costs ten times higher and stalled MUMPS). The barrier falls
         # monotonically: with the adaptive rule it dropped to 1e-11 within 60 iterations
         # while the iterate was still far from the optimum, and IPOPT then crept (a
-        # speed-matched solve from the paper-formulation reference: over 1500 iterations,
-        # cost 3.6605; monotone: 215 iterations, 3.6348, verified)
+        # speed-matched solve from the paper-formulation reference: still at 3.6605 after
+        # 912 iterations; monotone: 215 iterations, 3.6348, verified. README, model study)
         ipopt.update({'mu_init': 1e-3, 'bound_push': 1e-6, 'bound_frac': 1e-6,
                       'mu_strategy': 'monotone'})
     elif warm:
