@@ -184,11 +184,11 @@ class FootStream:
         """Foot-flat once every forefoot marker (MTP, toe) has arrived on its stance level
         (:class:`live_foot_flat.ForefootArrivals` on the samples since heel strike): the
         later of their arrivals, said once per stance."""
-        if not self._struck:
-            return []
-        a = self._stance_start                    # the stance's samples only (a hot path)
         markers = (('mtp', self.zm, self.mtp_name),) if self.mtp_name else ()
         markers += (('toe', self.zt, self.toe_name),)
+        if not self._struck or self._flat.finished(k for k, _, _ in markers):
+            return []
+        a = self._stance_start                    # the stance's samples only (a hot path)
         ff = self._flat.push(np.asarray(self.t[a:n + 1]),
                              [(k, np.asarray(z[a:n + 1]), name) for k, z, name in markers],
                              self.fs or 100.0, self.cfg.heel_rise_low_m,

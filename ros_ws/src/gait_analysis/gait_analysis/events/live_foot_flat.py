@@ -36,6 +36,11 @@ class ForefootArrivals:
     def end_stance(self) -> None:
         self.levels.update(self._plateau)
 
+    def finished(self, keys) -> bool:
+        """Foot-flat said and every marker of ``keys`` has shown its plateau: nothing left
+        to do in this stance."""
+        return self.said and all(k in self._plateau for k in keys)
+
     def push(self, t: np.ndarray, markers, fs: float, low: float,
              high: float) -> tuple[float, float, str] | None:
         """``t``: the stance's stamps so far; ``markers``: (key, heights over ``t``, name)
