@@ -424,7 +424,7 @@ def _fake_study(monkeypatch, fails):
                                options={'toe': 'passive'})
 
     class FakeSequence:
-        def __init__(self, params, variant, sequence, options, log):
+        def __init__(self, params, variant, sequence, options, log, mesh=None):
             self.params, self.variant, self.sequence = params, variant, sequence
             self.spring = self.locked = SimpleNamespace(prepare=lambda _: 0.0)
 

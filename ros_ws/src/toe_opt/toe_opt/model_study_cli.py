@@ -25,7 +25,7 @@ from .model.anthropometry import Anthropometry
 from .model.gait_domains import sequences_for
 from .solutions.solution_cache import write_json_atomic
 from .model_study_text import summary_lines
-from .tuning.model_study import CONDITIONS, VARIANTS, run_variant, variant_named
+from .tuning.model_study import CONDITIONS, MESHES, VARIANTS, run_variant, variant_named
 
 
 def _cpu() -> str:
@@ -53,6 +53,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--nodes', type=int, default=11,
                     help="collocation points per domain of the paper's sequence (a sequence "
                     'with fewer domains gets as many points per step)')
+    ap.add_argument('--mesh', choices=MESHES, default='equal-step',
+                    help="equal-step: the step's intervals shared by domain duration (one time "
+                    'step); per-domain: the same points in every domain')
     ap.add_argument('--max-iter', type=int, default=500, help='IPOPT iterations per solve')
     ap.add_argument('--max-wall-time', type=float, default=240.0, help='seconds per solve')
     ap.add_argument('--per-subject', action='store_true',
@@ -145,11 +148,11 @@ def main(argv=None) -> int:
         if args.per_subject:
             return _per_subject(args, variants, study, options)
         doc = {'height_m': args.height, 'mass_kg': args.mass, 'nodes_per_domain': args.nodes,
-               'speeds_m_s': {c: speeds.get(c) for c in conds}, 'machine': _cpu(),
+               'mesh': args.mesh, 'speeds_m_s': {c: speeds.get(c) for c in conds}, 'machine': _cpu(),
                'sequences': args.sequences or 'every variant\'s own', 'variants': []}
         print(f'model study {args.height:.2f} m / {args.mass:.1f} kg, {len(variants)} '
               f'variant(s) x {len(conds)} condition(s), {args.nodes} points per domain '
-              f'({doc["machine"]})', flush=True)
+              f'of the paper sequence, {args.mesh} mesh ({doc["machine"]})', flush=True)
         t0 = time.perf_counter()
         curves = None               # the study's joint-angle curves, read once
         if study is not None:
@@ -161,7 +164,7 @@ def main(argv=None) -> int:
             solved: dict = {}
             points = run_variant(params, v, speeds, options, lambda s: print(s, flush=True),
                                  conds, seeds=seeds if v.speed_matched else None,
-                                 solved=solved)
+                                 solved=solved, mesh=args.mesh)
             if v.speed_matched:
                 seeds = solved
             entry = {'name': v.name, 'reason': v.reason, 'objective': v.objective,
@@ -207,7 +210,7 @@ def _per_subject(args, variants, study, options) -> int:
         if not subjects:
             raise ValueError(f'--subjects: none of {sorted(want)} in the study')
     doc = {'nodes_per_domain': args.nodes, 'machine': _cpu(), 'conditions': conds,
-           'sequence': args.sequence, 'per_subject': []}
+           'sequence': args.sequence, 'mesh': args.mesh, 'per_subject': []}
     print(f'model study per subject: {len(subjects)} subject(s) x {len(conds)} condition(s), '
           f'{len(variants)} variant(s) ({doc["machine"]})', flush=True)
     t0 = time.perf_counter()
@@ -223,7 +226,7 @@ def _per_subject(args, variants, study, options) -> int:
             if args.json:                       # after every subject: a long run keeps it
                 write_json_atomic(args.json, doc)
         save(run_subjects(subjects, v, options, lambda s: print(s, flush=True), conds,
-                          sequence=args.sequence, on_subject=save))
+                          sequence=args.sequence, on_subject=save, mesh=args.mesh))
         entry = doc['per_subject'][-1]
         a = entry['agreement']
         print(f'{v.name}: recommendations {entry["spread"]["recommendations"]}; hit rate '

@@ -55,8 +55,8 @@ class GuessMixin:
         q1[0] += step_length
         n_dom = len(self.domains)
         T = step_time / n_dom
-        M = self.opt.nodes_per_domain
         for d, V in enumerate(self.vars):
+            M = self.points[d]
             s = (d + np.linspace(0, 1, M)) / n_dom
             Q = q0[:, None] + (q1 - q0)[:, None] * s[None, :]
             self.opti.set_initial(V['q'], Q)
@@ -107,10 +107,10 @@ class GuessMixin:
         lr = self.p.height_m / src.height_m
         tr = np.sqrt(lr)
         src_mg = src.total_mass * G
-        M = self.opt.nodes_per_domain
         pos = np.ones(self.walker.nq)
         pos[:2] = lr                                     # base x, z are lengths; rest angles
         for d, V in enumerate(self.vars):
+            M = self.points[d]
             s_old = np.linspace(0, 1, traj.q[d].shape[1])
             s_new = np.linspace(0, 1, M)
             res = lambda a: np.array([np.interp(s_new, s_old, row) for row in a])  # noqa: E731
@@ -167,8 +167,8 @@ class GuessMixin:
         bounds = np.concatenate([[0.0], mine])
         pos = np.ones(self.walker.nq)
         pos[:2] = lr
-        M = self.opt.nodes_per_domain
         for d, (V, dom) in enumerate(zip(self.vars, self.domains)):
+            M = self.points[d]
             t = np.linspace(bounds[d], bounds[d + 1], M)
             res = lambda a: np.array([np.interp(t, t_all, row) for row in a])  # noqa: E731
             self.opti.set_initial(V['q'], res(cat['q']) * pos[:, None])

@@ -12,6 +12,7 @@ from dataclasses import asdict
 
 import casadi as ca
 
+from .heap import keep_freed_memory
 from .nlp_derivatives import NlpDerivatives
 from .progress import IterationCallback
 from .solver_cache import SolverCache, entry_key
@@ -27,6 +28,7 @@ def structure_key(pb) -> tuple:
         o.pop(k)
     o['joint_bounds'] = tuple(sorted((k, tuple(v)) for k, v in o['joint_bounds'].items()))
     o['min_domain_times'] = tuple(sorted(o['min_domain_times'].items()))
+    o['domain_points'] = tuple(int(n) for n in o['domain_points'])
     return (pb.p.model, pb.overrides(pb.p), tuple(sorted(o.items())))
 
 
@@ -79,6 +81,7 @@ def solver_for(pb, warm: bool, log=None):
     key = (structure_key(pb), warm)
     if key in _SOLVERS:
         return _SOLVERS[key]
+    keep_freed_memory()                  # MUMPS re-allocates its workspace every iteration
     ti = pb.opti
     cb = IterationCallback(ti.nx, ti.ng, ti.np)
     opts = {'print_time': False, 'ipopt': ipopt_options(pb.opt, warm),

@@ -11,6 +11,9 @@ class SolveOptions:
     """Transcription and solver options (SI units)."""
 
     nodes_per_domain: int = 11          # odd: 2K + 1 collocation points per domain
+    # points of each domain in sequence order (odd, >= 3), overriding nodes_per_domain;
+    # empty: every domain gets nodes_per_domain (see allocate_points)
+    domain_points: tuple = ()
     min_travel_m: float = 0.6           # d_min of Eq. 10 (COM travel over the step)
     max_step_time_s: float = 0.7        # upper bound on the step duration
     min_domain_time_s: float = 0.02
@@ -47,6 +50,35 @@ class SolveOptions:
     joint_bounds: dict = field(default_factory=lambda: {
         'pitch': (-0.6, 0.6), 'hip': (-1.2, 1.6), 'knee': (-2.2, 0.0),
         'ankle': (-0.9, 0.7), 'mtp': (-0.3, 1.2)})
+
+
+def domain_point_counts(opt: SolveOptions, n_domains: int) -> list[int]:
+    """Collocation points of each of ``n_domains`` domains under ``opt`` (ValueError if
+    ``domain_points`` has another length or a count that is even or below 3)."""
+    pts = [int(n) for n in opt.domain_points] or [int(opt.nodes_per_domain)] * n_domains
+    if len(pts) != n_domains:
+        raise ValueError(f'domain_points has {len(pts)} counts for {n_domains} domains')
+    if any(n < 3 or n % 2 == 0 for n in pts):
+        raise ValueError(f'points per domain must be odd and >= 3, got {pts}')
+    return pts
+
+
+def allocate_points(durations, total_intervals: int) -> tuple[int, ...]:
+    """Points per domain (2K + 1) that share ``total_intervals`` Hermite-Simpson intervals
+    in proportion to the domain durations [s] (largest remainders; at least one interval
+    each): one time step over the whole step instead of one count per domain, whatever
+    the domains last."""
+    d = np.maximum(np.asarray(durations, float), 0.0)
+    n = len(d)
+    if n == 0 or total_intervals < n:
+        raise ValueError(f'{total_intervals} intervals cannot cover {n} domains')
+    share = d / d.sum() * total_intervals if d.sum() > 0 else np.full(n, total_intervals / n)
+    k = np.maximum(np.floor(share).astype(int), 1)
+    while k.sum() > total_intervals:
+        k[np.argmax(k - share)] -= 1
+    while k.sum() < total_intervals:
+        k[np.argmax(share - k)] += 1
+    return tuple(int(2 * x + 1) for x in k)
 
 
 @dataclass

@@ -57,7 +57,7 @@ from .ipopt_solver import derivative_functions, solver_for
 from .mesh_functions import contact_terms, interval_function, point_function, weight
 from .nlp_derivatives import Block
 from .nlp_parameters import ParameterMixin
-from .options import SolveOptions, Trajectory
+from .options import SolveOptions, Trajectory, domain_point_counts
 
 __all__ = ['SolveOptions', 'StepProblem', 'Trajectory']
 
@@ -78,6 +78,7 @@ class StepProblem(GuessMixin, ParameterMixin):
         self.locked = toe_locked(asdict(self.opt))
         self.domains: tuple[Domain, ...] = domains_for(params.model, self.opt.sequence,
                                                        self.locked)
+        self.points = domain_point_counts(self.opt, len(self.domains))   # per domain
         self._subject = ca.SX.sym('subject', 2)            # [height m, mass kg]
         self._template = params
         self.sym_walker = Walker(params.symbolic(self._subject[0], self._subject[1]),
@@ -95,8 +96,7 @@ class StepProblem(GuessMixin, ParameterMixin):
     # ------------------------------------------------------------------ NLP
     def _build(self):
         sw, opt = self.sym_walker, self.opt
-        nq, nu, M = sw.nq, sw.nu, opt.nodes_per_domain
-        K = (M - 1) // 2
+        nq, nu = sw.nq, sw.nu
         ti = ca.Opti()
         self.opti = ti
         # [height, mass, travel lo, hi, step time lo, hi, speed, toe model's]
@@ -107,7 +107,6 @@ class StepProblem(GuessMixin, ParameterMixin):
         mg = ca.Function('mg', [self._subject], [weight(self.sym_walker)])(S)
         self.toe = toe = ToeJoint(opt.toe, sw.coord_names, len(self.domains), ti, P[N_GAIT_PARAMS:], mg)
         charged = toe.charged(nu)
-        weights = ca.DM(simpson_weights(M)).T
         cost, penalty, work = 0, 0, ca.MX(0)
         joints = list(range(3, nq))
         if opt.objective not in OBJECTIVES:
@@ -117,7 +116,9 @@ class StepProblem(GuessMixin, ParameterMixin):
         self.blocks: list[Block] = []       # mapped point / interval calls (nlp_derivatives)
         names = sw.coord_names
         for d, dom in enumerate(self.domains):
-            nc = dom.n_constraints
+            nc, M = dom.n_constraints, self.points[d]
+            K = (M - 1) // 2
+            weights = ca.DM(simpson_weights(M)).T
             V = {'q': ti.variable(nq, M), 'dq': ti.variable(nq, M), 'ddq': ti.variable(nq, M),
                  'u_s': ti.variable(nu, M), 'f_s': ti.variable(nc, M), 'T': ti.variable(),
                  'gamma': ti.variable(4 * nc, K)}
@@ -308,10 +309,9 @@ class StepProblem(GuessMixin, ParameterMixin):
         per = [out[7 * d:7 * d + 7] for d in range(nd)]
         impulses = [o.ravel() for o in out[7 * nd:-4]]
         durations = np.array([float(np.ravel(p[5])[0]) for p in per])
-        M = self.opt.nodes_per_domain
         t_start = np.concatenate([[0], np.cumsum(durations)[:-1]])
         traj = Trajectory(
-            t=[ts + np.linspace(0, T, M) for ts, T in zip(t_start, durations)],
+            t=[ts + np.linspace(0, T, M) for ts, T, M in zip(t_start, durations, self.points)],
             q=[p[0] for p in per], dq=[p[1] for p in per], ddq=[p[2] for p in per],
             u=[p[3] for p in per], f=[p[4] for p in per], durations=durations,
             x=x, lam_g=np.array(r['lam_g']).ravel(), gamma=[p[6] for p in per],

@@ -11,32 +11,28 @@ Units: SI in the points (s, m, m/s), stiffness labels in Nm/deg for display.
 """
 from __future__ import annotations
 
-import math
 import time
-from dataclasses import dataclass, replace
-from typing import Callable
+from dataclasses import dataclass
 
-from ..collocation.transcription import SolveOptions, StepProblem
+from ..collocation.transcription import SolveOptions
 from ..model.anthropometry import Anthropometry
-from ..model.gait_domains import domains_for, sequences_for
-from ..model.stiffness import DEG
+from ..model.gait_domains import sequences_for
 from ..model.toe_models import toe_locked
 from ..model.walker import Walker
 from ..solutions.gait_metrics import finite_or_none, gait_metrics
-from ..solutions.reference import load_reference, toes_flat
+from ..solutions.reference import load_reference
 from ..solutions.solution import StepSolution
 from ..solutions.stance_curves import stance_curves
 from ..verification.checks import verification_note
 from .speed_ramp import speed_ramp
+from .study_sequence import Log, StudySequence as _Sequence
+from .study_sequence import MESHES, nodes_for  # noqa: F401  (re-exported)
 
 CONDITIONS = ('0', '0.56', '0.98', '1.4', 'inf')
 # solve order: each condition warm from the one named beside it (None: the reference)
 ORDER = (('0.98', None), ('1.4', '0.98'), ('0.56', '0.98'), ('0', '0.56'), ('inf', '1.4'))
 COLLAPSE_TOL_S = 1e-3        # a domain within this of its minimum duration is collapsed
 BOUND_TOL = 1e-4
-
-Log = Callable[[str], None]
-
 
 @dataclass(frozen=True)
 class Variant:
@@ -68,69 +64,6 @@ def variant_named(name: str) -> Variant:
         if v.name == name:
             return v
     raise ValueError(f'unknown variant {name!r} (known: {", ".join(v.name for v in VARIANTS)})')
-
-
-def _k_nm_per_rad(condition: str) -> float:
-    return math.inf if condition == 'inf' else float(condition) / DEG
-
-
-def nodes_for(model: str, sequence: str, nodes_per_domain: int) -> int:
-    """Collocation points per domain that give ``sequence`` the points per step of the
-    paper's sequence at ``nodes_per_domain`` (odd, at least that many): sequences are
-    compared at one time resolution. The coincident sequence's 3 domains on 11 points each
-    had 16 intervals per step against 25, and its solves failed the energy check where the
-    same gait on 19 points passed it (0.023 against 0.004)."""
-    n = len(domains_for(model, sequence))
-    m = nodes_per_domain * len(domains_for(model, 'paper')) / n
-    return max(nodes_per_domain, 2 * int(round((m - 1) / 2)) + 1)
-
-
-class _Sequence:
-    """The two NLPs (spring, locked toe) of one variant and one contact sequence, on the
-    points per step of the paper's sequence (:func:`nodes_for`)."""
-
-    def __init__(self, params: Anthropometry, variant: Variant, sequence: str,
-                 options: SolveOptions, log: Log):
-        nodes = nodes_for(params.model, sequence, options.nodes_per_domain)
-        base = replace(options, toe='passive', sequence=sequence, objective=variant.objective,
-                       speed_matched=variant.speed_matched, work_weight=variant.work_weight,
-                       nodes_per_domain=nodes)
-        self.params, self.variant, self.sequence, self.log = params, variant, sequence, log
-        self.spring = StepProblem(params, base)
-        self.locked = StepProblem(params, replace(base, toe='locked', toe_stiffness_lock=True))
-
-    def solve(self, condition: str, speed: float | None, seed: StepSolution | None,
-              same_structure: bool) -> StepSolution:
-        k = _k_nm_per_rad(condition)
-        pb = self.locked if math.isinf(k) else self.spring
-        pb.fix_stiffness(0.0 if math.isinf(k) else k)
-        if self.variant.speed_matched:
-            pb.match_speed(speed)
-        if math.isinf(k) and seed is not None and not same_structure:
-            # other contact rows (locked_toe): forces mapped by contact point
-            pb.resequenced_guess(toes_flat(seed).traj, seed.domain_names, seed.params)
-        elif seed is not None and seed.domain_names == [d.name for d in pb.domains]:
-            # a solution of a nearby problem: small barrier when not a dual warm start
-            pb.warm_start(seed.traj, seed.params, dual=same_structure, nearby=True)
-        elif seed is not None:
-            pb.resequenced_guess(seed.traj, seed.domain_names, seed.params)
-        else:
-            raise ValueError('no initial guess')
-        t0 = time.monotonic()
-        last = [t0]
-
-        def beat(it, cost, inf):
-            if time.monotonic() - last[0] >= 10.0:
-                last[0] = time.monotonic()
-                self.log(f'    ... {self.variant.name} {self.sequence} {condition}: '
-                         f'iteration {it}, cost {cost:.4f}, infeasibility {inf:.1e}')
-        traj, stats = pb.solve(beat)
-        sol = StepSolution.from_problem(pb, traj, stats)
-        self.log(f'  {self.variant.name:<18} {self.sequence:<13} {condition:>5} Nm/deg  '
-                 f'{stats["status"]:<26} {stats["iterations"]:4d} it '
-                 f'{stats["solve_time_s"]:6.1f} s  cost {stats["cost"]:.4f}  '
-                 f'{verification_note(sol.verification)[1]}')
-        return sol
 
 
 def collapsed_domains(sol: StepSolution) -> list[str]:
@@ -208,7 +141,8 @@ def _nearest(cond: str, done: dict) -> str | None:
 
 def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float],
                 options: SolveOptions, log: Log, conditions=CONDITIONS,
-                seeds: dict | None = None, solved: dict | None = None) -> list[dict]:
+                seeds: dict | None = None, solved: dict | None = None,
+                mesh: str = 'equal-step') -> list[dict]:
     """Points (CONDITIONS order) of one variant; ``speeds``: condition -> m/s (used only by
     speed-matched variants). Each sequence starts from its own shipped passive reference;
     one without one, or whose own start fails, from the cheapest converged, verified optimum
@@ -216,14 +150,14 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
     ``seeds``: condition -> sequence -> a converged, verified solution of another variant at
     the same speed (e.g. the effort-only optimum for the work variant), used where this
     variant has no solved neighbour yet. ``solved``: filled the same way with this variant's
-    converged, verified solutions."""
+    converged, verified solutions. ``mesh``: :data:`~.study_sequence.MESHES`."""
     seqs = variant.sequences or sequences_for(params.model)
     ref = load_reference(params.model, 'passive') or load_reference(params.model)
     results: dict[str, dict[str, StepSolution]] = {c: {} for c in conditions}
     first_result: StepSolution | None = None
     for seq in seqs:
         t0 = time.perf_counter()
-        run = _Sequence(params, variant, seq, options, log)
+        run = _Sequence(params, variant, seq, options, log, mesh=mesh)
         log(f'  {variant.name} {seq}: solvers ready in '
             f'{run.spring.prepare(False) + run.locked.prepare(False):.1f} s')
         done: dict[str, StepSolution] = {}
@@ -304,6 +238,7 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
         tried = {s: {'cost': float(x.stats['cost']), 'verified': bool(x.verified),
                      'converged': bool(x.stats['success']), 'status': x.stats['status'],
                      'nodes_per_domain': (x.options or {}).get('nodes_per_domain'),
+                     'domain_points': list((x.options or {}).get('domain_points') or []),
                      'verification': verification_note(x.verification)[1]}
                  for s, x in results[cond].items()}
         ok = [x for x in results[cond].values() if _ok(x)]

@@ -40,7 +40,7 @@ def _k_star(run: _Sequence, speed: float | None, seed: StepSolution) -> StepSolu
 
 def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOptions, log: Log,
                  conditions=('0.56', '0.98', '1.4'), sequence: str = 'paper',
-                 on_subject=None) -> list[dict]:
+                 on_subject=None, mesh: str = 'equal-step') -> list[dict]:
     """Per subject: cost and verdict per condition, the recommended condition (lowest
     verified cost; None if no condition verified) and k* (None unless verified).
     ``on_subject(rows)`` is called with the rows so far after every subject (to save a
@@ -48,14 +48,14 @@ def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOption
     order = sorted(subjects, key=lambda s: -s.height_m)
     first = order[0]
     p0 = Anthropometry.from_subject(first.height_m, first.mass_kg, '9link')
-    run = _Sequence(p0, variant, sequence, options, log)
+    run = _Sequence(p0, variant, sequence, options, log, mesh=mesh)
     ref = load_reference('9link', 'passive') or load_reference('9link')
     previous: dict[str, StepSolution] = {}
     out = []
     for subj in order:
         t0 = time.perf_counter()
         params = Anthropometry.from_subject(subj.height_m, subj.mass_kg, '9link')
-        run.params = params
+        run.params = params                 # every NLP of the run takes it when next used
         run.spring.set_subject(params)
         run.locked.set_subject(params)
         log(f' subject {subj.subject}: {subj.height_m:.2f} m / {subj.mass_kg:.1f} kg')

@@ -1,0 +1,160 @@
+"""One contact sequence of the model study: its NLPs (spring, locked toe) and their meshes.
+
+Sequences are compared at one time resolution, the paper sequence's points per step at
+``nodes_per_domain`` (5 domains x 11 points: 25 Hermite-Simpson intervals). Two meshes
+(``SolveOptions`` via :data:`MESHES`):
+
+- ``'per-domain'``: every domain gets the same count (:func:`nodes_for`), as the paper's
+  transcription does. A 0.62 s swing domain then has the intervals of a 0.10 s push-off
+  domain: at 0 Nm/deg the free swing toe was under-resolved there (coincident, 19 points:
+  energy residual 3.3 %, unverified).
+- ``'equal-step'``: the step's intervals shared in proportion to the domain durations
+  (:func:`~toe_opt.collocation.options.allocate_points`), from the seed's durations; when the
+  optimum's durations would give a domain more than one interval more or less, it is solved
+  again once on the re-allocated mesh, warm from itself. Same case: (41, 9, 7) points,
+  energy residual 0.4 %, verified.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+from typing import Callable
+
+import numpy as np
+
+from ..collocation.guesses import domain_ends_from
+from ..collocation.options import allocate_points
+from ..collocation.transcription import SolveOptions, StepProblem
+from ..model.anthropometry import Anthropometry
+from ..model.gait_domains import domains_for, sequence_named
+from ..model.stiffness import DEG
+from ..solutions.reference import toes_flat
+from ..solutions.solution import StepSolution
+from ..verification.checks import verification_note
+
+Log = Callable[[str], None]
+MESHES = ('equal-step', 'per-domain')
+REALLOCATE_INTERVALS = 1     # re-solve when a domain's share moves by more than this
+
+
+def k_nm_per_rad(condition: str) -> float:
+    return math.inf if condition == 'inf' else float(condition) / DEG
+
+
+def nodes_for(model: str, sequence: str, nodes_per_domain: int) -> int:
+    """Collocation points per domain that give ``sequence`` the points per step of the
+    paper's sequence at ``nodes_per_domain`` (odd, at least that many): sequences are
+    compared at one time resolution. The coincident sequence's 3 domains on 11 points each
+    had 16 intervals per step against 25, and its solves failed the energy check where the
+    same gait on 19 points passed it (0.023 against 0.004)."""
+    n = len(domains_for(model, sequence))
+    m = nodes_per_domain * len(domains_for(model, 'paper')) / n
+    return max(nodes_per_domain, 2 * int(round((m - 1) / 2)) + 1)
+
+
+def step_intervals(model: str, nodes_per_domain: int) -> int:
+    """Hermite-Simpson intervals per step of the paper's sequence at ``nodes_per_domain``."""
+    return len(domains_for(model, 'paper')) * ((nodes_per_domain - 1) // 2)
+
+
+def durations_in(sol: StepSolution, domains) -> np.ndarray:
+    """``sol``'s domain durations [s] mapped onto ``domains`` (another sequence: its events
+    at the source's event times, as :meth:`resequenced_guess` places them)."""
+    if list(sol.domain_names) == [d.name for d in domains]:
+        return np.asarray(sol.traj.durations, float)
+    src = domains_for(sol.params.model, sequence_named(sol.params.model, sol.domain_names))
+    ends = domain_ends_from(np.cumsum(sol.traj.durations), [len(d.events) for d in src],
+                            [len(d.events) for d in domains])
+    return np.diff(np.r_[0.0, np.maximum.accumulate(ends)])
+
+
+class StudySequence:
+    """The NLPs of one variant and one contact sequence (spring and locked toe), one per
+    mesh it has used; ``spring`` / ``locked``: those of the current mesh."""
+
+    def __init__(self, params: Anthropometry, variant, sequence: str, options: SolveOptions,
+                 log: Log, mesh: str = 'equal-step'):
+        if mesh not in MESHES:
+            raise ValueError(f'mesh {mesh!r}: one of {", ".join(MESHES)}')
+        nodes = nodes_for(params.model, sequence, options.nodes_per_domain)
+        self.base = replace(options, toe='passive', sequence=sequence,
+                            objective=variant.objective, speed_matched=variant.speed_matched,
+                            work_weight=variant.work_weight, nodes_per_domain=nodes,
+                            domain_points=())
+        self.params, self.variant, self.sequence, self.log = params, variant, sequence, log
+        self.mesh = mesh
+        self.intervals = step_intervals(params.model, options.nodes_per_domain)
+        self._problems: dict[tuple, StepProblem] = {}
+        self._points = {False: (), True: ()}            # locked -> current domain_points
+        self.spring, self.locked = self._problem(False, ()), self._problem(True, ())
+
+    def _problem(self, locked: bool, points: tuple) -> StepProblem:
+        key = (locked, tuple(points))
+        pb = self._problems.get(key)
+        if pb is None:
+            opts = replace(self.base, domain_points=tuple(points))
+            if locked:
+                opts = replace(opts, toe='locked', toe_stiffness_lock=True)
+            pb = self._problems[key] = StepProblem(self.params, opts)
+        pb.set_subject(self.params)
+        self._points[locked] = tuple(points)
+        if locked:
+            self.locked = pb
+        else:
+            self.spring = pb
+        return pb
+
+    def _allocation(self, locked: bool, seed: StepSolution | None) -> tuple:
+        if self.mesh != 'equal-step' or seed is None:
+            return self._points[locked]
+        doms = (self.locked if locked else self.spring).domains
+        return allocate_points(durations_in(seed, doms), self.intervals)
+
+    def solve(self, condition: str, speed: float | None, seed: StepSolution | None,
+              same_structure: bool) -> StepSolution:
+        locked = math.isinf(k_nm_per_rad(condition))
+        pts = self._allocation(locked, seed)
+        same = same_structure and pts == self._points[locked]
+        sol = self._solve_on(self._problem(locked, pts), condition, speed, seed, same)
+        if self.mesh == 'equal-step' and sol.stats['success']:
+            new = self._allocation(locked, sol)
+            moved = np.max(np.abs(np.subtract(new, pts))) // 2 if pts else 0
+            if moved > REALLOCATE_INTERVALS:
+                self.log(f'    {self.sequence} {condition}: mesh {list(pts)} -> {list(new)} '
+                         f'points (the optimum\'s durations), solved again')
+                sol = self._solve_on(self._problem(locked, new), condition, speed, sol, False)
+        return sol
+
+    def _solve_on(self, pb: StepProblem, condition: str, speed: float | None,
+                  seed: StepSolution | None, same_structure: bool) -> StepSolution:
+        k = k_nm_per_rad(condition)
+        pb.fix_stiffness(0.0 if math.isinf(k) else k)
+        if self.variant.speed_matched:
+            pb.match_speed(speed)
+        if math.isinf(k) and seed is not None and not same_structure:
+            # other contact rows (locked_toe): forces mapped by contact point
+            pb.resequenced_guess(toes_flat(seed).traj, seed.domain_names, seed.params)
+        elif seed is not None and seed.domain_names == [d.name for d in pb.domains]:
+            # a solution of a nearby problem: small barrier when not a dual warm start
+            pb.warm_start(seed.traj, seed.params, dual=same_structure, nearby=True)
+        elif seed is not None:
+            pb.resequenced_guess(seed.traj, seed.domain_names, seed.params)
+        else:
+            raise ValueError('no initial guess')
+        t0 = time.monotonic()
+        last = [t0]
+
+        def beat(it, cost, inf):
+            if time.monotonic() - last[0] >= 10.0:
+                last[0] = time.monotonic()
+                self.log(f'    ... {self.variant.name} {self.sequence} {condition}: '
+                         f'iteration {it}, cost {cost:.4f}, infeasibility {inf:.1e}')
+        traj, stats = pb.solve(beat)
+        sol = StepSolution.from_problem(pb, traj, stats)
+        self.log(f'  {self.variant.name:<18} {self.sequence:<13} {condition:>5} Nm/deg  '
+                 f'{stats["status"]:<26} {stats["iterations"]:4d} it '
+                 f'{stats["solve_time_s"]:6.1f} s  cost {stats["cost"]:.4f}  '
+                 f'{verification_note(sol.verification)[1]}'
+                 + (f'  points {list(pb.points)}' if self.mesh == 'equal-step' else ''))
+        return sol
