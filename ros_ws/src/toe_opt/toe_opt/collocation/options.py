@@ -75,7 +75,8 @@ def allocate_points(durations, total_intervals: int) -> tuple[int, ...]:
     share = d / d.sum() * total_intervals if d.sum() > 0 else np.full(n, total_intervals / n)
     k = np.maximum(np.floor(share).astype(int), 1)
     while k.sum() > total_intervals:
-        k[np.argmax(k - share)] -= 1
+        over = np.where(k > 1, k - share, -np.inf)
+        k[np.argmax(over)] -= 1
     while k.sum() < total_intervals:
         k[np.argmax(share - k)] += 1
     return tuple(int(2 * x + 1) for x in k)

@@ -1,0 +1,78 @@
+"""The model study's meshes: points per domain by duration (equal time step) and NLPs whose
+domains have different point counts."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from toe_opt.collocation.hermite_simpson import simpson_weights
+from toe_opt.collocation.options import allocate_points, domain_point_counts
+from toe_opt.collocation.transcription import SolveOptions, StepProblem
+from toe_opt.model.anthropometry import Anthropometry
+from toe_opt.model.gait_domains import domains_for
+from toe_opt.solutions.reference import load_reference
+from toe_opt.solutions.solution import StepSolution
+from toe_opt.tuning.study_sequence import durations_in, step_intervals
+
+
+def test_intervals_follow_the_domain_durations():
+    # the coincident 0 Nm/deg optimum: a 0.62 s swing domain and two short ones
+    assert allocate_points([0.62, 0.131, 0.104], 27) == (41, 9, 7)
+    pts = allocate_points([0.308, 0.02, 0.237, 0.02, 0.114], 25)
+    assert sum((n - 1) // 2 for n in pts) == 25 and all(n % 2 == 1 for n in pts)
+    steps = np.array([0.308, 0.02, 0.237, 0.02, 0.114]) / [(n - 1) // 2 for n in pts]
+    assert steps.max() < 0.04 and pts[1] == pts[3] == 3   # a 20 ms domain: one interval
+    # a zero-length domain still gets its one interval, and the total is kept
+    z = allocate_points([0.5, 0.0, 0.5], 10)
+    assert z[1] == 3 and sorted(z[::2]) == [9, 11]
+    with pytest.raises(ValueError):
+        allocate_points([0.1, 0.2, 0.3], 2)
+
+
+def test_point_counts_are_checked():
+    assert domain_point_counts(SolveOptions(nodes_per_domain=7), 3) == [7, 7, 7]
+    assert domain_point_counts(SolveOptions(domain_points=(5, 3, 9)), 3) == [5, 3, 9]
+    for bad in ((5, 3), (5, 4, 9), (1, 3, 5)):
+        with pytest.raises(ValueError):
+            domain_point_counts(SolveOptions(domain_points=bad), 3)
+
+
+def test_durations_map_onto_another_sequence():
+    ref = load_reference('9link', 'passive')
+    coincident = domains_for('9link', 'coincident')
+    d = durations_in(ref, coincident)
+    assert len(d) == 3 and np.all(d >= 0)
+    assert d.sum() == pytest.approx(ref.traj.durations.sum(), abs=1e-12)
+    assert np.allclose(durations_in(ref, ref.domains), ref.traj.durations)
+    assert step_intervals('9link', 11) == 25
+
+
+def test_a_step_with_other_points_in_each_domain_solves_and_is_checked():
+    """The paper's passive-toe step at 0.98 Nm/deg on (9, 3, 7, 3, 5) points from the shipped
+    reference (11 per domain, resampled): it converges and the saved arrays, times and the
+    independent check follow each domain's own count."""
+    p = Anthropometry.from_subject(1.83, 80, '9link')
+    pts = (9, 3, 7, 3, 5)
+    pb = StepProblem(p, SolveOptions(toe='passive', domain_points=pts, max_iter=400))
+    assert pb.points == list(pts)
+    pb.fix_stiffness(0.98 * 180 / math.pi)
+    ref = load_reference('9link', 'passive')
+    pb.warm_start(ref.traj, ref.params, dual=False)
+    traj, stats = pb.solve()
+    assert stats['success'], stats['status']
+    assert [q.shape[1] for q in traj.q] == list(pts) == [len(t) for t in traj.t]
+    t = np.concatenate(traj.t)
+    assert np.all(np.diff(t) >= -1e-12) and t[-1] == pytest.approx(traj.durations.sum())
+    sol = StepSolution.from_problem(pb, traj, stats)
+    names = [c['name'] for c in sol.verification['checks']]
+    assert 'energy residual' in names and 'momentum balance' in names
+    # the cost is the effort recomputed from the stored torques with each domain's own
+    # Simpson weights and step (the passive toe's spring torque is not charged)
+    mg = sol.params.total_mass * 9.81
+    actuated = [i - 3 for i, n in enumerate(sol.coord_names) if i >= 3 and 'mtp' not in n]
+    effort = sum(Td / ((u.shape[1] - 1) // 2) * float(np.sum(
+        simpson_weights(u.shape[1]) * np.sum(u[actuated] ** 2, 0))) / mg
+        for u, Td in zip(traj.u, traj.durations))
+    assert stats['cost'] == pytest.approx(effort, rel=1e-6)
