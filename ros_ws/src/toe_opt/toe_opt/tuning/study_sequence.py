@@ -9,10 +9,12 @@ Sequences are compared at one time resolution, the paper sequence's points per s
   domain: at 0 Nm/deg the free swing toe was under-resolved there (coincident, 19 points:
   energy residual 3.3 %, unverified).
 - ``'equal-step'``: the step's intervals shared in proportion to the domain durations
-  (:func:`~toe_opt.collocation.options.allocate_points`), from the seed's durations; when the
-  optimum's durations would give a domain more than one interval more or less, it is solved
-  again once on the re-allocated mesh, warm from itself. Same case: (41, 9, 7) points,
-  energy residual 0.4 %, verified.
+  (:func:`~toe_opt.collocation.options.allocate_points`) of the optimum: a solve on the
+  current mesh (first: per-domain) whose durations would give a domain more than one
+  interval more or less is solved again on the re-allocated mesh, warm from itself, and
+  later solves of the sequence stay on it. Same case: (41, 9, 7) points, energy residual
+  0.4 %, verified. (Allocating from the seed before the first solve instead: the paper
+  sequence's first speed-ramp step crept to 1000 iterations.)
 """
 from __future__ import annotations
 
@@ -105,25 +107,34 @@ class StudySequence:
             self.spring = pb
         return pb
 
-    def _allocation(self, locked: bool, seed: StepSolution | None) -> tuple:
-        if self.mesh != 'equal-step' or seed is None:
-            return self._points[locked]
+    def _allocation(self, locked: bool, sol: StepSolution) -> tuple:
         doms = (self.locked if locked else self.spring).domains
-        return allocate_points(durations_in(seed, doms), self.intervals)
+        return allocate_points(durations_in(sol, doms), self.intervals)
 
     def solve(self, condition: str, speed: float | None, seed: StepSolution | None,
               same_structure: bool) -> StepSolution:
+        """Solve on the current mesh; on the equal-step mesh a converged optimum whose
+        durations would move a domain's share by more than REALLOCATE_INTERVALS is solved
+        again on its own allocation, warm from itself, which then becomes the current mesh
+        (kept only if that solve converges: else the first result and mesh stand)."""
         locked = math.isinf(k_nm_per_rad(condition))
-        pts = self._allocation(locked, seed)
-        same = same_structure and pts == self._points[locked]
-        sol = self._solve_on(self._problem(locked, pts), condition, speed, seed, same)
-        if self.mesh == 'equal-step' and sol.stats['success']:
-            new = self._allocation(locked, sol)
-            moved = np.max(np.abs(np.subtract(new, pts))) // 2 if pts else 0
-            if moved > REALLOCATE_INTERVALS:
-                self.log(f'    {self.sequence} {condition}: mesh {list(pts)} -> {list(new)} '
-                         f'points (the optimum\'s durations), solved again')
-                sol = self._solve_on(self._problem(locked, new), condition, speed, sol, False)
+        pts = self._points[locked]
+        pb = self._problem(locked, pts)
+        same = same_structure and (seed is None or seed.options.get('domain_points', ())
+                                   in (tuple(pts), list(pts)))
+        sol = self._solve_on(pb, condition, speed, seed, same)
+        if self.mesh != 'equal-step' or not sol.stats['success']:
+            return sol
+        new = self._allocation(locked, sol)
+        now = np.asarray(pb.points)
+        if np.max(np.abs(np.subtract(new, now))) // 2 <= REALLOCATE_INTERVALS:
+            return sol
+        self.log(f'    {self.sequence} {condition}: mesh {list(now)} -> {list(new)} points '
+                 f'(the optimum\'s durations), solved again from it')
+        again = self._solve_on(self._problem(locked, new), condition, speed, sol, False)
+        if again.stats['success']:
+            return again
+        self._problem(locked, pts)                      # back to the mesh that converged
         return sol
 
     def _solve_on(self, pb: StepProblem, condition: str, speed: float | None,
