@@ -126,7 +126,7 @@ class StudySequence:
         if self.mesh != 'equal-step' or not sol.stats['success']:
             return sol
         new = self._allocation(locked, sol)
-        now = np.asarray(pb.points)
+        now = [int(n) for n in pb.points]
         if np.max(np.abs(np.subtract(new, now))) // 2 <= REALLOCATE_INTERVALS:
             return sol
         self.log(f'    {self.sequence} {condition}: mesh {list(now)} -> {list(new)} points '

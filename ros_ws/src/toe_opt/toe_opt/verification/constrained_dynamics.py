@@ -15,7 +15,8 @@ from ..model.walker import Walker
 
 
 class DomainDynamics:
-    """Numeric M, h, stacked contact rows (phi, J, J'q') of one domain, one CasADi call."""
+    """Numeric M, h, stacked contact rows (phi, J, J'q') of one domain, one CasADi call with
+    one dense output (five outputs cost five conversions: most of a forward simulation)."""
 
     def __init__(self, walker: Walker, dom: Domain):
         q, dq = ca.SX.sym('q', walker.nq), ca.SX.sym('dq', walker.nq)
@@ -24,21 +25,28 @@ class DomainDynamics:
             phi, J, jd = walker.contact(side, point)(q, dq)
             r = 0 if axis == 'x' else 1
             phis.append(phi[r]); Js.append(J[r, :]); jds.append(jd[r])
-        self.nc = len(phis)
-        self.f = ca.Function('dyn', [q, dq], [walker.mass_matrix(q), walker.bias(q, dq),
-                                              ca.vertcat(*phis), ca.vertcat(*Js),
-                                              ca.vertcat(*jds)])
-        self.B = walker.B
+        self.nc = nc = len(phis)
+        n = walker.nq
+        parts = [ca.vec(walker.mass_matrix(q)), walker.bias(q, dq), ca.vertcat(*phis),
+                 ca.vec(ca.vertcat(*Js)) if nc else ca.SX(0, 1), ca.vertcat(*jds)]
+        # common subexpressions removed: 9314 -> 3903 instructions (9-link, first domain)
+        self.f = ca.Function('dyn', [q, dq], [ca.cse(ca.densify(ca.vertcat(*parts)))])
+        self._cuts = np.cumsum([n * n, n, nc, nc * n])
+        self.n = n
+        self.B = np.asarray(walker.B, float)
+        self._K = np.zeros((n + nc, n + nc))
 
     def rows(self, q, dq):
-        M, h, phi, J, jd = (np.array(v) for v in self.f(q, dq))
-        return M, h.ravel(), phi.ravel(), J.reshape(self.nc, -1), jd.ravel()
+        n, nc = self.n, self.nc
+        flat = self.f(q, dq).full().ravel()
+        a, b, c, d = self._cuts
+        M, h, phi, J, jd = flat[:a], flat[a:b], flat[b:c], flat[c:d], flat[d:]
+        return (M.reshape(n, n, order='F'), h, phi, J.reshape(nc, n, order='F'), jd)
 
     def accel(self, q, dq, u):
         """(q'', F) of the constrained dynamics [rad/s^2 | m/s^2, N]."""
         M, h, _, J, jd = self.rows(q, dq)
-        n = M.shape[0]
-        K = np.zeros((n + self.nc, n + self.nc))
+        n, K = self.n, self._K
         K[:n, :n], K[:n, n:], K[n:, :n] = M, -J.T, J
         rhs = np.concatenate([self.B @ u - h, -jd])
         sol = np.linalg.solve(K, rhs)
@@ -47,8 +55,9 @@ class DomainDynamics:
 
 def quadratic_at(ya, ym, yb, s):
     """:func:`hermite_simpson.quadratic` at every s (one column per s)."""
-    return np.stack([quadratic(np.asarray(ya), np.asarray(ym), np.asarray(yb), float(si))
-                     for si in np.atleast_1d(s)], axis=1)
+    s = np.atleast_1d(np.asarray(s, float))[None, :]
+    ya, ym, yb = (np.asarray(y, float)[:, None] for y in (ya, ym, yb))
+    return quadratic(ya, ym, yb, s)
 
 
 def shoot(w, dd, u, h, K, k, q, dq, com, vcom):
@@ -62,7 +71,7 @@ def shoot(w, dd, u, h, K, k, q, dq, com, vcom):
     def rhs(t, y):
         i = min(int(t / h), K - 1)
         s = t / h - i
-        ui = quadratic_at(u[:, 2 * i], u[:, 2 * i + 1], u[:, 2 * i + 2], [s])[:, 0]
+        ui = quadratic(u[:, 2 * i], u[:, 2 * i + 1], u[:, 2 * i + 2], s)
         return np.concatenate([y[n:], dd.accel(y[:n], y[n:], ui)[0]])
 
     try:
