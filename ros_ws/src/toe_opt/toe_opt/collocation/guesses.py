@@ -155,7 +155,12 @@ class GuessMixin:
         lr = self.p.height_m / src.height_m
         tr = np.sqrt(lr)
         src_mg = src.total_mass * G
-        src_doms = domains_for(src.model, sequence_named(src.model, domain_names))
+        seq = sequence_named(src.model, domain_names)
+        # the source's contact rows: a locked-toe step holds other points than a spring's
+        src_doms = next((doms for doms in (domains_for(src.model, seq, locked)
+                                           for locked in (False, True))
+                         if [d.n_constraints for d in doms] == [f.shape[0] for f in traj.f]),
+                        domains_for(src.model, seq))
         ends = np.cumsum(traj.durations)
         mine = domain_ends_from(ends, [len(d.events) for d in src_doms],
                                 [len(d.events) for d in self.domains])

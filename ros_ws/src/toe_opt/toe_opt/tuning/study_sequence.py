@@ -31,6 +31,7 @@ from ..collocation.transcription import SolveOptions, StepProblem
 from ..model.anthropometry import Anthropometry
 from ..model.gait_domains import domains_for, sequence_named
 from ..model.stiffness import DEG
+from ..model.toe_models import toe_locked
 from ..solutions.reference import toes_flat
 from ..solutions.solution import StepSolution
 from ..verification.checks import verification_note
@@ -143,7 +144,9 @@ class StudySequence:
         pb.fix_stiffness(0.0 if math.isinf(k) else k)
         if self.variant.speed_matched:
             pb.match_speed(speed)
-        if math.isinf(k) and seed is not None and not same_structure:
+        same_rows = seed is not None and seed.domain_names == [d.name for d in pb.domains] \
+            and toe_locked(seed.options or {}) == math.isinf(k)
+        if math.isinf(k) and seed is not None and not same_structure and not same_rows:
             # other contact rows (locked_toe): forces mapped by contact point
             pb.resequenced_guess(toes_flat(seed).traj, seed.domain_names, seed.params)
         elif seed is not None and seed.domain_names == [d.name for d in pb.domains]:
