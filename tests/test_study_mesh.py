@@ -76,3 +76,29 @@ def test_a_step_with_other_points_in_each_domain_solves_and_is_checked():
         simpson_weights(u.shape[1]) * np.sum(u[actuated] ** 2, 0))) / mg
         for u, Td in zip(traj.u, traj.durations))
     assert stats['cost'] == pytest.approx(effort, rel=1e-6)
+
+
+def test_a_locked_toe_step_reseeds_the_locked_nlp_with_its_own_contact_rows():
+    """A locked-toe step (its own contact rows, fewer than a spring step's) resampled onto a
+    locked-toe NLP with other points per domain: every force row is read from the source row
+    of the same contact point (it was read with the spring's rows: an IndexError)."""
+    from dataclasses import replace as dc_replace
+    from toe_opt.solutions.reference import toes_flat
+    p = Anthropometry.from_subject(1.83, 80, '9link')
+    ref = toes_flat(load_reference('9link', 'passive'))
+    locked = domains_for('9link', 'paper', True)
+    assert any(a.n_constraints != b.n_constraints
+               for a, b in zip(locked, domains_for('9link', 'paper')))
+    f = [np.arange(1, d.n_constraints + 1, dtype=float)[:, None] * np.ones((1, q.shape[1]))
+         for d, q in zip(locked, ref.traj.q)]
+    traj = dc_replace(ref.traj, f=f)
+    pb = StepProblem(p, SolveOptions(toe='locked', toe_stiffness_lock=True,
+                                     domain_points=(5, 3, 7, 3, 5)))
+    pb.resequenced_guess(traj, ref.domain_names, ref.params)
+    mg = p.total_mass * 9.81
+    for d, (V, dom) in enumerate(zip(pb.vars, pb.domains)):
+        guess = np.array(pb.opti.debug.value(V['f_s'], pb.opti.initial()))
+        assert guess.shape == (dom.n_constraints, pb.points[d])
+        # interior points of the domain: the source domain holds the same rows
+        want = np.arange(1, dom.n_constraints + 1) / mg
+        assert np.allclose(guess[:, 1:-1], want[:, None]), dom.name
