@@ -14,6 +14,10 @@ derivatives with the disk cache) it prints
 then compares the two paths' costs (same local optimum: within 1e-4 relative) and verdicts.
 ``--spring-curve`` also times the 12-point, 3-start J(k) curve (blocks path) and compares every
 point with the curve in tests/fixtures/spring_curve_nominal.json (made before the change).
+``--subjects`` times the 20-subject curve (``spring_curve --subjects``: each study subject's
+J(k) at the five tested springs and k*, 3 starts) with 1 and with 2 solver processes
+(``--subject-workers``) and compares every point's cost and verdict across the runs and with
+``--subjects-before`` (the JSON of an earlier run, e.g. one saved with ``--subjects-save``).
 The CPU model and core count are printed first. Run with the workspace sourced.
 """
 from __future__ import annotations
@@ -107,11 +111,83 @@ def spring_curve_check() -> None:
               f'{fmt(ca_)}{str(p["verified"]):>10}  {same}')
 
 
+SUBJECTS_XLSX = os.path.join(REPO, '..', 'shared', 'data', 'toe_experiment', '01. Preference.xlsx')
+
+
+def _subject_points(doc: dict) -> dict:
+    """(subject, k label) -> (cost, verified) of a ``spring_curve --subjects`` JSON (k* as
+    'k*'; cost None where no start verified)."""
+    out = {}
+    for row in doc['subjects']:
+        for p in row['points']:
+            out[(row['subject'], str(p['k_nm_per_deg']))] = (p.get('cost'), bool(p['verified']))
+        o = row['optimum']
+        out[(row['subject'], 'k*')] = (o.get('cost'), bool(o.get('verified')))
+    return out
+
+
+def subject_curve_check(xlsx: str, workers: list[int], before_path: str | None,
+                        keep: str | None) -> None:
+    """The 20-subject curve (``spring_curve --subjects``: the five tested springs and k* per
+    subject, 3 starts) with each worker count; every point compared across the runs."""
+    runs = []
+    for n in workers:
+        out = os.path.join(tempfile.mkdtemp(prefix='toetune-subjects-'), 'subjects.json')
+        t0 = time.perf_counter()
+        r = subprocess.run([os.path.join(HERE, 'run'), 'toe_opt', 'spring_curve', '--subjects',
+                            xlsx, '--workers', str(n), '--json', out],
+                           capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        if not os.path.exists(out):
+            raise SystemExit(f'spring_curve failed: '
+                             f'{(r.stderr or r.stdout).strip().splitlines()[-1:]}')
+        with open(out) as f:
+            doc = json.load(f)
+        pts = _subject_points(doc)
+        print(f'\n20-subject curve (spring_curve --subjects), {n} worker(s): wall {wall:.0f} s '
+              f'with process start (target <= 600 s); {len(doc["subjects"])} subjects, '
+              f'{sum(v[1] for v in pts.values())} of {len(pts)} points verified', flush=True)
+        runs.append((f'{n} worker(s)', pts))
+        if keep and len(runs) == 1:
+            with open(keep, 'w') as f:
+                json.dump(doc, f, indent=1)
+    if before_path and os.path.exists(before_path):
+        with open(before_path) as f:
+            runs.insert(0, ('before', _subject_points(json.load(f))))
+    if len(runs) < 2:
+        return
+    ref_name, ref = runs[0]
+    for name, pts in runs[1:]:
+        same = [k for k in ref if k in pts and _same(ref[k], pts[k])]
+        diff = [k for k in ref if k in pts and k not in same]
+        print(f'  {name} against {ref_name}: {len(same)} of {len(ref)} points the same optimum '
+              f'(cost within 1e-4 relative) and verdict' +
+              (f'; differ: {", ".join(f"S{s} {k}" for s, k in diff[:8])}' if diff else ''))
+
+
+def _same(a, b) -> bool:
+    (ca_, va), (cb, vb) = a, b
+    if va != vb:
+        return False
+    if ca_ is None or cb is None:
+        return ca_ is None and cb is None
+    return abs(ca_ - cb) <= 1e-4 * abs(ca_)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--paths', nargs='+', default=['casadi', 'blocks'],
                     choices=['casadi', 'blocks'])
     ap.add_argument('--spring-curve', action='store_true')
+    ap.add_argument('--subjects', nargs='?', const=SUBJECTS_XLSX, metavar='XLSX',
+                    help='also time the 20-subject curve (default: the study\'s preference file)')
+    ap.add_argument('--subject-workers', nargs='+', type=int, default=[1, 2])
+    ap.add_argument('--subjects-before',
+                    help='spring_curve --subjects JSON to compare every point with')
+    ap.add_argument('--subjects-save', metavar='JSON',
+                    help='write the first subject run\'s sweep JSON here (a new "before")')
+    ap.add_argument('--skip-solves', action='store_true',
+                    help='skip the set-up and single-solve rows')
     ap.add_argument('--child', nargs=4, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
@@ -122,7 +198,7 @@ def main() -> int:
           f'{args.paths}', flush=True)
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for path in args.paths:
+        for path in ([] if args.skip_solves else args.paths):
             print(f'\n{path}:', flush=True)
             cache = os.path.join(tmp, path)
             rows = [('9link 1.70/65, cold cache', '9link', 1.70, 65.0),
@@ -136,7 +212,7 @@ def main() -> int:
                 r = run_child(path, model, h, m, cache)
                 results[(path, label.split(',')[0])] = r
                 show(label if path == 'blocks' else label.replace(', cold cache', ''), r)
-    if len(args.paths) == 2:
+    if len(args.paths) == 2 and not args.skip_solves:
         print('\nsame local optimum (cost within 1e-4 relative) and verdict, before vs after:')
         for key in sorted({k[1] for k in results}):
             a, b = results.get(('casadi', key)), results.get(('blocks', key))
@@ -147,6 +223,9 @@ def main() -> int:
                       f'verified {a["verified"]} vs {b["verified"]}')
     if args.spring_curve:
         spring_curve_check()
+    if args.subjects:
+        subject_curve_check(args.subjects, args.subject_workers, args.subjects_before,
+                            args.subjects_save)
     return 0
 
 
