@@ -28,6 +28,8 @@ def solution_key(params: Anthropometry, options: SolveOptions,
     """Hex key (16 chars) of a subject's parameters, the solve options and, for a
     speed-matched solve, the walking speed [m/s]."""
     opts = {k: v for k, v in asdict(options).items() if k not in _NOT_IN_KEY}
+    if not opts.get('domain_points'):
+        opts.pop('domain_points', None)      # the uniform mesh: keys made before the option
     doc = {'v': FORMULATION_VERSION, 'params': params.to_dict(), 'options': opts}
     if speed_m_s is not None:
         doc['speed_m_s'] = round(float(speed_m_s), 6)

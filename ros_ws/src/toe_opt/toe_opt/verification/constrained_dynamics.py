@@ -3,6 +3,7 @@ forces of a domain, forward simulation knot to knot, the fastest unstable mode. 
 never sees (no defects, no corrections). Units: SI; q'' [rad/s^2 | m/s^2], forces [N]."""
 from __future__ import annotations
 
+import json
 import math
 
 import casadi as ca
@@ -34,7 +35,6 @@ class DomainDynamics:
         self._cuts = np.cumsum([n * n, n, nc, nc * n])
         self.n = n
         self.B = np.asarray(walker.B, float)
-        self._K = np.zeros((n + nc, n + nc))
 
     def rows(self, q, dq):
         n, nc = self.n, self.nc
@@ -46,11 +46,29 @@ class DomainDynamics:
     def accel(self, q, dq, u):
         """(q'', F) of the constrained dynamics [rad/s^2 | m/s^2, N]."""
         M, h, _, J, jd = self.rows(q, dq)
-        n, K = self.n, self._K
+        n = self.n
+        K = np.zeros((n + self.nc, n + self.nc))       # per call: shared across threads
         K[:n, :n], K[:n, n:], K[n:, :n] = M, -J.T, J
         rhs = np.concatenate([self.B @ u - h, -jd])
         sol = np.linalg.solve(K, rhs)
         return sol[:n], sol[n:]
+
+
+_BUILT: dict = {}
+_KEEP = 32                   # domain dynamics kept per process (a few subjects' worth)
+
+
+def domain_dynamics(walker: Walker, dom: Domain) -> DomainDynamics:
+    """:class:`DomainDynamics` of ``dom`` for ``walker``'s body, built once per process and
+    body (a spring curve verifies some 35 solutions of one subject)."""
+    key = (json.dumps(walker.p.to_dict(), sort_keys=True, default=str), dom.name,
+           tuple(dom.force_rows))
+    dd = _BUILT.get(key)
+    if dd is None:
+        if len(_BUILT) >= _KEEP:
+            _BUILT.pop(next(iter(_BUILT)))
+        dd = _BUILT[key] = DomainDynamics(walker, dom)
+    return dd
 
 
 def quadratic_at(ya, ym, yb, s):

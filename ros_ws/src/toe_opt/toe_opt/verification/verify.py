@@ -43,7 +43,7 @@ from ..model.gait_domains import Domain
 from ..collocation.hermite_simpson import interpolate, simpson_weights
 from ..model.walker import SIDES, CONTACT_POINTS, Walker
 from .checks import Check, Limits, Verification
-from .constrained_dynamics import DomainDynamics, quadratic_at, shoot, unstable_rate
+from .constrained_dynamics import domain_dynamics, quadratic_at, shoot, unstable_rate
 
 
 def _worst(values: dict) -> tuple[float, str]:
@@ -84,7 +84,7 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
                                         f'with an odd number (>= 3) of points')
     m = sol.params.total_mass
     mg = m * G
-    dyn = [DomainDynamics(w, d) for d in doms]
+    dyn = [domain_dynamics(w, d) for d in doms]
     com = lambda q: np.array(w.com(q)).ravel()                          # noqa: E731
     vcom = lambda q, dq: np.array(w.com_jacobian(q)).reshape(2, -1) @ dq  # noqa: E731
     energy = lambda q, dq: float(sum(float(e) for e in w.energy(q, dq)))  # noqa: E731
