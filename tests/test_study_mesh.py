@@ -102,3 +102,16 @@ def test_a_locked_toe_step_reseeds_the_locked_nlp_with_its_own_contact_rows():
         # interior points of the domain: the source domain holds the same rows
         want = np.arange(1, dom.n_constraints + 1) / mg
         assert np.allclose(guess[:, 1:-1], want[:, None]), dom.name
+
+
+def test_a_remeshed_solve_replaces_the_first_only_as_the_same_optimum_or_a_verified_one():
+    from types import SimpleNamespace as NS
+    from toe_opt.tuning.study_sequence import kept_after_remesh
+
+    def s(cost, ok=True, verified=True):
+        return NS(stats={'success': ok, 'cost': cost}, verified=verified)
+    assert kept_after_remesh(s(3.2314), s(3.1829))                  # the same optimum, finer
+    assert not kept_after_remesh(s(4.4118), s(6.2810))              # another basin
+    assert not kept_after_remesh(s(2.9985, verified=False), s(2.79, ok=False))
+    assert kept_after_remesh(s(6.06, verified=False), s(6.0836))    # verified where it was not
+    assert not kept_after_remesh(s(2.5), s(2.5, verified=False))    # loses its verdict

@@ -12,7 +12,8 @@ Sequences are compared at one time resolution, the paper sequence's points per s
   (:func:`~toe_opt.collocation.options.allocate_points`) of the optimum: a solve on the
   current mesh (first: per-domain) whose durations would give a domain more than one
   interval more or less is solved again on the re-allocated mesh, warm from itself, and
-  later solves of the sequence stay on it. Same case: (41, 9, 7) points, energy residual
+  later solves of the sequence stay on it; the first result and mesh stand if that solve
+  does not converge or lands in another basin (:func:`kept_after_remesh`). Same case: (41, 9, 7) points, energy residual
   0.4 %, verified. (Allocating from the seed before the first solve instead: the paper
   sequence's first speed-ramp step crept to 1000 iterations.)
 """
@@ -39,6 +40,7 @@ from ..verification.checks import verification_note
 Log = Callable[[str], None]
 MESHES = ('equal-step', 'per-domain')
 REALLOCATE_INTERVALS = 1     # re-solve when a domain's share moves by more than this
+REMESH_COST_TOL = 0.05       # the same optimum on another mesh: cost within 5 %
 
 
 def k_nm_per_rad(condition: str) -> float:
@@ -70,6 +72,19 @@ def durations_in(sol: StepSolution, domains) -> np.ndarray:
     ends = domain_ends_from(np.cumsum(sol.traj.durations), [len(d.events) for d in src],
                             [len(d.events) for d in domains])
     return np.diff(np.r_[0.0, np.maximum.accumulate(ends)])
+
+
+def kept_after_remesh(first: StepSolution, again: StepSolution) -> bool:
+    """Whether the re-meshed solve replaces the first: it converged, and it is verified where
+    the first was not, or it is the same optimum on the new mesh (cost within
+    REMESH_COST_TOL; a larger change is another basin: ho-after-lhs at 0.98 went from a
+    verified 4.41 to 6.28, warm from itself)."""
+    if not again.stats['success']:
+        return False
+    if again.verified and not first.verified:
+        return True
+    a, b = float(again.stats['cost']), float(first.stats['cost'])
+    return bool(again.verified) >= bool(first.verified) and abs(a - b) <= REMESH_COST_TOL * abs(b)
 
 
 class StudySequence:
@@ -133,8 +148,11 @@ class StudySequence:
         self.log(f'    {self.sequence} {condition}: mesh {list(now)} -> {list(new)} points '
                  f'(the optimum\'s durations), solved again from it')
         again = self._solve_on(self._problem(locked, new), condition, speed, sol, False)
-        if again.stats['success']:
+        if kept_after_remesh(sol, again):
             return again
+        self.log(f'    {self.sequence} {condition}: kept the {list(now)} result (the re-meshed '
+                 f'solve {"did not converge" if not again.stats["success"] else "left the basin"}'
+                 f': cost {again.stats["cost"]:.4f} against {sol.stats["cost"]:.4f})')
         self._problem(locked, pts)                      # back to the mesh that converged
         return sol
 
