@@ -10,7 +10,7 @@ import rclpy
 import rclpy.executors
 
 from gait_analysis import analysis_node, gait_events_node
-from toe_opt import optimizer_node
+from toe_opt import optimizer_node, reference_controller_node
 
 RACE = 'Unable to convert call argument \'0\' to Python object'
 
@@ -23,13 +23,14 @@ def _spin_that(shut_down_first: bool):
     return spin
 
 
-@pytest.fixture(params=['gait_events', 'analysis', 'optimizer'])
+@pytest.fixture(params=['gait_events', 'analysis', 'optimizer', 'reference_controller'])
 def node_main(request, monkeypatch, tmp_path):
     monkeypatch.setenv('ROS_HOME', str(tmp_path))     # default database and cache paths
     name = request.param
-    if name == 'optimizer':
-        # the optimizer spins its own SingleThreadedExecutor
-        return name, optimizer_node.main, lambda spin: monkeypatch.setattr(
+    if name in ('optimizer', 'reference_controller'):
+        # toe_opt's nodes spin their own SingleThreadedExecutor (node_main.run_node)
+        main = {'optimizer': optimizer_node, 'reference_controller': reference_controller_node}
+        return name, main[name].main, lambda spin: monkeypatch.setattr(
             rclpy.executors.SingleThreadedExecutor, 'spin', spin)
     module = {'gait_events': gait_events_node, 'analysis': analysis_node}[name]
     return name, module.main, lambda spin: monkeypatch.setattr(rclpy, 'spin', spin)

@@ -36,7 +36,6 @@ import math
 import sys
 import threading
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse
@@ -44,7 +43,6 @@ from rclpy.exceptions import ParameterException
 from rclpy.validate_full_topic_name import validate_full_topic_name
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.task import Future
 from toe_msgs.action import OptimizeStiffness
@@ -53,6 +51,7 @@ from toe_msgs.msg import StiffnessSchedule, StiffnessSetpoint
 from toe_msgs.srv import GetStiffness, SetSubject
 
 from .errors import ToeOptError
+from .node_main import run_node
 from .event_codes import EventClock
 from .tuning.schedule import Schedule, default_springs_path, load_springs
 from .solutions.solution_cache import SolutionCache
@@ -200,29 +199,8 @@ class OptimizerNode(WorkerEvents, OptimizeAction, CachedSolutions, StiffnessServ
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = OptimizerNode()
-    except (ValueError, OSError, ToeOptError, ParameterException) as exc:
-        print(f'toe_optimizer: error: {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:
-        # Ctrl-C while a message is being taken: rclpy reports the context it has just shut
-        # down as a RuntimeError from take_message (as in ros/joint_state_publisher#117).
-        # That is a clean stop; any other RuntimeError is not
-        if rclpy.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node('toe_optimizer', OptimizerNode,
+                    (ValueError, OSError, ToeOptError, ParameterException), args)
 
 
 if __name__ == '__main__':

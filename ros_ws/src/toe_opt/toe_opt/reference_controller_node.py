@@ -17,12 +17,11 @@ from __future__ import annotations
 import sys
 import time
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import GaitEvent, ImpedanceState, StiffnessSchedule
 
+from .node_main import run_node
 from .control.impedance_hold import Command, ControlError, Impedance, ImpedanceHold
 
 SIDES = {GaitEvent.SIDE_LEFT: 'left', GaitEvent.SIDE_RIGHT: 'right'}
@@ -90,21 +89,7 @@ class ReferenceController(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = ReferenceController()
-    except (ControlError, ValueError) as exc:
-        print(f'reference_controller: error: {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node('reference_controller', ReferenceController, (ControlError, ValueError), args)
 
 
 if __name__ == '__main__':
