@@ -290,6 +290,26 @@ def test_cli_writes_the_documented_json(tmp_path):
     png = tmp_path / 'ms_curves_paper.png'
     assert png.stat().st_size > 20000 and f'wrote {png}' in r.stdout
     assert 'hip curve' in r.stdout
+    t = p['sequences_tried']['paper']
+    assert (f"{'*' if p['verified'] else ' '} 0.98 paper" in r.stdout
+            and f"converged {'y' if t['converged'] else 'n'}" in r.stdout)
+
+
+def test_every_tried_sequence_is_printed_with_its_verdict_and_mesh():
+    from toe_opt.model_study_text import tried_lines
+    pts = [{'condition': '0', 'sequence': 'paper', 'sequences_tried': {
+                'paper': {'cost': 9.68531, 'converged': True, 'verified': True,
+                          'nodes_per_domain': 11, 'domain_points': [31, 3, 11, 3, 7]},
+                'coincident': {'cost': 6.39, 'converged': True, 'verified': False,
+                               'nodes_per_domain': 19, 'domain_points': []}}},
+           {'condition': 'inf', 'sequence': None, 'sequences_tried': {
+                'paper': {'cost': 2.9985, 'converged': False, 'verified': False,
+                          'nodes_per_domain': 11, 'domain_points': []}}}]
+    lines = tried_lines(pts)
+    assert lines == [
+        '  *    0 paper           9.6853 converged y verified y  points [31, 3, 11, 3, 7]',
+        '       0 coincident      6.3900 converged y verified n  points 19',
+        '     inf paper           2.9985 converged n verified n  points 11']
 
 
 @pytest.mark.parametrize('seq', sequences_for('9link'))

@@ -1,5 +1,6 @@
-"""The model study's results as the text the CLI prints: per variant the points, the
-Total group's errors and trends, the joint-curve fits and the ranking (units as in the
+"""The model study's results as the text the CLI prints: per variant the points, every
+sequence tried at each condition (cost, converged / verified, mesh), the Total group's
+errors and trends, the joint-curve fits and the ranking (units as in the
 JSON: %, s, m, deg)."""
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ def summary_lines(doc: dict) -> list[str]:
                        f'{_f(p["heel_off_pct_gait_cycle"]):>6} {_f(p["stance_time_s"], 3):>8} '
                        f'{_f(p["step_length_m"], 3):>7} {_f(p["peak_toe_angle_deg"]):>7}  '
                        f'{", ".join(p["active_bounds"]) or "none"}')
+        out.extend(tried_lines(v['points']))
         for r in v.get('scoreboard', []):
             if r['group'] != 'Total':
                 continue
@@ -40,4 +42,22 @@ def summary_lines(doc: dict) -> list[str]:
             if r['group'] == 'Total':
                 out.append(f'  ranking by cost {r["model_ranking"]}  by preference '
                            f'{r["preference_ranking"]}  rho {_f(r["rho"], 2)}')
+    return out
+
+
+def _mark(ok: bool) -> str:
+    return 'y' if ok else 'n'
+
+
+def tried_lines(points: list[dict]) -> list[str]:
+    """Every sequence tried at each condition: cost, converged/verified (y/n) and the
+    points per domain it ended on; the winner is marked ``*``."""
+    out = []
+    for p in points:
+        for seq, t in (p.get('sequences_tried') or {}).items():
+            mesh = t.get('domain_points') or t.get('nodes_per_domain')
+            win = '*' if seq == p.get('sequence') else ' '
+            out.append(f'  {win}{p["condition"]:>5} {seq:<13} {_f(t.get("cost"), 4):>8} '
+                       f'converged {_mark(t.get("converged"))} verified '
+                       f'{_mark(t.get("verified"))}  points {mesh}')
     return out
