@@ -76,7 +76,7 @@ def _rho(v):
 def section_spring_curve(path: str, out: str) -> str:
     """J(k), k*, the recommended spring and the predictions for the tested springs."""
     from toe_opt.plots import plot_spring_curve
-    from toe_opt.tuning.spring_curve import predictions
+    from toe_opt.tuning.curve_result import predictions
     doc = json.load(open(path))
     fig = plot_spring_curve(doc, out)
     o = doc['optimum']

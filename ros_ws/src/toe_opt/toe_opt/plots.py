@@ -163,7 +163,7 @@ def plot_spring_curve(doc: dict, out_dir: str) -> str:
     """J(k) of a spring-curve document (toe_opt.tuning.spring_curve.curve_json) with the tested
     springs marked, and heel-off / stance against k (PNG)."""
     import math
-    from .tuning.spring_curve import TESTED_NM_PER_DEG
+    from .tuning.curve_result import TESTED_NM_PER_DEG
     os.makedirs(out_dir, exist_ok=True)
     pts = [q for q in doc['points'] if q['cost'] is not None]
     finite = [q for q in pts if q['k_nm_per_deg'] != 'inf']
