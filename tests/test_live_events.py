@@ -105,3 +105,18 @@ def test_foot_stream_standing_still_stays_bounded_then_walks_on(synth):
     kinds = {e.type for e in after}
     # toe-off: the live lift rule misses it on this gait (see SLOW_LIFT)
     assert {'heel_strike', 'heel_off'} <= kinds, kinds
+
+
+def test_the_streaming_filter_is_scipys_sosfilt_sample_by_sample():
+    from scipy.signal import butter, sosfilt, sosfilt_zi
+    from gait_analysis.events.sos_stream import SosStream
+    rng = np.random.default_rng(3)
+    x = np.cumsum(rng.normal(0, 1e-3, (3, 400)), axis=1) + np.array([[0.05], [0.02], [0.03]])
+    sos = butter(4, 30 / 50, output='sos')
+    want, _ = sosfilt(sos, x, axis=-1, zi=sosfilt_zi(sos)[:, None, :] * x[None, :, :1])
+    s = SosStream(sos, x[:, 0])
+    got = np.array([s.step(list(x[:, i])) for i in range(x.shape[1])]).T
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-14)
+    assert abs(got[0, 0] - x[0, 0]) < 1e-12          # started at rest at the first value
+    with pytest.raises(ValueError):
+        SosStream(np.ones((2, 5)), [0.0])

@@ -25,13 +25,14 @@ import math
 from dataclasses import replace
 
 import numpy as np
-from scipy.signal import butter, group_delay, sos2tf, sosfilt, sosfilt_zi
+from scipy.signal import butter, group_delay, sos2tf
 
 from .config import DetectionConfig
 from .height_fits import heel_strike_level, impact_time, lift_off
 from .signals import crossings, noise_sigma, percentile
 from .thresholds import impact_speed_from, levels_from_noise
 from .live_foot_flat import ForefootArrivals
+from .sos_stream import SosStream
 from .stance_phases import heel_rise
 from ..gait_event import GaitEvent
 from ..io.marker_sets import recognise
@@ -111,15 +112,14 @@ class FootStream:
         self.sos = butter(4, fc / (0.5 * fs), output='sos')
         self.delay_s = float(group_delay(sos2tf(self.sos), w=[1e-3])[1][0]) / fs
         first = np.nan_to_num(np.asarray(self._raw[0][1:], float))    # heel, toe, MTP
-        self._zi = sosfilt_zi(self.sos)[:, None, :] * first[None, :, None]
+        self._stream = SosStream(self.sos, first)
 
     def _filter(self, heel_z: float, toe_z: float, mtp_z: float) -> tuple[float, ...]:
         """One frame's heel, toe and MTP heights through the filter, in one call."""
         if self.sos is None:
             return heel_z, toe_z, mtp_z
-        y, self._zi = sosfilt(self.sos, np.nan_to_num([[heel_z], [toe_z], [mtp_z]]),
-                              axis=-1, zi=self._zi)
-        return float(y[0, 0]), float(y[1, 0]), float(y[2, 0])
+        y = self._stream.step([x if math.isfinite(x) else 0.0 for x in (heel_z, toe_z, mtp_z)])
+        return y[0], y[1], y[2]
 
     # ---------------------------------------------------------------- detection
     def _sample(self, t: float, heel_z: float, toe_z: float,
