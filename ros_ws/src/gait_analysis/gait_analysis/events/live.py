@@ -33,7 +33,7 @@ from .signals import crossings, noise_sigma, percentile
 from .thresholds import impact_speed_from, levels_from_noise
 from .live_foot_flat import ForefootArrivals
 from .sos_stream import SosStream
-from .stance_phases import heel_rise
+from .stance_phases import RISE_FIT_M, heel_rise
 from ..gait_event import GaitEvent
 from ..io.marker_sets import recognise
 
@@ -145,8 +145,11 @@ class FootStream:
         elif self.phase == 'stance':
             out += self._foot_flat(n)
             a = self._i_phase                     # the phase's samples only (a hot path)
+            # a plateau's level is a median of earlier samples, so no rise of RISE_FIT_M
+            # above it before the heel is that far above their minimum: skip the fit
             ho = heel_rise(np.asarray(self.t[a:n + 1]), np.asarray(self.zh[a:n + 1]), 0,
-                           n + 1 - a, self.fs or 100.0, first_j=n - a)
+                           n + 1 - a, self.fs or 100.0, first_j=n - a) \
+                if n > a and self.zh[n] - min(self.zh[a:n]) >= RISE_FIT_M else None
             if ho is not None:
                 out.append(self._event(ho[0], 'heel_off', ho[1], self.heel_name))
                 i_ho = int(np.searchsorted(self.t, ho[0]))
