@@ -27,13 +27,11 @@ def _spin_that(shut_down_first: bool):
 def node_main(request, monkeypatch, tmp_path):
     monkeypatch.setenv('ROS_HOME', str(tmp_path))     # default database and cache paths
     name = request.param
-    if name in ('optimizer', 'reference_controller'):
-        # toe_opt's nodes spin their own SingleThreadedExecutor (node_main.run_node)
-        main = {'optimizer': optimizer_node, 'reference_controller': reference_controller_node}
-        return name, main[name].main, lambda spin: monkeypatch.setattr(
-            rclpy.executors.SingleThreadedExecutor, 'spin', spin)
-    module = {'gait_events': gait_events_node, 'analysis': analysis_node}[name]
-    return name, module.main, lambda spin: monkeypatch.setattr(rclpy, 'spin', spin)
+    # every node spins its own SingleThreadedExecutor (toe_opt.node_main.run_node)
+    main = {'optimizer': optimizer_node, 'reference_controller': reference_controller_node,
+            'gait_events': gait_events_node, 'analysis': analysis_node}[name].main
+    return name, main, lambda spin: monkeypatch.setattr(
+        rclpy.executors.SingleThreadedExecutor, 'spin', spin)
 
 
 def test_runtime_error_of_a_shut_down_context_is_a_clean_exit(node_main):

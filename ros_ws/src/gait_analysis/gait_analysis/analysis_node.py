@@ -22,13 +22,13 @@ import threading
 import time
 from collections import defaultdict
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from toe_msgs.msg import GaitEvent as GaitEventMsg
 from toe_msgs.msg import StrideTiming
 from toe_msgs.srv import GetStatistics, RecordPreference
+from toe_opt.node_main import run_node
 
 from .study import statistics as st
 from toe_study.conditions import CONDITIONS, canonical
@@ -83,6 +83,11 @@ class AnalysisNode(Node):
         self.get_logger().info(f'preferences in {db}; context {self._subject}/{self._condition}')
 
     # ------------------------------------------------------------------ parameters
+    def destroy_node(self) -> None:
+        """Close the preference database with the node (every record is committed)."""
+        self._store.close()
+        super().destroy_node()
+
     def _on_params(self, params) -> SetParametersResult:
         for p in params:
             if p.name not in ('subject', 'condition'):
@@ -185,28 +190,8 @@ class AnalysisNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    try:
-        node = AnalysisNode()
-    except (ValueError, ParameterException) as exc:       # PreferenceError is a ValueError
-        print(f'gait_analysis: error: {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    except RuntimeError:
-        # Ctrl-C while a message is being taken: rclpy reports the context it has just shut
-        # down as a RuntimeError from take_message (as in ros/joint_state_publisher#117).
-        # That is a clean stop; any other RuntimeError is not
-        if rclpy.ok():
-            raise
-    finally:
-        node._store.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    # PreferenceError is a ValueError
+    return run_node('gait_analysis', AnalysisNode, (ValueError, ParameterException), args)
 
 
 if __name__ == '__main__':

@@ -25,11 +25,11 @@ import numpy as np
 import rclpy
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import WriterError
 from toe_msgs.msg import ForcePlate, GaitEvent as GaitEventMsg, MarkerFrame
+from toe_opt.node_main import run_node
 
 from .io.bag_read import read_lab_bag
 from .io.bag_types import DEFAULT_MOCAP_TOPIC, BagError
@@ -191,42 +191,27 @@ class GaitEventsNode(Node):
             self._publish(ev)
 
 
-def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = GaitEventsNode()
-    except (ValueError, ParameterException) as exc:
-        print(f'gait_events: error: {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        if not node.get_parameter('bag').value:
-            rclpy.spin(node)
-        else:
-            # publish once a subscriber is matched (or the linger time is up), then give the
-            # middleware the rest of linger_s to deliver
-            linger = node.get_parameter('linger_s').value
-            end = time.monotonic() + linger
-            while rclpy.ok() and time.monotonic() < end and \
-                    node._pub.get_subscription_count() == 0:
-                rclpy.spin_once(node, timeout_sec=0.05)
-            for e in getattr(node, '_offline_events', []):
-                node._publish(e)
-            end = time.monotonic() + min(linger, 1.0)
-            while rclpy.ok() and time.monotonic() < end:
-                rclpy.spin_once(node, timeout_sec=0.05)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:
-        # Ctrl-C while a message is being taken: rclpy reports the context it has just shut
-        # down as a RuntimeError from take_message (as in ros/joint_state_publisher#117).
-        # That is a clean stop; any other RuntimeError is not
-        if rclpy.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+def _spin(node: GaitEventsNode, executor) -> int:
+    """Live: spin until shutdown. From a bag: publish once a subscriber is matched (or the
+    linger time is up), then give the middleware the rest of linger_s to deliver."""
+    if not node.get_parameter('bag').value:
+        executor.spin()
+        return node.failed
+    linger = node.get_parameter('linger_s').value
+    end = time.monotonic() + linger
+    while rclpy.ok() and time.monotonic() < end and node._pub.get_subscription_count() == 0:
+        executor.spin_once(timeout_sec=0.05)
+    for e in getattr(node, '_offline_events', []):
+        node._publish(e)
+    end = time.monotonic() + min(linger, 1.0)
+    while rclpy.ok() and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
     return node.failed
+
+
+def main(args=None) -> int:
+    return run_node('gait_events', GaitEventsNode, (ValueError, ParameterException), args,
+                    spin=_spin)
 
 
 if __name__ == '__main__':

@@ -1,4 +1,4 @@
-"""The entry point every ``toe_opt`` node shares: start, spin, stop cleanly.
+"""The entry point every ToeTune node shares: start, spin, stop cleanly.
 
 A node whose constructor rejects its parameters exits 2 with one line on stderr (no
 traceback); Ctrl-C or an external shutdown ends the spin with exit 0.
@@ -9,13 +9,21 @@ import sys
 from typing import Callable
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
+Spin = Callable[[Node, Executor], 'int | None']
 
-def run_node(name: str, make: Callable[[], Node], errors: tuple, args=None) -> int:
-    """Build the node with ``make`` and spin it until shutdown; ``errors``: the exception
-    types of bad start-up input (reported as ``<name>: error: ...``, exit 2)."""
+
+def _spin_forever(node: Node, executor: Executor) -> None:
+    executor.spin()
+
+
+def run_node(name: str, make: Callable[[], Node], errors: tuple, args=None,
+             spin: Spin = _spin_forever) -> int:
+    """Build the node with ``make`` and run it with ``spin(node, executor)`` (default: spin
+    until shutdown), whose return value (None: 0) is the exit status; ``errors``: the
+    exception types of bad start-up input (reported as ``<name>: error: ...``, exit 2)."""
     rclpy.init(args=args)
     try:
         node = make()
@@ -25,8 +33,9 @@ def run_node(name: str, make: Callable[[], Node], errors: tuple, args=None) -> i
         return 2
     executor = SingleThreadedExecutor()
     executor.add_node(node)
+    status = 0
     try:
-        executor.spin()
+        status = spin(node, executor) or 0
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
@@ -38,4 +47,4 @@ def run_node(name: str, make: Callable[[], Node], errors: tuple, args=None) -> i
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return status
