@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from toe_msgs.msg import GaitEvent as GaitEventMsg
 from toe_msgs.msg import StrideTiming
+from toe_opt.stamps import set_stamp, stamp_to_s
 
 from .gait_event import GaitEvent
 from .study.spatiotemporal import Stride
@@ -16,17 +17,6 @@ _SOURCE = {GaitEventMsg.SOURCE_FORCE_PLATE: 'force_plate', GaitEventMsg.SOURCE_M
 SIDE_CODE = {v: k for k, v in _SIDE.items()}
 TYPE_CODE = {v: k for k, v in _TYPE.items()}
 SOURCE_CODE = {v: k for k, v in _SOURCE.items()}
-
-
-def stamp_to_s(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
-def _set_stamp(header, t_s: float) -> None:
-    """Set ``header.stamp`` to the time ``t_s`` [s]."""
-    sec = int(t_s // 1)
-    header.stamp.sec = sec
-    header.stamp.nanosec = min(999_999_999, int(round((t_s - sec) * 1e9)))
 
 
 def event_from_msg(msg: GaitEventMsg) -> GaitEvent:
@@ -44,7 +34,7 @@ def event_to_msg(ev: GaitEvent, frame_id: str = '') -> GaitEventMsg:
     msg = GaitEventMsg(side=SIDE_CODE[ev.side], type=TYPE_CODE[ev.type],
                        source=SOURCE_CODE[ev.source], confidence=float(ev.confidence),
                        source_id=ev.source_id)
-    _set_stamp(msg.header, ev.time_s)
+    set_stamp(msg.header, ev.time_s)
     msg.header.frame_id = frame_id
     return msg
 
@@ -56,5 +46,5 @@ def stride_to_msg(s: Stride, subject: str, condition: str) -> StrideTiming:
                        heel_off_percent=s.heel_off_percent, stride_length_m=s.stride_length_m,
                        step_length_m=s.step_length_m,
                        speed_m_s=s.speed_m_s)
-    _set_stamp(msg.header, s.t_end_s)
+    set_stamp(msg.header, s.t_end_s)
     return msg

@@ -52,6 +52,7 @@ from toe_msgs.srv import GetStiffness, SetSubject
 
 from .errors import ToeOptError
 from .node_main import run_node
+from .stamps import stamp_to_s
 from .event_codes import EventClock
 from .tuning.schedule import Schedule, default_springs_path, load_springs
 from .solutions.solution_cache import SolutionCache
@@ -185,7 +186,7 @@ class OptimizerNode(WorkerEvents, OptimizeAction, CachedSolutions, StiffnessServ
             return
         if sp is None:
             return
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        stamp = stamp_to_s(msg.header.stamp)
         if not self._event_clock.fresh(stamp):
             self.get_logger().debug(f'late gait event ({stamp:.3f} s, after '
                                     f'{self._event_clock.latest:.3f} s): ignored')

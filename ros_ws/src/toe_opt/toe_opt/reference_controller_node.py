@@ -22,6 +22,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import GaitEvent, ImpedanceState, StiffnessSchedule
 
 from .node_main import run_node
+from .stamps import stamp_to_s
 from .control.impedance_hold import Command, ControlError, Impedance, ImpedanceHold
 
 SIDES = {GaitEvent.SIDE_LEFT: 'left', GaitEvent.SIDE_RIGHT: 'right'}
@@ -68,7 +69,7 @@ class ReferenceController(Node):
             self.get_logger().warning(f'gait event with side {msg.side} / type {msg.type}: '
                                       'ignored', throttle_duration_sec=1.0)
             return
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        stamp = stamp_to_s(msg.header.stamp)
         self._emit(self.hold.on_event(side, kind, time.monotonic(), stamp))
 
     def _on_tick(self) -> None:

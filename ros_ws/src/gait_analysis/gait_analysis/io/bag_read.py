@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import yaml
 from rosbags.rosbag2 import Reader
+from toe_opt.stamps import stamp_to_s
 
 from . import cdr_rows
 from .bulk_read import BulkReadError, read_fixed
@@ -22,7 +23,7 @@ from .bag_types import DEFAULT_MOCAP_TOPIC, MARKER_TYPE, PLATE_TYPE, BagError, t
 
 
 def _stamp(msg) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    return stamp_to_s(msg.header.stamp)
 
 
 @dataclass
