@@ -30,6 +30,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import WriterError
 from toe_msgs.msg import ForcePlate, GaitEvent as GaitEventMsg, MarkerFrame
 from toe_opt.node_main import run_node
+from toe_opt.stamps import stamp_to_s
 
 from .io.bag_read import read_lab_bag
 from .io.bag_types import DEFAULT_MOCAP_TOPIC, BagError
@@ -38,7 +39,7 @@ from .events.offline import DetectionConfig, detect_events, parse_plate_sides
 from .gait_event import GaitEvent, events_to_csv, events_to_json
 from .json_safe import write_text
 from .events.live_session import LiveSession
-from .msg_convert import event_to_msg, stamp_to_s
+from .msg_convert import event_to_msg
 
 
 INPUT_DEPTH = 20000    # samples queued per input topic while the node is busy (20 s of 1 kHz)
