@@ -36,12 +36,12 @@ What holds where:
 The subject's height and mass are NLP *parameters*: one IPOPT solver is built per model, mesh
 and options and reused for every subject. Its derivatives are assembled from the derivatives
 of the per-point and per-interval Functions (:mod:`.nlp_derivatives`, a few seconds) and kept
-on disk (:mod:`.solver_cache`); :mod:`.ipopt_solver` builds and caches the solvers. Forces and torques are optimised in units of body
+on disk (:mod:`.solver_cache`); :mod:`.ipopt_solver` builds and caches the solvers, and
+:mod:`.step_solve` runs them. Forces and torques are optimised in units of body
 weight so that every decision variable is O(1).
 """
 from __future__ import annotations
 
-import time
 from dataclasses import asdict
 
 import casadi as ca
@@ -53,10 +53,10 @@ from ..model.toe_models import ToeJoint, toe_locked
 from ..model.walker import CONTACT_POINTS, SIDES, Walker
 from .guesses import GuessMixin
 from .hermite_simpson import quadratic, simpson_weights
-from .ipopt_solver import derivative_functions, solver_for
 from .mesh_functions import contact_terms, interval_function, point_function, weight
 from .nlp_derivatives import Block
 from .nlp_parameters import ParameterMixin
+from .step_solve import SolveMixin
 from .options import SolveOptions, Trajectory, domain_point_counts
 
 __all__ = ['SolveOptions', 'StepProblem', 'Trajectory']
@@ -68,7 +68,7 @@ OBJECTIVES = ('effort', 'effort-per-distance', 'effort+work-per-distance')
 WORK_SMOOTHING = 1e-3       # [0.1 m g rad/s]: smooths max(0, power) at zero power
 
 
-class StepProblem(GuessMixin, ParameterMixin):
+class StepProblem(GuessMixin, ParameterMixin, SolveMixin):
     """The NLP of one periodic step for one walker model; the subject is a parameter."""
 
     def __init__(self, params: Anthropometry, options: SolveOptions | None = None):
@@ -254,78 +254,3 @@ class StepProblem(GuessMixin, ParameterMixin):
         self._unpack = ca.Function('unpack', [ti.x, ti.p],
                                    outs + [work, toe.stiffness(), cost, penalty])
         self._bounds = ca.Function('bounds', [ti.p], [ti.lbg, ti.ubg])
-
-    # ------------------------------------------------------------------ solver
-    def _solver(self, warm: bool):
-        """The cached IPOPT solver for this structure (ipopt_solver.solver_for)."""
-        return solver_for(self, warm)
-
-    def derivative_functions(self) -> dict:
-        """nlp, grad_f, jac_g, hess_lag of this structure (ipopt_solver)."""
-        return derivative_functions(self)
-
-    def prepare(self, warm: bool | None = None, log=None) -> float:
-        """Build (or fetch) the solver now (default: the kind the current initial guess
-        needs, cold or warm); returns the seconds it took. ``log(str)``: progress lines
-        while derivatives are built (a cold disk cache)."""
-        t0 = time.perf_counter()
-        solver_for(self, self._warm if warm is None else warm, log)
-        return time.perf_counter() - t0
-
-    # ------------------------------------------------------------------ solve
-    def solve(self, callback=None):
-        """Run IPOPT; returns (Trajectory, stats dict). Does not raise on failure.
-
-        ``callback(iteration, cost, infeasibility)`` is called every IPOPT iteration
-        (infeasibility: largest constraint violation); returning True stops the solve
-        (status ``User_Requested_Stop``).
-        """
-        if self._x0 is None:
-            raise RuntimeError('set an initial guess first (interpolation_guess / warm_start)')
-        t0 = time.perf_counter()
-        solver, cb = self._solver(self._warm)
-        setup = time.perf_counter() - t0
-        pv = self.parameter_values
-        if self.toe.spring and self.spring.fixed:
-            # start at the fixed spring (the rest of the guess as it is)
-            self.opti.set_initial(self.opti.x, self._x0)
-            self.opti.set_initial(self.toe.k_s, self.spring.k_lo / self.u_scale)
-            self._x0 = self._initial_x()
-        lbg, ubg = (np.array(b).ravel() for b in self._bounds(pv))
-        args = {'x0': self._x0, 'p': pv, 'lbg': lbg, 'ubg': ubg}
-        if self._warm and self._lam0 is not None:
-            args['lam_g0'] = self._lam0
-        cb.target, cb.iteration, cb.bounds = callback, -1, (lbg, ubg)
-        t1 = time.perf_counter()
-        try:
-            r = solver(**args)
-        finally:
-            cb.target = None
-        wall = time.perf_counter() - t1
-        stats = solver.stats()
-        x = np.array(r['x']).ravel()
-        out = [np.array(v) for v in self._unpack(x, pv)]
-        nd = len(self.domains)
-        per = [out[7 * d:7 * d + 7] for d in range(nd)]
-        impulses = [o.ravel() for o in out[7 * nd:-4]]
-        durations = np.array([float(np.ravel(p[5])[0]) for p in per])
-        t_start = np.concatenate([[0], np.cumsum(durations)[:-1]])
-        traj = Trajectory(
-            t=[ts + np.linspace(0, T, M) for ts, T, M in zip(t_start, durations, self.points)],
-            q=[p[0] for p in per], dq=[p[1] for p in per], ddq=[p[2] for p in per],
-            u=[p[3] for p in per], f=[p[4] for p in per], durations=durations,
-            x=x, lam_g=np.array(r['lam_g']).ravel(), gamma=[p[6] for p in per],
-            impulses=impulses, stiffness=out[-3].ravel() if self.toe.spring else None)
-        g = np.array(r['g']).ravel()
-        viol = float(np.max(np.concatenate([[0.0], lbg - g, g - ubg])))
-        return traj, {
-            'status': stats.get('return_status', 'unknown'),
-            'success': bool(stats.get('success', False)),
-            'iterations': int(stats.get('iter_count', -1)),
-            'solve_time_s': wall,
-            'setup_time_s': setup,
-            'cost': float(np.ravel(out[-2])[0]),
-            'correction_penalty': float(np.ravel(out[-1])[0]),
-            'positive_work_per_weight_m': float(np.ravel(out[-4])[0]),
-            'max_constraint_violation': viol,
-        }
