@@ -5,7 +5,8 @@
 Heights are low-passed by a causal 4th-order Butterworth (``event_cutoff_hz``); event times
 are corrected by its low-frequency group delay.
 - Heel strike: an impact is decided at the first frame within ``heel_rise_low_m`` of the
-  contact level; a soft landing when the heel stops descending.
+  contact level; a soft landing when the heel stops descending
+  (:mod:`events.live_heel_strike`).
 - Foot-flat: the forefoot markers' arrival on their stance level
   (:mod:`events.live_foot_flat`: the plateau rule until a stance has shown the level).
 - Heel-off: the heel rising from its plateau (:func:`stance_phases.heel_rise`, decided at
@@ -16,7 +17,7 @@ are corrected by its low-frequency group delay.
 Contact levels: the lowest heights of the first ``learn_s``, then those of each stance (as
 offline). The touch-down / lift levels and the impact speed start fixed (``LIVE_*``) and,
 unless configured, are learnt from each stance and swing just ended by the offline rules
-(:mod:`events.thresholds`): the past only. Times are the stream's stamps [s]; each ``push``
+(:mod:`events.thresholds`; :mod:`events.live_levels`): the past only. Times are the stream's stamps [s]; each ``push``
 returns the events it decided.
 """
 from __future__ import annotations
@@ -28,10 +29,10 @@ import numpy as np
 from scipy.signal import butter, group_delay, sos2tf
 
 from .config import DetectionConfig
-from .height_fits import heel_strike_level, impact_time, lift_off
-from .signals import crossings, noise_sigma, percentile
-from .thresholds import impact_speed_from, levels_from_noise
+from .height_fits import lift_off
 from .live_foot_flat import ForefootArrivals
+from .live_heel_strike import HeelStrike
+from .live_levels import LevelLearning
 from .sos_stream import SosStream
 from .stance_phases import RISE_FIT_M, heel_rise
 from ..gait_event import GaitEvent
@@ -42,7 +43,7 @@ LIVE_HIGH_M = 0.015                  # a lift has risen this far
 LIVE_IMPACT_M_S = 0.5                # arriving faster than this at the low level: impact
 
 
-class FootStream:
+class FootStream(HeelStrike, LevelLearning):
     """Causal marker events of one foot; see the module docstring."""
 
     KEEP_S = 4.0                            # samples kept for the fits [s]
@@ -198,45 +199,6 @@ class FootStream:
                              self.cfg.heel_rise_high_m)
         return [self._event(ff[0], 'foot_flat', ff[1], ff[2])] if ff else []
 
-    def _touch_down(self, n: int, h: float, low: float) -> list[GaitEvent]:
-        """Heel strike: an impact into the last ``low`` metres is extrapolated at once;
-        otherwise, once the heel is within ``heel_rise_high_m`` of its contact level (a
-        level learnt from earlier stances, so a looser band than offline), the moment it
-        stops descending."""
-        t, zh = self.t, self.zh
-        if n - self._i_phase < 2:
-            return []
-        h_prev = zh[n - 1] - self.levels[0]
-        if h <= low < h_prev:                      # entering the last ``low`` metres
-            t0 = impact_time(t[n - 1], t[n], h_prev, h, self.cfg.impact_speed_m_s)
-            if t0 is not None:
-                return self._strike(t0, 0.9, n)
-        if self._landed is None:
-            if h > self.cfg.heel_rise_high_m:
-                return []
-            self._landed = n                           # near the ground: wait for the stop
-        j = self._landed
-        # heel vertical velocity by backward differences, which belong half a frame back
-        tt, zz = np.asarray(t[max(j - 4, 0):n + 1]), np.asarray(zh[max(j - 4, 0):n + 1])
-        dt = np.diff(tt)
-        c = crossings(tt[1:] - 0.5 * dt, np.diff(zz) / dt, 0.0, True)
-        if len(c):
-            return self._strike(float(c[0]), 0.9, n)
-        if t[n] - t[j] > 0.2:
-            return self._strike(t[j], 0.4, n)
-        return []
-
-    def _strike(self, t0: float, conf: float, n: int) -> list[GaitEvent]:
-        self._landed = None
-        self._swing_impact(n)
-        i_hs = int(np.searchsorted(self.t, t0))
-        self._stance_start = min(i_hs, n)
-        self._struck = self._heel_was_down = True
-        self._flat.start_stance()
-        self._tjo_done = False
-        self._enter('stance', min(i_hs + 2, n))          # heel-off searched after it, as offline
-        return [self._event(t0, 'heel_strike', conf, self.heel_name)]
-
     def _event(self, t: float, kind: str, conf: float, marker: str) -> GaitEvent:
         return GaitEvent(float(t) - self.delay_s, self.side, kind, 'markers', float(conf),
                          marker)
@@ -252,44 +214,6 @@ class FootStream:
         self._struck = False
         self._heel_was_down = phase == 'stance'
         self._enter(phase, n)
-
-    def _stance_levels(self, n: int) -> None:
-        """Contact levels from a stance just ended: a whole one (heel strike to toe-off), or
-        the first, begun before the levels were known, if its heel was still down then
-        (else its heel samples are all lifted)."""
-        a = self._stance_start
-        if self._heel_was_down and n - a >= 3:
-            # the heel's: its lowest around the strike, as offline (a calcaneus marker sits
-            # lower while the foot is pitched toes-up than in flat foot)
-            k = int(np.searchsorted(self.t, self.t[a] + 0.2))
-            heel = heel_strike_level(np.asarray(self.zh[max(a - 2, 0):max(k, a + 1)]),
-                                     percentile(np.asarray(self.zh[a:n + 1]), 10),
-                                     self.cfg.heel_rise_low_m)
-            self.levels = (heel, percentile(np.asarray(self.zt[a:n + 1]), 10))
-
-    def _learn_noise(self, n: int) -> None:
-        """Touch-down / lift levels (unless configured) from the raw heel heights of the
-        stance so far, heel strike to heel-off, where the heel is still, by the offline
-        rule (:func:`levels_from_noise`)."""
-        a = self._stance_start
-        if not (self._learn_levels and self._struck and n - a > 6):
-            return
-        sig = noise_sigma(np.asarray(self.rh[a:n + 1]))
-        if math.isfinite(sig):
-            low, high = levels_from_noise(sig)
-            self.cfg = replace(self.cfg, heel_rise_low_m=low, heel_rise_high_m=high)
-
-    def _swing_impact(self, n: int) -> None:
-        """Impact speed from the swing that this heel strike ends (unless configured), by
-        the offline rule (:func:`impact_speed_from` its heel's peak descent speed)."""
-        a = self._swing_start
-        self._swing_start = None
-        if not self._learn_impact or a is None or n - a < 3:
-            return
-        tt, zz = np.asarray(self.t[a:n + 1]), np.asarray(self.zh[a:n + 1])
-        peak = -float(np.min(np.diff(zz) / np.diff(tt)))
-        if math.isfinite(peak) and peak > 0:
-            self.cfg = replace(self.cfg, impact_speed_m_s=impact_speed_from(peak))
 
     def _trim(self) -> None:
         """Keep the last KEEP_S of samples (trimmed once they span twice that). Indices held
