@@ -5,7 +5,8 @@ ROS-free: the ``gait_events`` node only turns messages into calls of :class:`Liv
   markers recognised from the first frame's names unless configured).
 - Plate samples go through one :class:`PlateStream` per plate name. A contact event of a
   plate with a configured side is returned at once; otherwise it waits for a marker frame at
-  its time and goes to the foot whose heel-toe midpoint lies nearest the centre of pressure.
+  its time and goes to the foot whose heel-toe midpoint lies nearest the centre of pressure
+  (:mod:`events.plate_assignment`).
 - A stamp more than ``NEW_RECORDING_S`` before the previous one of its source is a new
   recording (a replayed or looped bag, a restarted mocap system): that source's detectors
   start afresh. Sources restart on their own because a lagging node serves its streams out
@@ -23,12 +24,12 @@ import math
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from .config import DetectionConfig
 from .live import FootStream
+from .plate_assignment import MAX_STREAM_LAG_S, PlateAssignment, PendingEvent
 from .plate_stream import PlateStream
 from ..gait_event import GaitEvent
 from ..io.marker_sets import MarkerSetError, recognise
@@ -36,24 +37,13 @@ from ..io.marker_sets import MarkerSetError, recognise
 NEW_RECORDING_S = 1.0  # a stamp this far back starts a new recording (less: out of order)
 MAX_PLATES = 16        # distinct plate names kept (a stream of new names is not unbounded state)
 MAX_PENDING = 256      # plate events waiting for marker frames to tell the foot
-MAX_STREAM_LAG_S = 60.0  # marker frames kept while a plate stream lags this far behind them
 THROTTLE_S = 1.0       # a repeated warning of one kind at most this often [s of clock]
 SIDES = ('left', 'right')
 
 Log = Callable[[str, str], None]
 
 
-@dataclass
-class _Pending:
-    """A plate contact event waiting for the marker frames that tell its foot."""
-    kind: str
-    t: float                      # contact time [s]
-    plate: str
-    cop: tuple[float, float]      # centre of pressure at the event (lab x, y) [m]
-    recording: int                # the plate's recording number when it was decided
-
-
-class LiveSession:
+class LiveSession(PlateAssignment):
     """Causal gait events of one live session; see the module docstring."""
 
     def __init__(self, cfg: DetectionConfig, learn_s: float, window_s: float, log: Log,
@@ -63,7 +53,7 @@ class LiveSession:
         self._said: dict[str, float] = {}       # warning kind -> clock time last said
         self._plates: dict[str, PlateStream] = {}
         self._plate_recording: dict[str, int] = {}
-        self._pending: list[_Pending] = []
+        self._pending: list[PendingEvent] = []
         self._ignored_plates: set[str] = set()
         self._mocap_recording = 0
         self._reset_markers()
@@ -218,55 +208,5 @@ class LiveSession:
                 dropped = self._pending.pop(0)
                 self._warn(f'{dropped.plate}: contact event at {dropped.t:.3f} s not assigned '
                            'to a foot (no marker frames came; set plate_sides)', 'pending')
-            self._pending.append(_Pending(kind, tc, name, ps.cop, self._plate_recording[name]))
+            self._pending.append(PendingEvent(kind, tc, name, ps.cop, self._plate_recording[name]))
         return out + self._assign_pending()
-
-    def _assign_pending(self) -> list[GaitEvent]:
-        """Plate events whose foot the marker frames now tell (the others keep waiting, or
-        are given up with a warning)."""
-        keep, out = [], []
-        for p in self._pending:
-            if p.recording < self._mocap_recording:     # the markers moved on to a newer one
-                self._warn(f'{p.plate}: contact event at {p.t:.3f} s not assigned to a foot '
-                           '(the markers restarted first)')
-                continue
-            if p.recording > self._mocap_recording:     # the markers are still in the one before
-                keep.append(p)
-                continue
-            if not self._frames or self._frames[-1][0] < p.t:
-                # wait while the markers still come (a lagging node serves its streams out
-                # of step); give up once they have been silent for window_s
-                if self._plate_recording[p.plate] == p.recording and \
-                        self._plates[p.plate].last[0] - p.t > self.window_s and \
-                        self._clock() - self._last_frame_wall > self.window_s:
-                    self._warn(f'{p.plate}: no marker frames at {p.t:.3f} s; event not '
-                               'assigned to a foot (set plate_sides)')
-                    continue
-                keep.append(p)
-                continue
-            if p.t <= self._evicted_to:
-                self._warn(f'{p.plate}: the marker frames at {p.t:.3f} s are gone (plates '
-                           f'more than {MAX_STREAM_LAG_S:g} s behind); event not assigned to '
-                           'a foot (set plate_sides)')
-                continue
-            side = self._side_near(p.cop, p.t)
-            if side is None:
-                self._warn(f'{p.plate}: contact event at {p.t:.3f} s not assigned to a foot '
-                           '(no markers; set plate_sides)')
-                continue
-            out.append(GaitEvent(p.t, side, p.kind, 'force_plate', 1.0, p.plate))
-        self._pending = keep
-        return out
-
-    def _side_near(self, cop_xy, t: float) -> str | None:
-        """Foot whose heel-toe midpoint is nearest the CoP in the frame nearest time t."""
-        if not self._frames or not all(math.isfinite(c) for c in cop_xy):
-            return None
-        _, pos = min(self._frames, key=lambda f: abs(f[0] - t))
-        best, dist = None, math.inf
-        for side, (i, j, _) in self._foot_idx.items():
-            mid = 0.5 * (pos[i, :2] + pos[j, :2])
-            d = float(np.hypot(mid[0] - cop_xy[0], mid[1] - cop_xy[1]))
-            if d < dist:
-                best, dist = side, d
-        return best
