@@ -7,7 +7,8 @@ import pytest
 
 from toe_opt.model.anthropometry import Anthropometry
 from toe_opt.model.gait_domains import domains_for
-from toe_opt.tuning.schedule import build_schedule, load_springs, recommend_spring
+from toe_opt.tuning.schedule import build_schedule
+from toe_opt.tuning.spring_catalogue import load_springs, recommend_spring
 from toe_opt.solutions.solution import StepSolution
 from toe_opt.model.stiffness import DEG
 from toe_opt.collocation.transcription import Trajectory

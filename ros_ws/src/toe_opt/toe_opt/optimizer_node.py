@@ -54,7 +54,8 @@ from .errors import ToeOptError
 from .node_main import run_node
 from .stamps import stamp_to_s
 from .event_codes import EventClock
-from .tuning.schedule import Schedule, default_springs_path, load_springs
+from .tuning.schedule import Schedule
+from .tuning.spring_catalogue import default_springs_path, load_springs
 from .solutions.solution_cache import SolutionCache
 from .solve_worker import SolveWorker
 from .collocation.transcription import SolveOptions

@@ -88,7 +88,7 @@ def main(argv=None) -> int:
               f'{r.solve_time_s:>7.1f}{r.cost:>9.4f}{r.step_length_m:>7.3f}{r.speed_m_s:>8.3f}'
               f'{k:>14}  {"yes" if r.verified else "NO":<8}  {r.role} {r.label}')
     if subjects:
-        from .tuning.schedule import default_springs_path, load_springs, recommend_spring
+        from .tuning.spring_catalogue import default_springs_path, load_springs, recommend_spring
         from .model.stiffness import DEG
         springs = load_springs(default_springs_path())
         print(f'\n{"subject":<8}{"k_po [Nm/deg]":>14}  {"spring":<7}preference (1-5) by condition')
