@@ -2,8 +2,8 @@
 
 Topics: one mocap topic of toe_msgs/msg/MarkerFrame (all markers of a frame per message) and
 one toe_msgs/msg/ForcePlate topic per plate. Reading returns :mod:`lab_data` arrays and a
-list of warnings (out-of-order stamps, dropped frames, ...); unreadable input raises
-:class:`bag_types.BagError` with the reason. (Writing: :mod:`.bag_write`.)
+list of warnings (out-of-order stamps, dropped frames, ...: :mod:`.bag_decode`); unreadable
+input raises :class:`bag_types.BagError` with the reason. (Writing: :mod:`.bag_write`.)
 """
 from __future__ import annotations
 
@@ -13,17 +13,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import yaml
 from rosbags.rosbag2 import Reader
-from toe_opt.stamps import stamp_to_s
 
 from . import cdr_rows
 from .bulk_read import BulkReadError, read_fixed
+from .bag_decode import decode_markers, decode_plate, marker_data, plate_data, stamp_of
 from .lab_data import MarkerData, PlateData
 
 from .bag_types import DEFAULT_MOCAP_TOPIC, MARKER_TYPE, PLATE_TYPE, BagError, typestore
-
-
-def _stamp(msg) -> float:
-    return stamp_to_s(msg.header.stamp)
 
 
 @dataclass
@@ -100,7 +96,7 @@ def _same_markers(cols, rows, store) -> bool:
         m = store.deserialize_cdr(rows[i].tobytes(), MARKER_TYPE)
         ref = [(p.x, p.y, p.z) for p in m.positions]
         if list(m.marker_names) != names or m.frame_number != frame[i] or \
-                abs(_stamp(m) - t[i]) > 1e-9 or not np.allclose(ref, pos[i], equal_nan=True):
+                abs(stamp_of(m) - t[i]) > 1e-9 or not np.allclose(ref, pos[i], equal_nan=True):
             return False
     return True
 
@@ -112,7 +108,7 @@ def _same_plate(cols, rows, store) -> bool:
         ref = (m.force.x, m.force.y, m.force.z, m.moment.z, m.center_of_pressure.x,
                m.free_moment)
         got = (*force[i], moment[i, 2], cop[i, 0], free[i])
-        if abs(_stamp(m) - t[i]) > 1e-9 or not np.allclose(ref, got, equal_nan=True):
+        if abs(stamp_of(m) - t[i]) > 1e-9 or not np.allclose(ref, got, equal_nan=True):
             return False
     return True
 
@@ -205,95 +201,16 @@ def read_lab_bag(path: str, mocap_topic: str = DEFAULT_MOCAP_TOPIC,
 def _lab_bag(columns, raw, topics, mocap_topic, plates_wanted, store, warnings) -> LabBag:
     markers = None
     if mocap_topic in columns:
-        markers = _marker_data(*columns[mocap_topic], warnings)
+        markers = marker_data(*columns[mocap_topic], warnings)
     elif raw.get(mocap_topic):
-        markers = _decode_markers(raw[mocap_topic], store, warnings)
+        markers = decode_markers(raw[mocap_topic], store, warnings)
     plates = []
     for topic in plates_wanted:
         if topic in columns:
             name, *arrays = columns[topic]
-            plates.append(_plate_data(topic, name, *arrays, warnings))
+            plates.append(plate_data(topic, name, *arrays, warnings))
         elif raw.get(topic):
-            plates.append(_decode_plate(topic, raw[topic], store, warnings))
+            plates.append(decode_plate(topic, raw[topic], store, warnings))
         else:
             warnings.append(f'{topic}: no messages')
     return LabBag(markers, plates, warnings, topics)
-
-
-def _order(t: np.ndarray, what: str, warnings: list[str]) -> np.ndarray | slice:
-    """Indices sorting stamps, dropping exact duplicates; warns when reordering was needed.
-    A slice (no copy) when the stamps already increase."""
-    if len(t) < 2 or bool((np.diff(t) > 0).all()):
-        return slice(None)
-    idx = np.argsort(t, kind='stable')
-    if np.any(np.diff(t) < 0):
-        warnings.append(f'{what}: {int(np.sum(np.diff(t) < 0))} out-of-order stamps sorted')
-    ts = t[idx]
-    keep = np.concatenate([[True], np.diff(ts) > 0])
-    if not keep.all():
-        warnings.append(f'{what}: {int((~keep).sum())} duplicate stamps dropped')
-    return idx[keep]
-
-
-def _decode_markers(raw, store, warnings) -> MarkerData:
-    first = store.deserialize_cdr(raw[0], MARKER_TYPE)
-    names = list(first.marker_names)
-    n = len(raw)
-    pos = np.full((n, len(names), 3), np.nan)
-    t = np.empty(n)
-    frame = np.empty(n, dtype=np.int64)
-    bad = 0
-    for i, data in enumerate(raw):
-        m = store.deserialize_cdr(data, MARKER_TYPE)
-        t[i], frame[i] = _stamp(m), m.frame_number
-        if list(m.marker_names) != names:
-            idx = {nm: k for k, nm in enumerate(m.marker_names)}
-            for j, nm in enumerate(names):
-                if nm in idx:
-                    p = m.positions[idx[nm]]
-                    pos[i, j] = (p.x, p.y, p.z)
-            bad += 1
-            continue
-        pos[i] = [(p.x, p.y, p.z) for p in m.positions]
-    if bad:
-        warnings.append(f'mocap: {bad} frames with a different marker set (matched by name)')
-    return _marker_data(names, t, frame, pos, warnings)
-
-
-def _marker_data(names, t, frame, pos, warnings) -> MarkerData:
-    idx = _order(t, 'mocap', warnings)
-    t, frame, pos = t[idx], frame[idx], pos[idx]
-    gaps = np.diff(frame)
-    if len(gaps) and np.any(gaps > 1):
-        warnings.append(f'mocap: {int(np.sum(gaps[gaps > 1] - 1))} dropped frames')
-    nan_frames = int(np.sum(np.isnan(pos).any(axis=(1, 2))))
-    if nan_frames:
-        warnings.append(f'mocap: {nan_frames} frames with missing markers (NaN)')
-    return MarkerData(t, frame, names, pos)
-
-
-def _decode_plate(topic, raw, store, warnings) -> PlateData:
-    """Per-message decode (messages of differing layouts)."""
-    first = store.deserialize_cdr(raw[0], PLATE_TYPE)
-    n = len(raw)
-    t, f, c, mo, fr = np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), \
-        np.empty(n)
-    for i, data in enumerate(raw):
-        m = store.deserialize_cdr(data, PLATE_TYPE)
-        t[i] = _stamp(m)
-        f[i] = (m.force.x, m.force.y, m.force.z)
-        c[i] = (m.center_of_pressure.x, m.center_of_pressure.y, m.center_of_pressure.z)
-        mo[i] = (m.moment.x, m.moment.y, m.moment.z)
-        fr[i] = m.free_moment
-    return _plate_data(topic, first.plate_name, t, f, mo, c, fr, warnings)
-
-
-def _plate_data(topic, name, t, f, mo, c, fr, warnings) -> PlateData:
-    idx = _order(t, topic, warnings)
-    force = f[idx]
-    finite = np.isfinite(force)
-    if not finite.all():
-        bad = int((~finite.all(axis=1)).sum())
-        warnings.append(f'{topic}: {bad} samples with NaN force (treated as unloaded)')
-        force = np.where(finite, force, 0.0)
-    return PlateData(name or topic.rsplit('/', 1)[-1], t[idx], force, c[idx], mo[idx], fr[idx])
