@@ -6,7 +6,7 @@ import pytest
 from rosbags.rosbag2 import Writer
 
 from gait_analysis.io import bag_read, bag_types, bag_write
-from gait_analysis.io import bulk_read
+from gait_analysis.io import mcap_rows
 from gait_analysis.io import cdr_rows
 from gait_analysis.io.bulk_read import BulkReadError, read_fixed
 from gait_analysis.io.lab_data import MarkerData, PlateData
@@ -112,7 +112,7 @@ def test_bulk_read_equals_per_message_read(tmp_path, monkeypatch, storage, compr
     blocks = read_fixed(files, storage, ['/mocap/markers', '/force_plates/plate_1', '/nope'])
     if storage == 'mcap':
         with open(files[0], 'rb') as f:
-            chunks = bulk_read._summary(f.read())[1]
+            chunks = mcap_rows.summary(f.read())[1]
         assert {c['compression'] for c in chunks} == {'zstd' if compressed else ''}
     assert blocks['/nope'] == [] and sum(len(b) for b in blocks['/mocap/markers']) == 250
     assert sum(len(b) for b in blocks['/force_plates/plate_1']) == 2500
