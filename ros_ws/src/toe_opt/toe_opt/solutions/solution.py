@@ -21,6 +21,7 @@ from ..collocation.transcription import StepProblem, Trajectory
 from ..model.urdf import to_urdf
 from ..verification.checks import Limits
 from ..verification.verify import verify_solution
+from .active_bounds import acceleration_bounds, active_bounds
 
 UNITS = {'t': 's', 'q': 'm (x, z), rad (angles)', 'dq': 'm/s, rad/s', 'ddq': 'm/s^2, rad/s^2',
          'u': 'N m (joint torques, joint order of coord_names[3:])',
@@ -120,45 +121,12 @@ class StepSolution:
         return math.nan
 
     def active_bounds(self, walker, tol: float = 1e-4) -> list[str]:
-        """Non-physical bounds the solution sits on: the travel and step-time bounds it was
-        solved with (``stats['gait_bounds']``; older files: the options'), minimum domain
-        durations and the mesh's acceleration limits."""
-        o = self.options
-        b = self.stats.get('gait_bounds') or {
-            'travel_min_m': o.get('min_travel_m', -math.inf),
-            'step_time_max_s': o.get('max_step_time_s', math.inf)}
-        L, T = self.step_length_m(walker), self.step_time_s
-        out = []
-        if L <= b.get('travel_min_m', -math.inf) + tol:
-            out.append(f'min travel {b["travel_min_m"]:g} m')
-        if L >= b.get('travel_max_m', math.inf) - tol:
-            out.append(f'max travel {b["travel_max_m"]:g} m')
-        if T <= b.get('step_time_min_s', -math.inf) + tol:
-            out.append(f'min step time {b["step_time_min_s"]:g} s')
-        if T >= b.get('step_time_max_s', math.inf) - tol:
-            out.append(f'max step time {b["step_time_max_s"]:g} s')
-        if 'min_domain_time_s' in o:
-            lows = {n: (o.get('min_domain_times') or {}).get(n, o['min_domain_time_s'])
-                    for n in self.domain_names}
-            out += [f'min domain time {lows[n]:g} s ({n})'
-                    for n, T in zip(self.domain_names, self.traj.durations)
-                    if T <= lows[n] + tol]
-        return out + self.acceleration_bounds()
+        """Non-physical bounds the solution sits on (:func:`.active_bounds.active_bounds`)."""
+        return active_bounds(self, walker, tol)
 
     def acceleration_bounds(self, rel_tol: float = 1e-3) -> list[str]:
-        """Coordinates whose acceleration reaches the transcription's limit somewhere
-        (``max_base_accel_m_s2`` for x, z; ``max_joint_accel_rad_s2`` for the rest): a mesh
-        device, not physics, so a result that leans on it says so."""
-        o = self.options
-        if 'max_joint_accel_rad_s2' not in o:
-            return []
-        out = []
-        for i, name in enumerate(self.coord_names):
-            lim, unit = (o['max_base_accel_m_s2'], 'm/s^2') if i < 2 else \
-                (o['max_joint_accel_rad_s2'], 'rad/s^2')
-            if any(float(np.max(np.abs(a[i]))) >= lim * (1 - rel_tol) for a in self.traj.ddq):
-                out.append(f'max acceleration {lim:g} {unit} ({name})')
-        return out
+        """Coordinates on the acceleration limit (:func:`.active_bounds.acceleration_bounds`)."""
+        return acceleration_bounds(self, rel_tol)
 
     def summary(self, walker) -> dict:
         T = self.step_time_s
