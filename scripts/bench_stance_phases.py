@@ -2,9 +2,13 @@
 """Heel-off, foot-flat and toe-joint-off from markers: accuracy offline and live.
 
 Usage: python scripts/bench_stance_phases.py [--rates 60 100 120 200] [--seeds 5]
-       [--json OUT] [--plot PNG]      (after `source scripts/env.sh`)
+       [--gaits paper coincident ts-after-to] [--json OUT] [--plot PNG]
+       (after `source scripts/env.sh`)
 
-Synthetic trials: the shipped 9-link optimum, 8 steps, 0.5 mm marker noise, each heel marker
+Synthetic trials: a shipped 9-link optimum per ``--gaits`` (``GAITS``: the paper's contact
+sequence, default, and the passive-toe optima of two other sequences, whose heels rise
+differently: in ``paper`` the heel creeps 1.2 mm in the 20 ms before the other heel strikes
+and is then thrown up; in ``coincident`` it leaves the ground at that strike), 8 steps, 0.5 mm marker noise, each heel marker
 3 cm behind and 3 cm above the heel contact point on the foot (so it sits lower at heel
 strike than in flat foot and rises as the foot rotates flat, as on real recordings), every
 marker off its point by a constant N(0, 5 mm) offset. Truth: heel-off when the heel leaves
@@ -34,6 +38,9 @@ KINDS = ('heel_strike', 'foot_flat', 'heel_off', 'toe_joint_off', 'toe_off')
 # causal filter lags by its group delay
 LIVE_DECISION_S = 0.15
 COP_FOREFOOT = 0.8
+# gait name -> (toe model, contact sequence) of a shipped reference (toe_opt solutions.reference)
+GAITS = {'paper': ('actuated', 'paper'), 'coincident': ('passive', 'coincident'),
+         'ts-after-to': ('passive', 'ts-after-to')}
 
 
 def _live(markers, delays: dict | None = None):
@@ -55,14 +62,16 @@ def _error(ref, events) -> float:
     return e if abs(e) < 0.5 else np.nan
 
 
-def synthetic(rates, n_seeds: int) -> list[dict]:
+def synthetic(rates, n_seeds: int, gait: str = 'paper') -> list[dict]:
     from gait_analysis.events.offline import detect_events
     from gait_analysis.events.synthetic import synthesize
     from toe_opt.model.gait_domains import domains_for
     from toe_opt.model.walker import Walker
     from toe_opt.solutions.reference import load_reference
-    sol = load_reference('9link')
-    walker, contacts = Walker(sol.params), [d.contacts for d in domains_for('9link')]
+    toe, sequence = GAITS[gait]
+    sol = load_reference('9link', toe, sequence)
+    walker = Walker(sol.params)
+    contacts = [d.contacts for d in domains_for('9link', sequence)]
     rows = []
     for rate in rates:
         errs = {(k, s): [] for k in KINDS for s in ('offline', 'live', 'live-offline')}
@@ -95,7 +104,7 @@ def synthetic(rates, n_seeds: int) -> list[dict]:
         for (kind, src), v in errs.items():
             v = np.asarray(v, float)
             ok = np.isfinite(v)
-            rows.append({'rate_hz': rate, 'event': kind, 'detector': src, 'n': len(v),
+            rows.append({'gait': gait, 'rate_hz': rate, 'event': kind, 'detector': src, 'n': len(v),
                          'found': int(ok.sum()),
                          'within_frame': float(np.mean(np.abs(v) <= frame)) if len(v) else 0,
                          'bias_ms': round(1e3 * float(np.mean(v[ok])), 2) if ok.any() else None,
@@ -105,7 +114,7 @@ def synthetic(rates, n_seeds: int) -> list[dict]:
                 d = 1e3 * np.asarray(delays[kind])
                 rows[-1]['decision_delay_ms'] = {'median': round(float(np.median(d)), 1),
                                                  'p95': round(float(np.percentile(d, 95)), 1)}
-        print(f'synthetic {rate:g} Hz done', file=sys.stderr, flush=True)
+        print(f'synthetic {gait} {rate:g} Hz done', file=sys.stderr, flush=True)
     return rows
 
 
@@ -187,13 +196,15 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--rates', type=float, nargs='+', default=[60, 100, 120, 200])
     ap.add_argument('--seeds', type=int, default=5)
+    ap.add_argument('--gaits', nargs='+', choices=sorted(GAITS), default=['paper'],
+                    help='shipped optima the synthetic trials are made from')
     ap.add_argument('--json')
     ap.add_argument('--plot')
     args = ap.parse_args(argv)
-    rows = synthetic(args.rates, args.seeds)
+    rows = [r for g in args.gaits for r in synthetic(args.rates, args.seeds, g)]
     print('synthetic (markers only; truth from the model), within one frame / bias / max:')
     for r in rows:
-        print(f"  {r['rate_hz']:5g} Hz {r['detector']:8s} {r['event']:14s} "
+        print(f"  {r['gait']:11s} {r['rate_hz']:5g} Hz {r['detector']:8s} {r['event']:14s} "
               f"{r['found']:3d}/{r['n']:<3d} found  {100 * r['within_frame']:5.1f} % "
               f"within a frame  bias {r['bias_ms']} ms  max {r['max_abs_ms']} ms"
               + (f"  decided after {r['decision_delay_ms']['median']} ms (p95 "
