@@ -15,13 +15,14 @@ from test_live_events import _stream
 PHASES = ('foot_flat', 'heel_off', 'toe_joint_off')
 
 
-def _trial(rate, seed):
+def _trial(rate, seed, toe='actuated', sequence='paper'):
     from gait_analysis.events.synthetic import synthesize
     from toe_opt.model.gait_domains import domains_for
     from toe_opt.model.walker import Walker
     from toe_opt.solutions.reference import load_reference
-    sol = load_reference('9link')
-    return synthesize(sol, Walker(sol.params), [d.contacts for d in domains_for('9link')],
+    sol = load_reference('9link', toe, sequence)
+    return synthesize(sol, Walker(sol.params),
+                      [d.contacts for d in domains_for('9link', sequence)],
                       steps=8, marker_rate_hz=rate, seed=seed, heel_marker_m=(0.03, 0.03),
                       placement_m=0.005)
 
@@ -177,3 +178,31 @@ def test_live_heel_strikes_after_the_first_stance_are_within_a_frame(trial):
         err = [min((g - t for g in got), key=abs) for t in truth]
         assert len(truth) >= 3 and all(abs(e) <= frame for e in err), \
             (side, np.round(np.array(err) * 1e3, 1))
+
+
+def test_a_long_heel_rocker_is_not_heel_rise_offline_or_live():
+    """The ts-after-to optimum rocks on its heel for 0.46 s before the forefoot comes down
+    (foot-flat after the other foot's toe-off): the heel marker, behind and above the heel,
+    rises about a centimetre as the foot rolls flat. Heel rise is searched from foot-flat
+    on, so heel-off is the heel leaving the ground, offline and live, in every stance."""
+    rec = _trial(100.0, 107, 'passive', 'ts-after-to')
+    frame = 1.0 / rec.markers.rate_hz
+    offline = [e for e in detect_events(rec.markers, [])[0] if e.source == 'markers']
+    live = [e for e, _ in _stream(rec.markers)]
+    for kind in ('foot_flat', 'heel_off'):
+        ref = _truth(rec, kind)
+        n, hits, err = match_events(ref, [e for e in offline if e.type == kind], frame)
+        assert n == len(ref) >= 7 and len(err) == n, (kind, n, len(err))
+        # (before: heel-offs 0.3 s early, in the rocker; the onset here is smoother than
+        # the quadratic fit's, +5 ms late on average)
+        assert max(np.abs(err)) < 2 * frame and abs(np.mean(err)) <= 0.010, \
+            (kind, np.round(np.array(err) * 1e3, 1))
+        second = {s: sorted(e.time_s for e in rec.truth if e.side == s and
+                            e.type == 'heel_strike')[1] for s in ('left', 'right')}
+        ref = [e for e in offline if e.type == kind and e.time_s > second[e.side]]
+        n, hits, err = match_events(ref, [e for e in live if e.type == kind], frame)
+        assert n >= 4 and hits == n, (kind, n, np.round(np.array(err) * 1e3, 1))
+    for side in ('left', 'right'):
+        ev = sorted((e for e in offline if e.side == side), key=lambda e: e.time_s)
+        order = [e.type for e in ev if e.type in ('foot_flat', 'heel_off')]
+        assert all(a != b for a, b in zip(order, order[1:])), order    # FF, HO, FF, HO ...

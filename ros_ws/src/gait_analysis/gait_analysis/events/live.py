@@ -9,8 +9,8 @@ are corrected by its low-frequency group delay.
   (:mod:`events.live_heel_strike`).
 - Foot-flat: the forefoot markers' arrival on their stance level
   (:mod:`events.live_foot_flat`: the plateau rule until a stance has shown the level).
-- Heel-off: the heel rising from its plateau (:func:`stance_phases.heel_rise`, decided at
-  the frame it is ``RISE_FIT_M`` above it).
+- Heel-off: the heel rising from its plateau after foot-flat (:func:`stance_phases.heel_rise`,
+  decided at the frame it is ``RISE_FIT_M`` above it).
 - Toe-joint-off / toe-off: at the frame the MTP / toe marker has risen ``heel_rise_high_m``
   above its minimum since heel-off, the time extrapolated back from the rise.
 
@@ -144,13 +144,9 @@ class FootStream(HeelStrike, LevelLearning):
         if self.phase == 'swing':
             out += self._touch_down(n, h, self.cfg.heel_rise_low_m)
         elif self.phase == 'stance':
-            out += self._foot_flat(n)
-            a = self._i_phase                     # the phase's samples only (a hot path)
-            # a plateau's level is a median of earlier samples, so no rise of RISE_FIT_M
-            # above it before the heel is that far above their minimum: skip the fit
-            ho = heel_rise(np.asarray(self.t[a:n + 1]), np.asarray(self.zh[a:n + 1]), 0,
-                           n + 1 - a, self.fs or 100.0, first_j=n - a) \
-                if n > a and self.zh[n] - min(self.zh[a:n]) >= RISE_FIT_M else None
+            ff = self._foot_flat(n)
+            out += ff
+            ho = self._heel_rise(n, ff)
             if ho is not None:
                 out.append(self._event(ho[0], 'heel_off', ho[1], self.heel_name))
                 i_ho = int(np.searchsorted(self.t, ho[0]))
@@ -183,6 +179,34 @@ class FootStream(HeelStrike, LevelLearning):
             return False, None
         return True, lift_off(np.asarray(self.t), np.asarray(z), self._i_phase, n + 1,
                                self.cfg.heel_rise_low_m, self.cfg.heel_rise_high_m)
+
+    def _heel_rise(self, n: int, ff: list[GaitEvent]):
+        """Heel-off decided at frame n (:func:`stance_phases.heel_rise` on the phase's
+        samples), or None. In a struck stance it is searched from foot-flat on, as offline:
+        the heel marker also rises as the foot rolls flat over the heel (by up to 3 cm on
+        the synthetic gaits). A stance whose forefoot never comes flat (its toe tip down
+        and lifting again by ``heel_rise_high_m`` before a foot-flat) is searched from its
+        heel strike, as offline when it finds no foot-flat."""
+        a = self._i_phase                         # the phase's samples only (a hot path)
+        first = n - a                             # the frames before were checked already
+        if self._struck and not self._flat.said:
+            toe = np.asarray(self.zt[self._stance_start:n + 1])
+            hi = self.cfg.heel_rise_high_m
+            down = np.flatnonzero(toe - self.levels[1] <= hi)      # the toe tip came down
+            if not len(down) or toe[-1] - toe[down[0]:].min() <= hi:
+                return None
+            first = 0                             # no foot-flat: from the heel strike
+            self._flat.said = True                # (and none is said any more)
+        elif ff:
+            a = self._i_phase = max(a, int(np.searchsorted(self.t, ff[0].time_s
+                                                            + self.delay_s)))
+            first = 0
+        # a plateau's level is a median of earlier samples, so no rise of RISE_FIT_M above
+        # it before the heel is that far above their minimum: skip the fit
+        if n <= a or (first and self.zh[n] - min(self.zh[a:n]) < RISE_FIT_M):
+            return None
+        return heel_rise(np.asarray(self.t[a:n + 1]), np.asarray(self.zh[a:n + 1]), 0,
+                         n + 1 - a, self.fs or 100.0, first_j=first)
 
     def _foot_flat(self, n: int) -> list[GaitEvent]:
         """Foot-flat once every forefoot marker (MTP, toe) has arrived on its stance level

@@ -83,22 +83,24 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
             out.append(GaitEvent(hs[0], side, 'heel_strike', 'markers', hs[1], p + cfg.heel))
         i_hs = np.searchsorted(t, hs[0]) if hs is not None else i_a
         i_end = min(i_b + win, len(zt))
-        # heel rise from the heel's own plateau (not the loading-response rebound)
-        ho = heel_rise(t, zh, i_hs + 2, i_end, fs)
+        # foot-flat: the whole forefoot (metatarsal head and toe) down on its plateau
+        # (a stance under way when the recording began: searched from its first sample,
+        # said only if the forefoot is seen arriving, not already down there)
+        ffs = [(r, name) for z, name in ((zm, p + cfg.mtp), (zt, p + cfg.toe))
+               if z is not None
+               and (r := foot_flat(t, z, i_hs, i_b, fs, lo, hi)) is not None]
+        ff = max(ffs, key=lambda x: x[0][0]) if ffs else None
+        if ff is not None and (hs is not None or ff[0][0] > t[i_hs]):
+            out.append(GaitEvent(ff[0][0], side, 'foot_flat', 'markers', ff[0][1], ff[1]))
+        # heel rise from the heel's own plateau after foot-flat: not the loading-response
+        # rebound, nor the heel marker rising as the foot rolls flat over the heel
+        i_ff = int(np.searchsorted(t, ff[0][0])) if ff is not None else i_hs
+        ho = heel_rise(t, zh, max(i_hs + 2, i_ff), i_end, fs)
         if ho is not None:
             out.append(GaitEvent(ho[0], side, 'heel_off', 'markers', ho[1], p + cfg.heel))
         else:
             warnings.append(f'{side}: heel-off not found in stance {_span(a, b)}')
         i_ho = np.searchsorted(t, ho[0]) if ho is not None else i_hs
-        # foot-flat: the whole forefoot (metatarsal head and toe) down on its plateau
-        if hs is not None:
-            i_ff_end = i_ho if ho is not None else i_b
-            ffs = [(r, name) for z, name in ((zm, p + cfg.mtp), (zt, p + cfg.toe))
-                   if z is not None
-                   and (r := foot_flat(t, z, i_hs, i_ff_end, fs, lo, hi)) is not None]
-            if ffs:
-                ff, f_name = max(ffs, key=lambda x: x[0][0])
-                out.append(GaitEvent(ff[0], side, 'foot_flat', 'markers', ff[1], f_name))
         if zm is not None and ho is not None:
             tj = lift_off(t, zm, i_ho, i_end, lo, hi)
             if tj is not None:

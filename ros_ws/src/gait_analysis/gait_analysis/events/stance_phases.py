@@ -7,8 +7,9 @@ rolls forward. Neither is heel rise. Each marker's own *plateau* is used instead
 ``PLATEAU_S`` window after heel strike in which that marker's height varies least (its
 range, so a V-shaped dip, whose mean slope is zero, is not taken for flat).
 
-- Heel rise: the heel's height from its plateau until it has risen ``RISE_FIT_M`` above it
-  is fitted by a hinge, level + creep (a line) and then a quadratic onset
+- Heel rise, searched from foot-flat on (a heel marker also rises as the foot rolls flat
+  over the heel, by a centimetre or more in a long heel rocker): the heel's height from its
+  plateau until it has risen ``RISE_FIT_M`` above it is fitted by a hinge, level + creep (a line) and then a quadratic onset
   ``c * (t - t0)**2`` for t > t0 (a foot rotating about the metatarsal heads with a growing
   angular speed lifts the heel quadratically); ``t0`` is the heel-off, found to a tenth of
   a frame.
