@@ -38,6 +38,7 @@ KINDS = ('heel_strike', 'foot_flat', 'heel_off', 'toe_joint_off', 'toe_off')
 # causal filter lags by its group delay
 LIVE_DECISION_S = 0.15
 COP_FOREFOOT = 0.8
+LEARN_S = 1.0            # the live detectors' learning second (gait_events learn_s)
 # gait name -> (toe model, contact sequence) of a shipped reference (toe_opt solutions.reference)
 GAITS = {'paper': ('actuated', 'paper'), 'coincident': ('passive', 'coincident'),
          'ts-after-to': ('passive', 'ts-after-to')}
@@ -45,12 +46,14 @@ GAITS = {'paper': ('actuated', 'paper'), 'coincident': ('passive', 'coincident')
 
 def _live(markers, delays: dict | None = None):
     """The live events of ``markers``; ``delays``: event type -> list, gets each event's
-    decision delay [s] (the stamp of the frame that decided it minus the event's time)."""
+    decision delay [s] (the stamp of the frame that decided it minus the event's time),
+    for events after the learning second (those inside it are decided where it ends)."""
     from gait_analysis.events.live import stream_markers
-    out = stream_markers(markers)
+    out = stream_markers(markers, learn_s=LEARN_S)
     if delays is not None:
         for e, i in out:
-            delays.setdefault(e.type, []).append(float(markers.t[i]) - e.time_s)
+            if e.time_s >= markers.t[0] + LEARN_S:
+                delays.setdefault(e.type, []).append(float(markers.t[i]) - e.time_s)
     return [e for e, _ in out]
 
 

@@ -328,20 +328,20 @@ def test_replay_of_the_real_trial(tmp_path, client):
     finally:
         ge.stop()
         opt.stop()
-    # the marker detectors learn their levels over the first second (gait_events learn_s):
-    # a step that begins before then may lack its marker events (the first full step's
-    # foot-flat and heel-off); its domains still come in the schedule's order
-    steps = _full_steps(live_walk())
-    learnt = [s for s in steps if s[0][0] > LEARN_S]
-    assert learnt, live_walk()
-    for step in learnt:
-        assert [name for _, name in step] == NAMES, step
-    for step in steps:
-        names = [name for _, name in step]
-        assert names == sorted(names, key=NAMES.index), step
-    # each domain entered within a frame (60 Hz) of the offline walk's entry into it
+    # the marker detectors learn their levels over the first second (gait_events learn_s)
+    # and then take that second's frames: the first full step, which begins inside it, is
+    # walked too (its marker events decided when learning ends). Each full step of the
+    # offline walk is walked live, every domain in order, each entered within a frame
+    # (60 Hz) of the offline entry. (What follows a step may skip a domain shorter than the
+    # detectors' decision delays: the next step's 11 ms LTO_RTS opens after its RTS.)
+    frame = 1 / 60
     off = domain_walk(NAMES, [(e.time_s, e.side, e.type) for e in offline])
-    for step in learnt:
-        for t, name in step:
-            near = [t0 for t0, n in off if n == name and abs(t0 - t) < 0.2]
-            assert near and abs(near[0] - t) <= 1 / 60, (name, t, near, off)
+    steps = _full_steps(off)
+    assert len(steps) >= 2, off
+    walk = live_walk()
+    for step in steps:
+        t_end = next(t for t, _ in off if t > step[-1][0])
+        got = [(t, n) for t, n in walk if step[0][0] - frame <= t < t_end - frame]
+        assert [n for _, n in got] == NAMES, (step, got)
+        for (t, name), (t0, _) in zip(got, step):
+            assert abs(t - t0) <= frame, (name, t, t0, walk, off)

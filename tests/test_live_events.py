@@ -29,9 +29,15 @@ def synth():
 def test_live_marker_events_are_causal(synth):
     rec, decided = synth
     frame = 0.01
-    # decided at or after the event (never from the future), at most ~0.25 s later
-    lag = np.array([t_dec - e.time_s for e, t_dec in decided])
+    learnt = rec.markers.t[0] + 1.0                         # learn_s
+    # decided at or after the event (never from the future), at most ~0.25 s later; an
+    # event inside the learning second is decided where it ends (the learning window's
+    # frames go through the detectors then)
+    lag = np.array([t_dec - e.time_s for e, t_dec in decided if e.time_s >= learnt])
     assert lag.min() >= -frame and lag.max() < 0.25, lag
+    early = [(e.time_s, t_dec) for e, t_dec in decided if e.time_s < learnt]
+    assert all(t_dec >= learnt - frame for _, t_dec in early), early
+    assert sum(abs(t_dec - learnt) <= frame for _, t_dec in early) >= 2, early
 
 
 @pytest.mark.parametrize('kind', ['heel_strike', 'heel_off', 'toe_off'])

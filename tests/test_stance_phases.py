@@ -65,19 +65,18 @@ def test_live_phases_agree_with_offline_after_the_first_stance(trial):
 def test_live_foot_flat_is_decided_at_the_arrival_once_a_stance_has_shown_the_level(trial):
     """The plateau rule decides 0.1 s (its window) after the forefoot is down; from each
     foot's second struck stance on, the learnt level decides within a few frames, and the
-    time is the plateau rule's (the test above checks it against offline)."""
+    time is the plateau rule's (the test above checks it against offline). A foot's first
+    stance is decided by the plateau rule or, inside the learning second, when it ends."""
     rec, _ = trial
     frame = 1.0 / rec.markers.rate_hz
-    hs = {s: sorted(e.time_s for e in rec.truth if e.side == s and e.type == 'heel_strike')
-          for s in ('left', 'right')}
-    delays = {'first': [], 'later': []}
-    for e, t_decided in _stream(rec.markers):
+    delays = {'left': [], 'right': []}
+    for e, t_decided in sorted(_stream(rec.markers), key=lambda x: x[0].time_s):
         if e.type == 'foot_flat':
-            later = e.time_s > hs[e.side][2]    # a struck stance (from the 2nd strike) ended
-            delays['later' if later else 'first'].append(t_decided - e.time_s)
-    assert len(delays['later']) >= 4 and len(delays['first']) >= 2, delays
-    assert min(delays['first']) >= 0.09, delays          # the plateau window: slow
-    assert max(delays['later']) <= 0.03 + 2 * frame, delays
+            delays[e.side].append(t_decided - e.time_s)
+    for side, d in delays.items():
+        assert len(d) >= 4, delays
+        assert d[0] >= 0.09, delays                 # the plateau window (or learning): slow
+        assert max(d[1:]) <= 0.03 + 2 * frame, delays
 
 
 def test_arrival_needs_the_descent_and_fits_it_to_the_level():

@@ -15,7 +15,9 @@ are corrected by its low-frequency group delay.
   above its minimum since heel-off, the time extrapolated back from the rise.
 
 Contact levels: the lowest heights of the first ``learn_s``, then those of each stance (as
-offline). The touch-down / lift levels and the impact speed start fixed (``LIVE_*``) and,
+offline). Once the first levels are known, the frames of the learning window go through the
+detectors at once: the events of a stance under way then are decided late (at the end of
+learning) but timed as any other. The touch-down / lift levels and the impact speed start fixed (``LIVE_*``) and,
 unless configured, are learnt from each stance and swing just ended by the offline rules
 (:mod:`events.thresholds`; :mod:`events.live_levels`): the past only. Times are the stream's stamps [s]; each ``push``
 returns the events it decided.
@@ -136,9 +138,15 @@ class FootStream(HeelStrike, LevelLearning):
         if self.levels is None:
             if t - self.t[0] < self.learn_s:
                 return []
+            # levels learnt: the learning window's frames go through the detectors now,
+            # each as if it had just come (events there are decided late, stamped right)
             self.levels = (min(self.zh), min(self.zt))
-            self._set_initial_phase(n)
-            return []
+            self._set_initial_phase(0)
+            return [e for i in range(1, n + 1) for e in self._detect(i)]
+        return self._detect(n)
+
+    def _detect(self, n: int) -> list[GaitEvent]:
+        """The events frame n (of the samples kept) decides, from frames 0..n only."""
         h = self.zh[n] - self.levels[0]
         out = []
         if self.phase == 'swing':

@@ -28,7 +28,7 @@ class LevelLearning:
         if self._heel_was_down and n - a >= 3:
             # the heel's: its lowest around the strike, as offline (a calcaneus marker sits
             # lower while the foot is pitched toes-up than in flat foot)
-            k = int(np.searchsorted(self.t, self.t[a] + 0.2))
+            k = min(int(np.searchsorted(self.t, self.t[a] + 0.2)), n + 1)
             heel = heel_strike_level(np.asarray(self.zh[max(a - 2, 0):max(k, a + 1)]),
                                      percentile(np.asarray(self.zh[a:n + 1]), 10),
                                      self.cfg.heel_rise_low_m)

@@ -164,7 +164,9 @@ class LiveSession(PlateAssignment):
         for side, (i, j, k) in self._foot_idx.items():
             mtp = float(pos[k, 2]) if k is not None else math.nan
             out += self._feet[side].push(t, float(pos[i, 2]), float(pos[j, 2]), mtp)
-        return out
+        # in time order across the feet (the frame ending the learning second decides the
+        # events of both feet's learning windows at once)
+        return sorted(out, key=lambda e: e.time_s) if len(out) > 1 else out
 
     # ---------------------------------------------------------------- plates
     def _new_plate(self, name: str) -> PlateStream:
