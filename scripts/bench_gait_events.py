@@ -22,6 +22,8 @@ import time
 import numpy as np
 from bench_ros import node_under_test  # first: the isolated ROS domain, before rclpy loads
 
+LEARN_S = 1.0            # gait_events' learn_s (its default)
+
 
 def _tiled(minutes: float, n_markers: int):
     """``minutes`` of walking: 20 steps of the optimal 9-link gait synthesized once (markers
@@ -135,15 +137,22 @@ def _live_markers(node, got, seconds: float) -> None:
     side_name = {0: 'left', 1: 'right'}
     type_name = {0: 'heel_strike', 1: 'foot_flat', 2: 'heel_off', 3: 'toe_off',
                  5: 'toe_joint_off'}
-    delays = []
+    delays, learning = [], []
+    learnt = m.t[0] + LEARN_S
     for t_rx, kind, t_ev, side, source in got:
         if source != 1 or kind not in type_name:             # markers only
             continue
         i = deciding.get((side_name[side], type_name[kind], round(t_ev, 6)))
         if i is not None:
-            delays.append(t_rx - sent[i])
-    _report(f'live markers: {len(delays)} of {len(deciding)} events from {len(m.t)} frames '
-            f'at 100 Hz ({len(m.names)} markers)', delays)
+            (learning if t_ev < learnt else delays).append(t_rx - sent[i])
+    _report(f'live markers: {len(delays) + len(learning)} of {len(deciding)} events from '
+            f'{len(m.t)} frames at 100 Hz ({len(m.names)} markers); after the learning '
+            f'second, {len(delays)}', delays)
+    if learning:
+        # the frame that ends the learning second runs the whole second through the
+        # detectors: the events inside it are published once that is done
+        _report(f'live markers inside the learning second ({len(learning)}, decided by the '
+                'frame that ends it)', learning)
 
 
 def live(cycles: int, marker_seconds: float = 20.0) -> None:
