@@ -8,10 +8,10 @@ Usage: python scripts/bench_stance_phases.py [--rates 60 100 120 200] [--seeds 5
 Synthetic trials: a shipped 9-link optimum per ``--gaits`` (``GAITS``: the paper's contact
 sequence, default, and the passive-toe optima of two other sequences, whose heels rise
 differently: in ``paper`` the heel creeps 1.2 mm in the 20 ms before the other heel strikes
-and is then thrown up; in ``coincident`` it leaves the ground at that strike), 8 steps, 0.5 mm marker noise, each heel marker
-3 cm behind and 3 cm above the heel contact point on the foot (so it sits lower at heel
-strike than in flat foot and rises as the foot rotates flat, as on real recordings), every
-marker off its point by a constant N(0, 5 mm) offset. Truth: heel-off when the heel leaves
+and is then thrown up; in ``coincident`` it leaves the ground at that strike), 8 steps,
+0.5 mm marker noise, each heel marker 3 cm behind and 3 cm above the heel contact point on
+the foot (so it sits lower at heel strike than in flat foot and rises as the foot rotates
+flat, as on real recordings), every marker off its point by a constant N(0, 5 mm) offset. Truth: heel-off when the heel leaves
 the ground, foot-flat and toe-joint-off at the model's domain boundaries. Live events are
 scored after each foot's first stance (its levels are learnt there) and up to
 ``LIVE_DECISION_S`` before the recording ends (a stream that stops cannot decide later), both

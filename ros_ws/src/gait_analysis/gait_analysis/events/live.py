@@ -17,10 +17,10 @@ are corrected by its low-frequency group delay.
 Contact levels: the lowest heights of the first ``learn_s``, then those of each stance (as
 offline). Once the first levels are known, the frames of the learning window go through the
 detectors at once: the events of a stance under way then are decided late (at the end of
-learning) but timed as any other. The touch-down / lift levels and the impact speed start fixed (``LIVE_*``) and,
-unless configured, are learnt from each stance and swing just ended by the offline rules
-(:mod:`events.thresholds`; :mod:`events.live_levels`): the past only. Times are the stream's stamps [s]; each ``push``
-returns the events it decided.
+learning) but timed as any other. The touch-down / lift levels and the impact speed start
+fixed (``LIVE_*``) and, unless configured, are learnt from each stance and swing just ended
+by the offline rules (:mod:`events.thresholds`; :mod:`events.live_levels`): the past only.
+Times are the stream's stamps [s]; each ``push`` returns the events it decided.
 """
 from __future__ import annotations
 
@@ -204,7 +204,7 @@ class FootStream(HeelStrike, LevelLearning):
             if not len(down) or toe[-1] - toe[down[0]:].min() <= hi:
                 return None
             first = 0                             # no foot-flat: from the heel strike
-            self._flat.said = True                # (and none is said any more)
+            self._flat.close()
         elif ff:
             a = self._i_phase = max(a, int(np.searchsorted(self.t, ff[0].time_s
                                                             + self.delay_s)))

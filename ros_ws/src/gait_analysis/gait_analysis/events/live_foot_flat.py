@@ -36,6 +36,10 @@ class ForefootArrivals:
     def end_stance(self) -> None:
         self.levels.update(self._plateau)
 
+    def close(self) -> None:
+        """No foot-flat in this stance: nothing more is said until the next one."""
+        self.said = True
+
     def finished(self, keys) -> bool:
         """Foot-flat said and every marker of ``keys`` has shown its plateau: nothing left
         to do in this stance."""

@@ -166,7 +166,8 @@ class LiveSession(PlateAssignment):
             out += self._feet[side].push(t, float(pos[i, 2]), float(pos[j, 2]), mtp)
         # in time order across the feet (the frame ending the learning second decides the
         # events of both feet's learning windows at once)
-        return sorted(out, key=lambda e: e.time_s) if len(out) > 1 else out
+        out.sort(key=lambda e: e.time_s)
+        return out
 
     # ---------------------------------------------------------------- plates
     def _new_plate(self, name: str) -> PlateStream:

@@ -89,12 +89,12 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
         ffs = [(r, name) for z, name in ((zm, p + cfg.mtp), (zt, p + cfg.toe))
                if z is not None
                and (r := foot_flat(t, z, i_hs, i_b, fs, lo, hi)) is not None]
-        ff = max(ffs, key=lambda x: x[0][0]) if ffs else None
-        if ff is not None and (hs is not None or ff[0][0] > t[i_hs]):
-            out.append(GaitEvent(ff[0][0], side, 'foot_flat', 'markers', ff[0][1], ff[1]))
+        ff, f_name = max(ffs, key=lambda x: x[0][0]) if ffs else (None, None)
+        if ff is not None and (hs is not None or ff[0] > t[i_hs]):
+            out.append(GaitEvent(ff[0], side, 'foot_flat', 'markers', ff[1], f_name))
         # heel rise from the heel's own plateau after foot-flat: not the loading-response
         # rebound, nor the heel marker rising as the foot rolls flat over the heel
-        i_ff = int(np.searchsorted(t, ff[0][0])) if ff is not None else i_hs
+        i_ff = int(np.searchsorted(t, ff[0])) if ff is not None else i_hs
         ho = heel_rise(t, zh, max(i_hs + 2, i_ff), i_end, fs)
         if ho is not None:
             out.append(GaitEvent(ho[0], side, 'heel_off', 'markers', ho[1], p + cfg.heel))

@@ -9,8 +9,8 @@ range, so a V-shaped dip, whose mean slope is zero, is not taken for flat).
 
 - Heel rise, searched from foot-flat on (a heel marker also rises as the foot rolls flat
   over the heel, by a centimetre or more in a long heel rocker): the heel's height from its
-  plateau until it has risen ``RISE_FIT_M`` above it is fitted by a hinge, level + creep (a line) and then a quadratic onset
-  ``c * (t - t0)**2`` for t > t0 (a foot rotating about the metatarsal heads with a growing
+  plateau until it has risen ``RISE_FIT_M`` above it is fitted by a hinge, level + creep (a
+  line) and then a quadratic onset ``c * (t - t0)**2`` for t > t0 (a foot rotating about the metatarsal heads with a growing
   angular speed lifts the heel quadratically); ``t0`` is the heel-off, found to a tenth of
   a frame.
 - Foot-flat: the forefoot marker (metatarsal head, else toe) coming down onto its own
