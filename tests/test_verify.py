@@ -141,3 +141,37 @@ def test_non_finite_arrays_are_refused():
     bad.traj.q[1][2, 3] = np.nan
     with pytest.raises(VerificationError):
         verify_solution(bad)
+
+
+def test_open_loop_simulation_chains_the_intervals_like_one_integration():
+    """The open-loop domain simulation restarts the integrator at every knot (the torques'
+    slope jumps there); it must end where one integration across the whole domain ends."""
+    from scipy.integrate import solve_ivp
+    from toe_opt.collocation.hermite_simpson import quadratic
+    from toe_opt.model.walker import Walker
+    from toe_opt.verification.constrained_dynamics import domain_dynamics, shoot
+    sol = load_reference('7link')
+    w = Walker(sol.params)
+    n = w.nq
+    com = lambda q: np.array(w.com(q)).ravel()                          # noqa: E731
+    vcom = lambda q, dq: np.array(w.com_jacobian(q)).reshape(2, -1) @ dq  # noqa: E731
+    d = int(np.argmin(sol.traj.durations))            # the shortest domain: a cheap check
+    dd = domain_dynamics(w, sol.domains[d])
+    q, dq, u = (np.asarray(getattr(sol.traj, k)[d], float) for k in ('q', 'dq', 'u'))
+    K = (q.shape[1] - 1) // 2
+    h = float(sol.traj.durations[d]) / K
+
+    def rhs(t, y):
+        i = min(int(t / h), K - 1)
+        ui = quadratic(u[:, 2 * i], u[:, 2 * i + 1], u[:, 2 * i + 2], t / h - i)
+        return np.concatenate([y[n:], dd.accel(y[:n], y[n:], ui)[0]])
+
+    one = solve_ivp(rhs, (0.0, K * h), np.concatenate([q[:, 0], dq[:, 0]]), method='DOP853',
+                    rtol=1e-11, atol=1e-11).y[:, -1]
+    ep_one = float(np.linalg.norm(com(one[:n]) - com(q[:, -1])))
+    ev_one = float(np.linalg.norm(vcom(one[:n], one[n:]) - vcom(q[:, -1], dq[:, -1])))
+    ep, ev = shoot(w, dd, u, h, K, None, q, dq, com, vcom)
+    assert ep == pytest.approx(ep_one, rel=1e-3, abs=1e-9)
+    assert ev == pytest.approx(ev_one, rel=1e-3, abs=1e-8)
+    # and it is a real open-loop run: not the last knot-to-knot shot alone
+    assert (ep, ev) != shoot(w, dd, u, h, K, K - 1, q, dq, com, vcom)

@@ -78,30 +78,38 @@ def quadratic_at(ya, ym, yb, s):
     return quadratic(ya, ym, yb, s)
 
 
-def shoot(w, dd, u, h, K, k, q, dq, com, vcom):
-    """COM (position, velocity) error [m, m/s] of a forward simulation from knot ``k`` to knot
-    ``k + 1`` (``k = None``: from the domain's start to its end), torques quadratic per
-    interval as Hermite-Simpson assumes; inf if the integration fails."""
-    n = w.nq
-    t0, t1 = (0.0, K * h) if k is None else (k * h, (k + 1) * h)
-    a, b = (0, 2 * K) if k is None else (2 * k, 2 * k + 2)
+def _interval(dd, u, h, k, y0):
+    """The state [q; q'] at knot ``k + 1`` integrated from ``y0`` at knot ``k``, torques
+    quadratic through the interval's knot, midpoint, knot; None if the integration fails.
+    One interval per call: the torques' slope jumps at the knots, which a high-order
+    method crossing them pays for in hundreds of tiny steps."""
+    n = dd.n
+    ua, um, ub = u[:, 2 * k], u[:, 2 * k + 1], u[:, 2 * k + 2]
 
     def rhs(t, y):
-        i = min(int(t / h), K - 1)
-        s = t / h - i
-        ui = quadratic(u[:, 2 * i], u[:, 2 * i + 1], u[:, 2 * i + 2], s)
-        return np.concatenate([y[n:], dd.accel(y[:n], y[n:], ui)[0]])
+        return np.concatenate([y[n:], dd.accel(y[:n], y[n:], quadratic(ua, um, ub, t / h))[0]])
 
     try:
-        ivp = solve_ivp(rhs, (t0, t1), np.concatenate([q[:, a], dq[:, a]]), method='DOP853',
-                        rtol=1e-10, atol=1e-10)
+        ivp = solve_ivp(rhs, (0.0, h), y0, method='DOP853', rtol=1e-10, atol=1e-10)
     except np.linalg.LinAlgError:
-        return math.inf, math.inf
-    if not ivp.success:
-        return math.inf, math.inf
-    ye = ivp.y[:, -1]
-    return (float(np.linalg.norm(com(ye[:n]) - com(q[:, b]))),
-            float(np.linalg.norm(vcom(ye[:n], ye[n:]) - vcom(q[:, b], dq[:, b]))))
+        return None
+    return ivp.y[:, -1] if ivp.success and np.all(np.isfinite(ivp.y[:, -1])) else None
+
+
+def shoot(w, dd, u, h, K, k, q, dq, com, vcom):
+    """COM (position, velocity) error [m, m/s] of a forward simulation from knot ``k`` to knot
+    ``k + 1`` (``k = None``: open loop from the domain's start to its end, interval after
+    interval), torques quadratic per interval as Hermite-Simpson assumes; inf if the
+    integration fails."""
+    n = w.nq
+    ks, b = ([k], 2 * k + 2) if k is not None else (range(K), 2 * K)
+    y = np.concatenate([q[:, 2 * ks[0]], dq[:, 2 * ks[0]]])
+    for i in ks:
+        y = _interval(dd, u, h, i, y)
+        if y is None:
+            return math.inf, math.inf
+    return (float(np.linalg.norm(com(y[:n]) - com(q[:, b]))),
+            float(np.linalg.norm(vcom(y[:n], y[n:]) - vcom(q[:, b], dq[:, b]))))
 
 
 def unstable_rate(w, dd, q, dq, u) -> float:
