@@ -58,6 +58,22 @@ def test_free_optimum_is_checked_against_the_curve(doc):
     assert d['curve_argmin']['k_nm_per_deg'] in (0.56, 'inf')
 
 
+def test_a_solver_pool_solves_the_same_pieces(doc):
+    """workers=2 (the CLI's default on two cores) runs the pieces in pool processes; each is
+    the same solve as in one process: 0.98 from the reference is the fixture's
+    continuation-down start (its chain begins there), to 1e-7."""
+    d, _ = doc
+    curve = compute_curve(Anthropometry.from_subject(1.83, 80.0, '9link'), [0.98], starts=1,
+                          log=lambda s: None, include_tested=False, workers=2)
+    pooled = curve_json(curve)
+    (p,) = pooled['points']
+    one = d['points'][1]['start_costs']['continuation-down']
+    assert p['verified'] and one['verified']
+    assert p['start_costs']['continuation-up']['cost'] == pytest.approx(one['cost'], rel=1e-7)
+    # the free-k solve ran in the pool too, from that point
+    assert pooled['optimum']['verified'] and pooled['optimum']['cost'] <= p['cost'] + 1e-3
+
+
 def test_nearest_tested_spring():
     assert nearest_tested(0.093 / DEG) == 0.0
     assert nearest_tested(0.8 / DEG) == 0.98

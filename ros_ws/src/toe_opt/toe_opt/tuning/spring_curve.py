@@ -30,16 +30,12 @@ model, whose fixed contact sequence makes the foot roll over the toe joint with 
 from __future__ import annotations
 
 import math
-from typing import Callable
-
-from ..collocation.transcription import SolveOptions, StepProblem
+from ..collocation.transcription import SolveOptions
 from ..model.anthropometry import Anthropometry
 from ..model.stiffness import DEG
-from ..solutions.reference import load_reference
-from ..solutions.solution import StepSolution
-from ..verification.checks import verification_note
 from .curve_result import (AGREE_TOL, TESTED_NM_PER_DEG, CurvePoint, Optimum, SpringCurve,
                            Start, curve_json, nearest_tested, nm_per_deg_label, predictions)
+from .curve_solves import Log, Runner, pool_task, solve_task
 
 __all__ = ['DEFAULT_GRID_NM_PER_DEG', 'TESTED_NM_PER_DEG', 'START_KINDS', 'compute_curve',
            'curve_json', 'nearest_tested', 'nm_per_deg_label', 'predictions', 'CurvePoint',
@@ -50,84 +46,6 @@ START_KINDS = ('continuation-up', 'continuation-down', 'reference', 'interpolati
 # per solve: a start that needs more is reported as not converged (the other starts go on)
 MAX_ITER = 500
 MAX_WALL_TIME_S = 60.0
-HEARTBEAT_S = 8.0              # a long solve logs its progress this often
-
-Log = Callable[[str], None]
-
-
-class _Runner:
-    """The passive-toe 9-link StepProblem, the 7-link one for the locked toe, and the solves
-    of the curve."""
-
-    def __init__(self, params: Anthropometry, options: SolveOptions, log: Log):
-        self.pb = StepProblem(params, options)
-        self.params, self.log = params, log
-        t = self.pb.prepare(False, log)
-        log(f'  solver ready in {t:.1f} s (derivatives: {self.pb.derivatives_from})')
-        self.ref = load_reference(params.model, 'passive') or load_reference(params.model)
-        self.options = options
-        self._rigid: StepProblem | None = None
-
-    def rigid(self) -> StepProblem:
-        """The 7-link (rigid foot = locked toe) problem for the same subject."""
-        if self._rigid is None:
-            from dataclasses import replace
-            p7 = Anthropometry.from_subject(self.params.height_m, self.params.mass_kg, '7link')
-            self._rigid = StepProblem(p7, replace(self.options, toe='actuated'))
-        return self._rigid
-
-    def solve(self, k: float | None, kind: str, seed: StepSolution | None):
-        """k [N m/rad] (None: free, inf: locked = 7-link); seed: warm start (None:
-        interpolation guess)."""
-        if k is not None and math.isinf(k):
-            return self._solve_locked(kind, seed)
-        pb = self.pb
-        # a primal-dual warm start only from another spring's solution (from the actuated
-        # reference the seed is far from this optimum and the small-barrier solver crawls)
-        near = seed is not None and seed.toe_model == 'passive'
-        pb.fix_stiffness(k)
-        if seed is None:
-            pb.interpolation_guess()
-        else:
-            pb.warm_start(seed.traj, seed.params, dual=near)
-        traj, stats = pb.solve(self._heartbeat(k, kind))
-        return self._report(pb, traj, stats, k, kind)
-
-    def _heartbeat(self, k, kind):
-        """IPOPT callback: a progress line when a solve has run HEARTBEAT_S since the last."""
-        import time
-        last = [time.monotonic()]
-        ks = 'free' if k is None else f'{nm_per_deg_label(k * DEG)} Nm/deg'
-
-        def beat(it, cost, inf):
-            now = time.monotonic()
-            if now - last[0] >= HEARTBEAT_S:
-                last[0] = now
-                self.log(f'    ... k {ks} {kind}: iteration {it}, cost {cost:.4f}, '
-                         f'infeasibility {inf:.1e}')
-        return beat
-
-    def _solve_locked(self, kind: str, seed: StepSolution | None):
-        pb = self.rigid()
-        if seed is None:
-            pb.interpolation_guess()
-        else:
-            pb.warm_start(seed.traj, seed.params)
-        traj, stats = pb.solve(self._heartbeat(math.inf, kind))
-        return self._report(pb, traj, stats, math.inf, kind)
-
-    def _report(self, pb, traj, stats, k, kind):
-        sol = StepSolution.from_problem(pb, traj, stats)
-        st = Start(kind, stats['cost'], stats['success'], bool(sol.verified),
-                   stats['iterations'], stats['solve_time_s'])
-        ks = 'free' if k is None else f'{nm_per_deg_label(k * DEG)} Nm/deg'
-        kk = '' if k is not None or traj.stiffness is None else \
-            f' -> k {traj.stiffness[0] * DEG:.3f} Nm/deg'
-        self.log(f'  k {ks:<14} {kind:<18} {stats["status"]:<26} {stats["iterations"]:4d} it '
-                 f'{stats["solve_time_s"]:6.1f} s  cost {stats["cost"]:.4f}{kk}  '
-                 f'{verification_note(sol.verification)[1]}')
-        return st, sol
-
 
 def _grid_rad(grid_nm_per_deg, include_tested: bool = True) -> list[float]:
     ks = sorted({float(k) for k in grid_nm_per_deg}
@@ -137,59 +55,22 @@ def _grid_rad(grid_nm_per_deg, include_tested: bool = True) -> list[float]:
     return [k / DEG for k in ks]
 
 
-def _solve_task(run: _Runner, task: tuple, chain_seed) -> list:
-    """One independent piece of the curve: ('chain', kind, ks) solves ks in order, each
-    warm from the last verified one; ('starts', kind, ks) solves each k from the reference
-    (or cold); ('locked', kinds) the 7-link locked toe. Returns [(k, Start, StepSolution)]."""
-    out = []
-    if task[0] == 'chain':
-        seed = chain_seed
-        for k in task[2]:
-            st, sol = run.solve(k, task[1], seed)
-            out.append((k, st, sol))
-            if st.converged and st.verified:
-                seed = sol
-    elif task[0] == 'starts':
-        for k in task[2]:
-            st, sol = run.solve(k, task[1], run.ref if task[1] == 'reference' else None)
-            out.append((k, st, sol))
-    else:
-        for kind in task[1]:
-            st, sol = run.solve(math.inf, kind, load_reference('7link')
-                                if kind == 'reference' else None)
-            out.append((math.inf, st, sol))
-    return out
-
-
-_WORKER_RUNNER: dict = {}
-
-
-def _pool_task(args) -> list:
-    """A task in a pool process; the process keeps its _Runner (and solvers) between tasks.
-    Log lines go to this process's stdout."""
-    params, options, task, chain_seed = args
-    key = (params.height_m, params.mass_kg, repr(options))
-    run = _WORKER_RUNNER.get(key)
-    if run is None:
-        run = _WORKER_RUNNER[key] = _Runner(params, options, lambda s: print(s, flush=True))
-    return _solve_task(run, task, chain_seed)
-
-
 def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG,
                   starts: int = 3, options: SolveOptions | None = None,
                   log: Log = print, include_tested: bool = True,
                   workers: int = 1) -> SpringCurve:
     """J(k) over the grid (with the five tested springs unless ``include_tested`` is False)
-    and k*. ``workers`` > 1 runs the independent pieces (the two continuation chains, the
-    reference starts, the locked toe) in that many solver processes; every piece is the same
-    sequence of solves as in one process, so the curve is the same."""
+    and k*. ``workers`` > 1 runs the independent pieces (the two continuation chains, each
+    spring's reference start, the locked toe, then the two free-k solves) in that many solver
+    processes; every piece is the same sequence of solves as in one process, so the curve is
+    the same."""
     import time
     t0 = time.perf_counter()
     if not 1 <= starts <= len(START_KINDS):
         raise ValueError(f'starts must be 1..{len(START_KINDS)}')
     opt = options or SolveOptions(max_iter=MAX_ITER, max_wall_time_s=MAX_WALL_TIME_S)
     opt.toe = 'passive'
-    run = _Runner(params, opt, log)
+    run = Runner(params, opt, log)
     ks = _grid_rad(grid_nm_per_deg, include_tested)
     finite = [k for k in ks if math.isfinite(k)]
     points = {k: CurvePoint(k) for k in ks}
@@ -205,34 +86,48 @@ def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG
         chain_starts = {finite[0], finite[-1]} if starts >= 2 else {finite[0]}
     for kind in START_KINDS[2:starts]:
         ks_kind = [k for k in finite if not (kind == 'reference' and k in chain_starts)]
-        half = (len(ks_kind) + 1) // 2 if workers > 1 else len(ks_kind)
-        tasks += [('starts', kind, part) for part in (ks_kind[:half], ks_kind[half:]) if part]
+        # in a pool one piece per spring: a process that finishes its chain early takes
+        # them one by one, so both chains' ends are not waited for by idle processes
+        tasks += [('starts', kind, part) for part in
+                  ([[k] for k in ks_kind] if workers > 1 else [ks_kind]) if part]
     if math.inf in points:
         tasks.append(('locked', ('reference', 'interpolation')[:1 if starts < 4 else 2]))
+    pool = None
     if workers > 1:
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
         log(f'  {len(tasks)} independent pieces in {workers} solver processes')
-        with ProcessPoolExecutor(workers, mp_context=mp.get_context('spawn')) as pool:
-            results = list(pool.map(_pool_task, [(params, opt, t, chain_seed) for t in tasks]))
-    else:
-        results = [_solve_task(run, t, chain_seed) for t in tasks]
-    for res in results:
-        for k, st, sol in res:
-            points[k].consider(st, sol)
-    curve = SpringCurve(params, [points[k] for k in ks], None)
-    curve.optimum = _free_optimum(run, curve)
+        pool = ProcessPoolExecutor(workers, mp_context=mp.get_context('spawn'))
+    try:
+        if pool is not None:
+            results = list(pool.map(pool_task, [(params, opt, t, chain_seed) for t in tasks]))
+        else:
+            results = [solve_task(run, t, chain_seed) for t in tasks]
+        for res in results:
+            for k, st, sol in res:
+                points[k].consider(st, sol)
+        curve = SpringCurve(params, [points[k] for k in ks], None)
+        curve.optimum = _free_optimum(run, curve, pool, (params, opt))
+    finally:
+        if pool is not None:
+            pool.shutdown()
     curve.wall_time_s = time.perf_counter() - t0
     return curve
 
 
-def _free_optimum(run: _Runner, curve: SpringCurve) -> Optimum:
-    """k free, warm from the two best finite-k points; checked against the curve."""
+def _free_optimum(run: Runner, curve: SpringCurve, pool=None, setup=None) -> Optimum:
+    """k free, warm from the two best finite-k points (in ``pool``'s processes side by side
+    when given); checked against the curve."""
     finite = sorted([p for p in curve.points if p.best is not None
                      and math.isfinite(p.k_nm_per_rad)], key=lambda p: p.cost)
+    tasks = [('free', f'free from {nm_per_deg_label(p.k_nm_per_deg)}', p.best)
+             for p in finite[:2]]
+    if pool is not None:
+        solved = list(pool.map(pool_task, [(*setup, t, None) for t in tasks]))
+    else:
+        solved = [solve_task(run, t, None) for t in tasks]
     best = None
-    for p in finite[:2]:
-        st, sol = run.solve(None, f'free from {nm_per_deg_label(p.k_nm_per_deg)}', p.best)
+    for (_, st, sol), in solved:
         if st.converged and st.verified and (best is None or st.cost < best.stats['cost']):
             best = sol
     arg = curve.argmin(springs_only=True)
