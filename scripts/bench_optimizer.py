@@ -12,8 +12,9 @@ derivatives with the disk cache) it prints
 - the nominal 1.83 m / 80 kg re-solve and a 7-link solve for 1.70 m / 65 kg;
 
 then compares the two paths' costs (same local optimum: within 1e-4 relative) and verdicts.
-``--spring-curve`` also times the 12-point, 3-start J(k) curve (blocks path) and compares every
-point with the curve in tests/fixtures/spring_curve_nominal.json (made before the change).
+``--spring-curve`` also times the 12-point, 3-start J(k) curve (blocks path) in one and in two
+solver processes (``--curve-workers``) and compares every point with the curve in
+tests/fixtures/spring_curve_nominal.json (made before the change).
 ``--subjects`` times the 20-subject curve (``spring_curve --subjects``: each study subject's
 J(k) at the five tested springs and k*, 3 starts) with 1 and with 2 solver processes
 (``--subject-workers``) and compares every point's cost and verdict across the runs and with
@@ -88,17 +89,19 @@ def show(label: str, r: dict) -> None:
           flush=True)
 
 
-def spring_curve_check() -> None:
+def spring_curve_check(workers: int) -> None:
     from toe_opt.model.anthropometry import Anthropometry
     from toe_opt.tuning.spring_curve import DEFAULT_GRID_NM_PER_DEG, compute_curve, curve_json
     t0 = time.perf_counter()
     curve = compute_curve(Anthropometry.from_subject(1.83, 80.0, '9link'),
-                          DEFAULT_GRID_NM_PER_DEG, 3, log=lambda s: None)
+                          DEFAULT_GRID_NM_PER_DEG, 3, log=lambda s: None, workers=workers)
     wall = time.perf_counter() - t0
     doc = curve_json(curve)
     with open(os.path.join(REPO, 'tests', 'fixtures', 'spring_curve_nominal.json')) as f:
         before = {str(p['k_nm_per_deg']): p for p in json.load(f)['points']}
-    print(f'\nspring curve, 12 points x 3 starts (blocks): wall {wall:.0f} s (target <= 90 s)')
+    print(f'\nspring curve, 12 points x 3 starts (blocks), {workers} solver process(es): wall '
+          f'{wall:.0f} s (target <= 90 s); free k* {doc["optimum"]["k_nm_per_deg"]:.4f} '
+          f'Nm/deg, cost {doc["optimum"]["cost"]:.6f}, verified {doc["optimum"]["verified"]}')
     print(f'  {"k [Nm/deg]":<11}{"before: cost":>14}{"verified":>10}{"after: cost":>14}'
           f'{"verified":>10}  same optimum')
     for p in doc['points']:
@@ -179,6 +182,8 @@ def main() -> int:
     ap.add_argument('--paths', nargs='+', default=['casadi', 'blocks'],
                     choices=['casadi', 'blocks'])
     ap.add_argument('--spring-curve', action='store_true')
+    ap.add_argument('--curve-workers', nargs='+', type=int, default=[1, 2],
+                    help='solver processes of the spring-curve runs (the CLI uses 2 on 2 cores)')
     ap.add_argument('--subjects', nargs='?', const=SUBJECTS_XLSX, metavar='XLSX',
                     help='also time the 20-subject curve (default: the study\'s preference file)')
     ap.add_argument('--subject-workers', nargs='+', type=int, default=[1, 2])
@@ -222,7 +227,8 @@ def main() -> int:
                       f'(rel {rel:.1e}: {"same" if rel <= 1e-4 else "DIFFERENT"}), '
                       f'verified {a["verified"]} vs {b["verified"]}')
     if args.spring_curve:
-        spring_curve_check()
+        for n in args.curve_workers:
+            spring_curve_check(n)
     if args.subjects:
         subject_curve_check(args.subjects, args.subject_workers, args.subjects_before,
                             args.subjects_save)
