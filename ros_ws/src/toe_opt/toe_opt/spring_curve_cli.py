@@ -186,14 +186,15 @@ def _recommend(doc: dict) -> dict[str, str]:
 
 
 def _subject_curve(task):
-    """(curve document, log lines) of one subject (runs in a pool process)."""
+    """The curve document of one subject (runs in a pool process; its solve lines are
+    printed as they come, prefixed with the subject)."""
     subj, height, mass, nodes, starts = task
     params = Anthropometry.from_subject(height, mass, '9link')
     opts = SolveOptions(nodes_per_domain=nodes, toe='passive', max_iter=500,
                         max_wall_time_s=60.0)
-    lines: list[str] = []
-    curve = compute_curve(params, TESTED_NM_PER_DEG, starts, opts, log=lines.append)
-    return curve_json(curve), lines
+    curve = compute_curve(params, TESTED_NM_PER_DEG, starts, opts,
+                          log=lambda line: print(f'  S{subj}: {line.strip()}', flush=True))
+    return curve_json(curve)
 
 
 def subjects_main(args) -> int:
@@ -211,15 +212,20 @@ def subjects_main(args) -> int:
     t0 = time.perf_counter()
     tasks = [(int(r['subject']), float(r['height_m']), float(r['mass_kg']),
               args.nodes_per_domain, min(args.starts, 3)) for _, r in subjects.iterrows()]
-    # subjects are independent: one solver process per core (each builds its NLP once)
+    # subjects are independent: one solver process per core (each builds its NLP once);
+    # each solve's line is printed by its process as it ends, each subject here when done
+    from concurrent.futures import as_completed
     with ProcessPoolExecutor(max_workers=args.workers,
                              mp_context=mp.get_context('spawn')) as pool:
-        results = list(pool.map(_subject_curve, tasks))
-    for (subj, *_), (doc, lines) in zip(tasks, results):
+        futures = [pool.submit(_subject_curve, t) for t in tasks]
+        for n, fut in enumerate(as_completed(futures), 1):
+            subj = tasks[futures.index(fut)][0]
+            print(f'subject {subj} done ({n} of {len(tasks)}, '
+                  f'{time.perf_counter() - t0:.0f} s)', flush=True)
+        results = [f.result() for f in futures]
+    for (subj, *_), doc in zip(tasks, results):
         params = Anthropometry.from_subject(doc['height_m'], doc['mass_kg'], '9link')
         print(f'subject {subj}: {params.height_m:.2f} m / {params.mass_kg:.1f} kg', flush=True)
-        for ln in lines:
-            print(ln)
         rec = _recommend(doc)
         ok &= all(q['verified'] for q in doc['points']) and doc['optimum']['verified']
         for how, cond in rec.items():
