@@ -52,9 +52,10 @@ def _points(values: dict) -> list[dict]:
 
 
 def test_compare_agrees_only_on_matching_signs(study):
+    """Agreement: the same sign and both |rho| >= 0.5 (a weak model trend does not count)."""
     up = [1.0, 2.0, 3.0, 4.0, 5.0]
     pts = _points({'heel_off_pct_gait_cycle': [48.6] * 5,            # pinned: constant
-                   'stance_pct_gait_cycle': up, 'stance_time_s': up,
+                   'stance_pct_gait_cycle': up, 'stance_time_s': [1.0, 3.0, 2.0, 2.5, 1.5],
                    'step_length_m': up[::-1], 'speed_m_s': up[::-1],
                    'peak_toe_angle_deg': [40, 30, 20, 10, 0], 'peak_toe_torque_nm': up})
     rows = compare(pts, study, DATA)
@@ -64,9 +65,12 @@ def test_compare_agrees_only_on_matching_signs(study):
     assert ho['experiment_rho'] > 0
     sp = by[('speed_m_s', 'Total')]
     assert sp['model_rho'] == pytest.approx(-1.0)
-    assert sp['agree'] == (sp['experiment_rho'] < 0)
+    assert sp['agree'] == (sp['experiment_rho'] <= -0.5)
     st = by[('stance_pct_gait_cycle', 'Total')]
-    assert st['agree'] == (st['experiment_rho'] > 0)
+    assert st['agree'] == (st['experiment_rho'] >= 0.5)
+    stt = by[('stance_time_s', 'Total')]                # rho +0.1: the sign alone is not enough
+    assert stt['model_rho'] == pytest.approx(0.1) and stt['experiment_rho'] > 0.5
+    assert not stt['agree']
     toe = by[('peak_toe_angle_deg', 'Total')]
     assert toe['conditions'] == ['0', '0.56', '0.98', '1.4'] and toe['agree']
     assert by[('peak_toe_torque_nm', 'Total')]['experiment_rho'] is None

@@ -4,8 +4,9 @@ The model (a planar walker with a passive toe spring) is too simple to predict a
 figures, so what is compared is the *trend across the conditions*: Spearman's rho between the
 stiffness order (0 < 0.56 < 0.98 < 1.4 < inf Nm/deg) and a quantity, for the model and for
 the study's group means (Total and the two median-height groups). ``agree`` is True when both
-rho are defined and have the same non-zero sign. A quantity the model does not change across
-the conditions has an undefined rho and never agrees.
+rho are defined, have the same sign and are both at least ``AGREE_RHO`` (0.5) in size
+(:func:`trend_agrees`, the model study's rule too). A quantity the model does not change
+across the conditions has an undefined rho and never agrees.
 
 Model points are plain dicts keyed by ``k_nm_per_deg`` (a number or ``'inf'``), as written by
 ``toe_opt``'s spring curve; this module does not import toe_opt.
@@ -136,7 +137,7 @@ def compare(points: list[dict], study: StudyData, data_dir: str | None = None) -
             rows.append({'quantity': q, 'unit': QUANTITIES[q], 'group': g,
                          'model_rho': None if math.isnan(mr) else mr,
                          'experiment_rho': None if math.isnan(er) else er,
-                         'agree': _agree(mr, er), 'conditions': list(CONDITIONS),
+                         'agree': trend_agrees(mr, er), 'conditions': list(CONDITIONS),
                          'model': model[q], 'experiment': means[g][q],
                          'note': constant if math.isnan(mr) else ''})
     if data_dir:
@@ -147,7 +148,7 @@ def compare(points: list[dict], study: StudyData, data_dir: str | None = None) -
         rows.append({'quantity': 'peak_toe_angle_deg', 'unit': 'deg', 'group': 'Total',
                      'model_rho': None if math.isnan(mr) else mr,
                      'experiment_rho': None if math.isnan(er) else er,
-                     'agree': _agree(mr, er), 'conditions': conds, 'model': mv,
+                     'agree': trend_agrees(mr, er), 'conditions': conds, 'model': mv,
                      'experiment': [peaks[c] for c in conds],
                      'note': 'ranking only: absolute toe angles are beyond the model; the '
                      'locked toe has no measured angle'})
