@@ -149,7 +149,8 @@ def test_open_loop_simulation_chains_the_intervals_like_one_integration():
     from scipy.integrate import solve_ivp
     from toe_opt.collocation.hermite_simpson import quadratic
     from toe_opt.model.walker import Walker
-    from toe_opt.verification.constrained_dynamics import domain_dynamics, shoot
+    from toe_opt.verification.constrained_dynamics import (com_gap, domain_dynamics,
+                                                           forward_simulation)
     sol = load_reference('7link')
     w = Walker(sol.params)
     n = w.nq
@@ -170,8 +171,9 @@ def test_open_loop_simulation_chains_the_intervals_like_one_integration():
                     rtol=1e-11, atol=1e-11).y[:, -1]
     ep_one = float(np.linalg.norm(com(one[:n]) - com(q[:, -1])))
     ev_one = float(np.linalg.norm(vcom(one[:n], one[n:]) - vcom(q[:, -1], dq[:, -1])))
-    ep, ev = shoot(w, dd, u, h, K, None, q, dq, com, vcom)
+    ends, open_end = forward_simulation(dd, u, h, K, q, dq)
+    ep, ev = com_gap(w, com, vcom, open_end, q, dq, 2 * K)
     assert ep == pytest.approx(ep_one, rel=1e-3, abs=1e-9)
     assert ev == pytest.approx(ev_one, rel=1e-3, abs=1e-8)
     # and it is a real open-loop run: not the last knot-to-knot shot alone
-    assert (ep, ev) != shoot(w, dd, u, h, K, K - 1, q, dq, com, vcom)
+    assert (ep, ev) != com_gap(w, com, vcom, ends[-1], q, dq, 2 * K)

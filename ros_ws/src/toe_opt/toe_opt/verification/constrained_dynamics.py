@@ -96,18 +96,28 @@ def _interval(dd, u, h, k, y0):
     return ivp.y[:, -1] if ivp.success and np.all(np.isfinite(ivp.y[:, -1])) else None
 
 
-def shoot(w, dd, u, h, K, k, q, dq, com, vcom):
-    """COM (position, velocity) error [m, m/s] of a forward simulation from knot ``k`` to knot
-    ``k + 1`` (``k = None``: open loop from the domain's start to its end, interval after
-    interval), torques quadratic per interval as Hermite-Simpson assumes; inf if the
-    integration fails."""
-    n = w.nq
-    ks, b = ([k], 2 * k + 2) if k is not None else (range(K), 2 * K)
-    y = np.concatenate([q[:, 2 * ks[0]], dq[:, 2 * ks[0]]])
-    for i in ks:
-        y = _interval(dd, u, h, i, y)
+def forward_simulation(dd, u, h, K, q, dq):
+    """Forward simulations of one domain with the torques as Hermite-Simpson assumes:
+    ``(ends, open_end)``, where ``ends[k]`` is the state [q; q'] reached at knot ``k + 1``
+    from knot ``k``'s state, and ``open_end`` the state at the domain's end reached open
+    loop from its start, interval after interval (its first interval is ``ends[0]``, not
+    integrated twice). None where an integration failed."""
+    ends = [_interval(dd, u, h, k, np.concatenate([q[:, 2 * k], dq[:, 2 * k]]))
+            for k in range(K)]
+    y = ends[0]
+    for i in range(1, K):
         if y is None:
-            return math.inf, math.inf
+            break
+        y = _interval(dd, u, h, i, y)
+    return ends, y
+
+
+def com_gap(w, com, vcom, y, q, dq, b):
+    """COM (position, velocity) gap [m, m/s] between a simulated state ``y`` = [q; q'] and
+    point ``b`` of the solution; inf for a failed simulation (None)."""
+    if y is None:
+        return math.inf, math.inf
+    n = w.nq
     return (float(np.linalg.norm(com(y[:n]) - com(q[:, b]))),
             float(np.linalg.norm(vcom(y[:n], y[n:]) - vcom(q[:, b], dq[:, b]))))
 

@@ -43,7 +43,8 @@ from ..model.gait_domains import Domain
 from ..collocation.hermite_simpson import interpolate, simpson_weights
 from ..model.walker import SIDES, CONTACT_POINTS, Walker
 from .checks import Check, Limits, Verification
-from .constrained_dynamics import domain_dynamics, quadratic_at, shoot, unstable_rate
+from .constrained_dynamics import (com_gap, domain_dynamics, forward_simulation, quadratic_at,
+                                   unstable_rate)
 
 
 def _worst(values: dict) -> tuple[float, str]:
@@ -129,11 +130,11 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
         # (c) forward simulation with the torques as the transcription interpolates them:
         # from every knot to the next (the gap is the local error), and open-loop over the
         # whole domain (reported with the growth rate of its fastest unstable mode)
-        for k in range(K):
-            ep, ev = shoot(w, dyn[d], u, h, K, k, q, dq, com, vcom)
+        ends, open_end = forward_simulation(dyn[d], u, h, K, q, dq)
+        for k, y in enumerate(ends):
             key = f'{dom.name} interval {k}'
-            sim_pos[key], sim_vel[key] = ep, ev
-        ep, ev = shoot(w, dyn[d], u, h, K, None, q, dq, com, vcom)
+            sim_pos[key], sim_vel[key] = com_gap(w, com, vcom, y, q, dq, 2 * k + 2)
+        ep, ev = com_gap(w, com, vcom, open_end, q, dq, 2 * K)
         rate = unstable_rate(w, dyn[d], q[:, M // 2], dq[:, M // 2], u[:, M // 2])
         sim_detail.append({'domain': dom.name, 'open_loop_com_position_error_m': ep,
                            'open_loop_com_velocity_error_m_s': ev,
