@@ -217,12 +217,11 @@ def subjects_main(args) -> int:
     from concurrent.futures import as_completed
     with ProcessPoolExecutor(max_workers=args.workers,
                              mp_context=mp.get_context('spawn')) as pool:
-        futures = [pool.submit(_subject_curve, t) for t in tasks]
-        for n, fut in enumerate(as_completed(futures), 1):
-            subj = tasks[futures.index(fut)][0]
-            print(f'subject {subj} done ({n} of {len(tasks)}, '
+        subject_of = {pool.submit(_subject_curve, t): t[0] for t in tasks}
+        for n, fut in enumerate(as_completed(subject_of), 1):
+            print(f'subject {subject_of[fut]} done ({n} of {len(tasks)}, '
                   f'{time.perf_counter() - t0:.0f} s)', flush=True)
-        results = [f.result() for f in futures]
+        results = [f.result() for f in subject_of]       # in the order submitted
     for (subj, *_), doc in zip(tasks, results):
         params = Anthropometry.from_subject(doc['height_m'], doc['mass_kg'], '9link')
         print(f'subject {subj}: {params.height_m:.2f} m / {params.mass_kg:.1f} kg', flush=True)
