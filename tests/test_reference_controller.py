@@ -101,17 +101,21 @@ def test_node_follows_the_schedule_and_the_events(tmp_path):
         assert 'LHS_LTS' in n.output() and 'not a finite number' in n.output()
         assert wait_for(lambda: pub_e.get_subscription_count() > 0, timeout=10)
         walk = [(0, 3), (1, 2), (0, 0), (0, 1), (1, 5)]       # LTO RHO LHS LTS RTJO
+        want = ['LTO_RHO', 'RHO_LHS', 'safe_passive', 'LTS_RTJO', 'RTJO_RTO']  # LHS_LTS: NaN
+        # the schedule's own command can still be on its way when the walk starts (its log
+        # line is written first), so each event waits for its own domain, not for any message
         lat = []
         for _ in range(3):
-            for side, kind in walk:
+            for (side, kind), name in zip(walk, want):
                 before = len(cmds)
                 t0 = time.monotonic()
                 pub_e.publish(GaitEvent(side=side, type=kind, source=1))
-                assert wait_for(lambda: len(cmds) > before, timeout=5, period=0.0005)
-                lat.append(cmds[-1][0] - t0)
+                mine = lambda: [t for t, m in cmds[before:] if m.name == name]   # noqa: E731
+                assert wait_for(lambda: mine(), timeout=5, period=0.0005), \
+                    (name, [m.name for _, m in cmds])
+                lat.append(mine()[0] - t0)
         names = [m.name for _, m in cmds]
-        assert names[-5:] == ['LTO_RHO', 'RHO_LHS', 'safe_passive', 'LTS_RTJO',
-                              'RTJO_RTO'], names
+        assert names[-5:] == want, names
         assert all(math.isfinite(m.stiffness) and m.stiffness >= 0 for _, m in cmds)
         # silence: the safe setting within the timeout (+ the 50 ms tick)
         assert wait_for(lambda: cmds[-1][1].name == 'safe_passive', timeout=3)
