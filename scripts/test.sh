@@ -6,6 +6,7 @@
 #  1. every test not marked `serial`, in TOETUNE_TEST_WORKERS processes (pytest-xdist; default:
 #     the cores, at most 4). A file's tests share one process (`--dist loadfile`) so its module
 #     fixtures are built once; each process has its own ROS domain (tests/conftest.py).
+#     Files go out longest first (tests/file_durations.json, see tests/conftest.py).
 #  2. the tests marked `serial` (live replays whose timing is asserted), one process, alone
 #     on the machine.
 # TOETUNE_TEST_WORKERS=1 runs phase 1 in one process too. With PYTEST ARGS (a file, -k ...)
@@ -32,7 +33,8 @@ run_phase() {   # run_phase NAME PYTEST-ARGS... -> 0 passed or nothing selected,
 
 start=$SECONDS
 if [[ "$workers" -gt 1 ]]; then
-  run_phase "1 (${workers} processes)" -m "not serial" -n "$workers" --dist loadfile "$@"
+  run_phase "1 (${workers} processes)" -m "not serial" -n "$workers" --dist loadfile \
+    --no-loadscope-reorder "$@"
 else
   run_phase "1 (one process)" -m "not serial" "$@"
 fi

@@ -48,3 +48,62 @@ def foreign_sqlite(tmp_path):
     con.commit()
     con.close()
     return path
+
+
+# --- test files in order of their measured duration (longest first) -------------------------
+# pytest-xdist's `--dist loadfile` hands out whole files in collection order (scripts/test.sh
+# passes --no-loadscope-reorder); a long file handed out last keeps one process busy while
+# the others idle, so the longest go first. tests/file_durations.json holds each file's
+# seconds (setup + call + teardown of its tests) from a full run; a file not in it counts as
+# long (new files are often end-to-end) until the table is rewritten:
+#   TOETUNE_FILE_DURATIONS=tests/file_durations.json scripts/test.sh
+DURATIONS = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'file_durations.json')
+_UNKNOWN_S = 60.0
+
+
+def _file_durations() -> dict:
+    import json
+    try:
+        with open(DURATIONS) as f:
+            return {k: float(v) for k, v in json.load(f)['seconds'].items()}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return {}
+
+
+def pytest_collection_modifyitems(config, items):
+    seconds = _file_durations()
+    name = lambda it: os.path.basename(it.nodeid.split('::')[0])       # noqa: E731
+    order = {}
+    for i, it in enumerate(items):
+        order.setdefault(name(it), i)
+    # stable: within a file the tests keep their order
+    items.sort(key=lambda it: (-seconds.get(name(it), _UNKNOWN_S), order[name(it)]))
+
+
+_spent: dict = {}
+
+
+def pytest_runtest_logreport(report):
+    # on the xdist controller this sees every worker's reports too
+    f = os.path.basename(report.nodeid.split('::')[0])
+    _spent[f] = _spent.get(f, 0.0) + report.duration
+
+
+def pytest_sessionfinish(session):
+    out = os.environ.get('TOETUNE_FILE_DURATIONS')
+    if not out or os.environ.get('PYTEST_XDIST_WORKER') or not _spent:
+        return
+    import json
+    import platform
+    old = _file_durations() if os.path.abspath(out) == DURATIONS else {}
+    old.update({k: round(v, 1) for k, v in _spent.items()})        # phase 2 adds its files
+    cpu = next((ln.split(':', 1)[1].strip() for ln in open('/proc/cpuinfo')
+                if ln.startswith('model name')), platform.processor()) \
+        if os.path.exists('/proc/cpuinfo') else platform.processor()
+    doc = {'measured_on': f'{os.cpu_count()} cores, {cpu}',
+           'seconds': dict(sorted(old.items(), key=lambda kv: -kv[1]))}
+    tmp = out + '.tmp'
+    with open(tmp, 'w') as f:
+        json.dump(doc, f, indent=1)
+        f.write('\n')
+    os.replace(tmp, out)
