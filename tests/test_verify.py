@@ -177,3 +177,27 @@ def test_open_loop_simulation_chains_the_intervals_like_one_integration():
     assert ev == pytest.approx(ev_one, rel=1e-3, abs=1e-8)
     # and it is a real open-loop run: not the last knot-to-knot shot alone
     assert (ep, ev) != com_gap(w, com, vcom, ends[-1], q, dq, 2 * K)
+
+
+def test_buffered_dynamics_equal_the_casadi_call_in_every_thread():
+    """DomainDynamics evaluates through per-thread numpy buffers: each thread gets the plain
+    CasADi call's numbers for its own state, and a returned row is not overwritten by the
+    next evaluation."""
+    from concurrent.futures import ThreadPoolExecutor
+    from toe_opt.model.walker import Walker
+    from toe_opt.verification.constrained_dynamics import domain_dynamics
+    sol = load_reference('7link')
+    w = Walker(sol.params)
+    dd = domain_dynamics(w, sol.domains[0])
+    rng = np.random.default_rng(3)
+    states = [(rng.uniform(-1, 1, w.nq), rng.uniform(-2, 2, w.nq)) for _ in range(40)]
+    want = [dd.f(q, dq).full().ravel() for q, dq in states]
+    first = dd.rows(*states[0])
+    M0 = first[0].copy()
+    dd.rows(*states[1])
+    assert np.array_equal(first[0], M0)
+    with ThreadPoolExecutor(4) as pool:
+        got = list(pool.map(lambda s: np.concatenate([np.ravel(a, order='F')
+                                                      for a in dd.rows(*s)]), states * 5))
+    for g, ref in zip(got, want * 5):
+        assert np.array_equal(g, ref)

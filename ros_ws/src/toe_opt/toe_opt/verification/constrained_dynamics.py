@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import threading
 
 import casadi as ca
 import numpy as np
@@ -16,8 +17,10 @@ from ..model.walker import Walker
 
 
 class DomainDynamics:
-    """Numeric M, h, stacked contact rows (phi, J, J'q') of one domain, one CasADi call with
-    one dense output (five outputs cost five conversions: most of a forward simulation)."""
+    """Numeric M, h, stacked contact rows (phi, J, J'q') of one domain, one CasADi evaluation
+    with one dense output, through the Function's buffer: numpy arrays bound once (per
+    thread), so an evaluation costs no conversion (29 us instead of 118 us for the 9-link
+    first domain: the conversions were most of a forward simulation)."""
 
     def __init__(self, walker: Walker, dom: Domain):
         q, dq = ca.SX.sym('q', walker.nq), ca.SX.sym('dq', walker.nq)
@@ -35,10 +38,24 @@ class DomainDynamics:
         self._cuts = np.cumsum([n * n, n, nc, nc * n])
         self.n = n
         self.B = np.asarray(walker.B, float)
+        self._local = threading.local()
+
+    def _evaluate(self, q, dq) -> np.ndarray:
+        b = self._local
+        if not hasattr(b, 'run'):
+            b.q, b.dq = np.zeros(self.n), np.zeros(self.n)
+            b.out = np.zeros(self.f.nnz_out(0))
+            b.buf, b.run = self.f.buffer()
+            b.buf.set_arg(0, memoryview(b.q))
+            b.buf.set_arg(1, memoryview(b.dq))
+            b.buf.set_res(0, memoryview(b.out))
+        b.q[:], b.dq[:] = q, dq
+        b.run()
+        return b.out.copy()
 
     def rows(self, q, dq):
         n, nc = self.n, self.nc
-        flat = self.f(q, dq).full().ravel()
+        flat = self._evaluate(q, dq)
         a, b, c, d = self._cuts
         M, h, phi, J, jd = flat[:a], flat[a:b], flat[b:c], flat[c:d], flat[d:]
         return (M.reshape(n, n, order='F'), h, phi, J.reshape(nc, n, order='F'), jd)
