@@ -28,8 +28,8 @@ from .errors import ToeOptError
 from .model.gait_domains import domains_for
 from .plots import plot_spring_curve
 from .solutions.solution_cache import write_json_atomic
-from .tuning.spring_curve import (DEFAULT_GRID_NM_PER_DEG, TESTED_NM_PER_DEG, compute_curve,
-                           curve_json, nearest_tested, predictions)
+from .tuning.spring_curve import (DEFAULT_GRID_NM_PER_DEG, MAX_ITER, TESTED_NM_PER_DEG,
+                                  compute_curve, curve_json, nearest_tested, predictions)
 from .collocation.transcription import SolveOptions
 
 
@@ -130,7 +130,7 @@ def main(argv=None) -> int:
     try:
         params = Anthropometry.from_subject(args.height, args.mass, args.model)
         opts = SolveOptions(nodes_per_domain=args.nodes_per_domain, toe='passive',
-                            max_iter=500, max_wall_time_s=60.0,
+                            max_iter=MAX_ITER,
                             min_domain_times=_domain_times(args.min_domain_time))
         if not 1 <= args.starts <= 4:
             raise ValueError('--starts must be 1..4')
@@ -190,8 +190,7 @@ def _subject_curve(task):
     printed as they come, prefixed with the subject)."""
     subj, height, mass, nodes, starts = task
     params = Anthropometry.from_subject(height, mass, '9link')
-    opts = SolveOptions(nodes_per_domain=nodes, toe='passive', max_iter=500,
-                        max_wall_time_s=60.0)
+    opts = SolveOptions(nodes_per_domain=nodes, toe='passive', max_iter=MAX_ITER)
     curve = compute_curve(params, TESTED_NM_PER_DEG, starts, opts,
                           log=lambda line: print(f'  S{subj}: {line.strip()}', flush=True))
     return curve_json(curve)

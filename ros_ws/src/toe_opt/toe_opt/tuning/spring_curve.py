@@ -43,9 +43,10 @@ __all__ = ['DEFAULT_GRID_NM_PER_DEG', 'TESTED_NM_PER_DEG', 'START_KINDS', 'compu
 
 DEFAULT_GRID_NM_PER_DEG = (0.0, 0.1, 0.25, 0.56, 0.75, 0.98, 1.25, 1.4, 2.0, 3.0, 5.0, math.inf)
 START_KINDS = ('continuation-up', 'continuation-down', 'reference', 'interpolation')
-# per solve: a start that needs more is reported as not converged (the other starts go on)
+# per solve: a start that needs more is reported as not converged (the other starts go on).
+# An iteration cap, not a wall-clock one: the 0 Nm/deg continuation-down start needs 463
+# iterations (45-51 s here), so a 60 s limit decided its verdict by the machine's speed
 MAX_ITER = 500
-MAX_WALL_TIME_S = 60.0
 
 def _grid_rad(grid_nm_per_deg, include_tested: bool = True) -> list[float]:
     ks = sorted({float(k) for k in grid_nm_per_deg}
@@ -68,7 +69,7 @@ def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG
     t0 = time.perf_counter()
     if not 1 <= starts <= len(START_KINDS):
         raise ValueError(f'starts must be 1..{len(START_KINDS)}')
-    opt = options or SolveOptions(max_iter=MAX_ITER, max_wall_time_s=MAX_WALL_TIME_S)
+    opt = options or SolveOptions(max_iter=MAX_ITER)
     opt.toe = 'passive'
     run = Runner(params, opt, log)
     ks = _grid_rad(grid_nm_per_deg, include_tested)
