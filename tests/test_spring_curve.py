@@ -86,3 +86,10 @@ def test_cli_bad_arguments_are_one_line(tmp_path):
         r = subprocess.run([RUN, 'toe_opt', 'spring_curve', '--stiffness', '0.98', *args],
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 2 and 'Traceback' not in r.stderr, (args, r.stderr)
+    # the module run as a script (python -m) reaches the --subjects path too
+    import sys
+    r = subprocess.run([sys.executable, '-m', 'toe_opt.spring_curve_cli', '--subjects',
+                        str(tmp_path / 'missing.xlsx'), '--stiffness', '2'],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and 'Traceback' not in r.stderr, r.stderr
+    assert 'missing.xlsx' in r.stderr and len(r.stderr.strip().splitlines()) == 1

@@ -8,7 +8,8 @@ nearest tested spring and the model's predictions for the five tested springs. W
 experiment (Spearman rho per quantity and group).
 
 With ``--subjects XLSX`` (the study's survey) it runs, for every subject's height and mass,
-the curve over the five tested springs (``--stiffness`` ignored) and k*, recommends the tested
+the curve over the five tested springs (and the ``--stiffness`` grid when one is given) and
+k*, recommends the tested
 spring nearest to k* (the curve's lowest tested spring when k* is not verified or does not
 agree with the curve), and reports how often that is the subject's highest-rated condition,
 against the rate a random pick would reach.
@@ -104,10 +105,10 @@ def main(argv=None) -> int:
                     help='walker model (the toe spring needs toe joints)')
     ap.add_argument('--height', type=float, default=1.83, help='body height [m]')
     ap.add_argument('--mass', type=float, default=80.0, help='body mass [kg]')
-    ap.add_argument('--stiffness', type=_grid, metavar='LIST',
-                    default=list(DEFAULT_GRID_NM_PER_DEG),
+    ap.add_argument('--stiffness', type=_grid, metavar='LIST', default=None,
                     help='grid in Nm/deg, e.g. "0,0.56,0.98,1.4,inf" (the five tested springs '
-                    'are always added)')
+                    'are always added; default 0 ... 5 and inf, with --subjects the five '
+                    'tested springs only)')
     ap.add_argument('--starts', type=int, default=3,
                     help='starts per point: 1 continuation up, 2 + continuation down, '
                     '3 + shipped reference, 4 + generic interpolation guess (slow)')
@@ -127,6 +128,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.subjects:
         return subjects_main(args)
+    if args.stiffness is None:
+        args.stiffness = list(DEFAULT_GRID_NM_PER_DEG)
     try:
         params = Anthropometry.from_subject(args.height, args.mass, args.model)
         opts = SolveOptions(nodes_per_domain=args.nodes_per_domain, toe='passive',
@@ -169,9 +172,6 @@ def main(argv=None) -> int:
     return 0 if ok else 1
 
 
-if __name__ == '__main__':
-    sys.exit(main())
-
 
 def _recommend(doc: dict) -> dict[str, str]:
     """One subject's recommendations (condition labels): ``lowest_effort``, the tested
@@ -188,10 +188,10 @@ def _recommend(doc: dict) -> dict[str, str]:
 def _subject_curve(task):
     """The curve document of one subject (runs in a pool process; its solve lines are
     printed as they come, prefixed with the subject)."""
-    subj, height, mass, nodes, starts = task
+    subj, height, mass, nodes, starts, grid = task
     params = Anthropometry.from_subject(height, mass, '9link')
     opts = SolveOptions(nodes_per_domain=nodes, toe='passive', max_iter=MAX_ITER)
-    curve = compute_curve(params, TESTED_NM_PER_DEG, starts, opts,
+    curve = compute_curve(params, grid, starts, opts,
                           log=lambda line: print(f'  S{subj}: {line.strip()}', flush=True))
     return curve_json(curve)
 
@@ -209,8 +209,15 @@ def subjects_main(args) -> int:
     from concurrent.futures import ProcessPoolExecutor
     rows, recommended, ok = [], {'lowest_effort': {}, 'nearest_k_star': {}}, True
     t0 = time.perf_counter()
+    grid = sorted(set(args.stiffness or ()) | set(TESTED_NM_PER_DEG))
+    if args.starts > 3:
+        print('spring_curve: --subjects uses at most 3 starts per point (the interpolation '
+              'guess is too slow for 20 subjects)', flush=True)
     tasks = [(int(r['subject']), float(r['height_m']), float(r['mass_kg']),
-              args.nodes_per_domain, min(args.starts, 3)) for _, r in subjects.iterrows()]
+              args.nodes_per_domain, min(args.starts, 3), grid)
+             for _, r in subjects.iterrows()]
+    print(f'spring curves of {len(tasks)} subjects: {len(grid)} stiffnesses x '
+          f'{min(args.starts, 3)} starts, {args.workers} solver processes', flush=True)
     # subjects are independent: one solver process per core (each builds its NLP once);
     # each solve's line is printed by its process as it ends, each subject here when done
     from concurrent.futures import as_completed
@@ -244,3 +251,7 @@ def subjects_main(args) -> int:
         write_json_atomic(args.json, out)
         print(f'wrote {args.json}')
     return 0 if ok else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
