@@ -10,7 +10,6 @@ Prints p50 / p90 / p99 / max [ms] and the CPU. Target (issue #22): p99 <= 5 ms.
 from __future__ import annotations
 
 import argparse
-import platform
 import sys
 import threading
 import time
@@ -19,19 +18,10 @@ import numpy as np
 from bench_ros import node_under_test  # first: the isolated ROS domain, before rclpy loads
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import GaitEvent, ImpedanceState, StiffnessSchedule, StiffnessSetpoint
+from toe_opt.machine import cpu_name
 
 DOMAINS = ['LTO_RHO', 'RHO_LHS', 'LHS_LTS', 'LTS_RTJO', 'RTJO_RTO']
 WALK = [(0, 3), (1, 2), (0, 0), (0, 1), (1, 5)]        # the events opening them, in order
-
-
-def _cpu() -> str:
-    try:
-        for line in open('/proc/cpuinfo'):
-            if line.startswith('model name'):
-                return line.split(':', 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or 'unknown CPU'
 
 
 def main(argv=None) -> int:
@@ -82,7 +72,7 @@ def main(argv=None) -> int:
         return 1
     ms = 1e3 * np.asarray(lat)
     print(f'reference_controller event -> command, {len(lat)} events at {args.rate:g} Hz '
-          f'({missed} without the expected command); {_cpu()}:')
+          f'({missed} without the expected command); {cpu_name()}:')
     print(f'  p50 {np.percentile(ms, 50):.2f} ms  p90 {np.percentile(ms, 90):.2f} ms  '
           f'p99 {np.percentile(ms, 99):.2f} ms  max {ms.max():.2f} ms')
     return 0

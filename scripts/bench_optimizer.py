@@ -27,7 +27,6 @@ import argparse
 import json
 import math
 import os
-import platform
 import subprocess
 import sys
 import tempfile
@@ -35,17 +34,6 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
-
-
-def cpu_name() -> str:
-    try:
-        with open('/proc/cpuinfo') as f:
-            for line in f:
-                if line.startswith('model name'):
-                    return line.split(':', 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or 'unknown CPU'
 
 
 def child(path: str, model: str, height: float, mass: float) -> None:
@@ -199,6 +187,7 @@ def main() -> int:
         path, model, h, m = args.child
         child(path, model, float(h), float(m))
         return 0
+    from toe_opt.machine import cpu_name
     print(f'machine: {os.cpu_count()} cores, {cpu_name()}; casadi derivative paths '
           f'{args.paths}', flush=True)
     results = {}

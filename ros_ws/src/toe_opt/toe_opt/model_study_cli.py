@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import platform
 import sys
 import time
 
@@ -24,19 +23,13 @@ from .errors import ToeOptError
 from .model.anthropometry import Anthropometry
 from .model.gait_domains import sequences_for
 from .solutions.solution_cache import write_json_atomic
+from .machine import cpu_name
 from .model_study_text import summary_lines
 from .tuning.model_study import CONDITIONS, MESHES, VARIANTS, run_variant, variant_named
 
 
 def _cpu() -> str:
-    try:
-        with open('/proc/cpuinfo') as f:
-            for line in f:
-                if line.startswith('model name'):
-                    return f'{os.cpu_count()} x {line.split(":", 1)[1].strip()}'
-    except OSError:
-        pass
-    return f'{os.cpu_count()} x {platform.processor() or "unknown CPU"}'
+    return f'{os.cpu_count()} x {cpu_name()}'
 
 
 def _parser() -> argparse.ArgumentParser:
