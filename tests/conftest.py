@@ -70,14 +70,18 @@ def _file_durations() -> dict:
         return {}
 
 
+def _file_of(nodeid: str) -> str:
+    return os.path.basename(nodeid.split('::')[0])
+
+
 def pytest_collection_modifyitems(config, items):
     seconds = _file_durations()
-    name = lambda it: os.path.basename(it.nodeid.split('::')[0])       # noqa: E731
     order = {}
     for i, it in enumerate(items):
-        order.setdefault(name(it), i)
+        order.setdefault(_file_of(it.nodeid), i)
     # stable: within a file the tests keep their order
-    items.sort(key=lambda it: (-seconds.get(name(it), _UNKNOWN_S), order[name(it)]))
+    items.sort(key=lambda it: (-seconds.get(_file_of(it.nodeid), _UNKNOWN_S),
+                               order[_file_of(it.nodeid)]))
 
 
 _spent: dict = {}
@@ -85,7 +89,7 @@ _spent: dict = {}
 
 def pytest_runtest_logreport(report):
     # on the xdist controller this sees every worker's reports too
-    f = os.path.basename(report.nodeid.split('::')[0])
+    f = _file_of(report.nodeid)
     _spent[f] = _spent.get(f, 0.0) + report.duration
 
 
@@ -94,16 +98,10 @@ def pytest_sessionfinish(session):
     if not out or os.environ.get('PYTEST_XDIST_WORKER') or not _spent:
         return
     import json
-    import platform
+    from toe_opt.atomic_file import atomic_write_text
+    from toe_opt.machine import cpu_name
     old = _file_durations() if os.path.abspath(out) == DURATIONS else {}
     old.update({k: round(v, 1) for k, v in _spent.items()})        # phase 2 adds its files
-    cpu = next((ln.split(':', 1)[1].strip() for ln in open('/proc/cpuinfo')
-                if ln.startswith('model name')), platform.processor()) \
-        if os.path.exists('/proc/cpuinfo') else platform.processor()
-    doc = {'measured_on': f'{os.cpu_count()} cores, {cpu}',
+    doc = {'measured_on': f'{os.cpu_count()} cores, {cpu_name()}',
            'seconds': dict(sorted(old.items(), key=lambda kv: -kv[1]))}
-    tmp = out + '.tmp'
-    with open(tmp, 'w') as f:
-        json.dump(doc, f, indent=1)
-        f.write('\n')
-    os.replace(tmp, out)
+    atomic_write_text(out, json.dumps(doc, indent=1) + '\n')
