@@ -111,7 +111,7 @@ def test_node_follows_the_schedule_and_the_events(tmp_path):
                 t0 = time.monotonic()
                 pub_e.publish(GaitEvent(side=side, type=kind, source=1))
                 mine = lambda: [t for t, m in cmds[before:] if m.name == name]   # noqa: E731
-                assert wait_for(lambda: mine(), timeout=5, period=0.0005), \
+                assert wait_for(mine, timeout=5, period=0.0005), \
                     (name, [m.name for _, m in cmds])
                 lat.append(mine()[0] - t0)
         names = [m.name for _, m in cmds]

@@ -9,10 +9,9 @@ experiment (Spearman rho per quantity and group).
 
 With ``--subjects XLSX`` (the study's survey) it runs, for every subject's height and mass,
 the curve over the five tested springs (and the ``--stiffness`` grid when one is given) and
-k*, recommends the tested
-spring nearest to k* (the curve's lowest tested spring when k* is not verified or does not
-agree with the curve), and reports how often that is the subject's highest-rated condition,
-against the rate a random pick would reach.
+k*, recommends the tested spring nearest to k* (the curve's lowest tested spring when k* is
+not verified or does not agree with the curve), and reports how often that is the subject's
+highest-rated condition, against the rate a random pick would reach.
 
 Exit status: 0 when every point and k* are converged and verified and k* agrees with the
 curve; 1 otherwise (the JSON says what failed); 2 on bad arguments or unreadable data.
@@ -210,14 +209,14 @@ def subjects_main(args) -> int:
     rows, recommended, ok = [], {'lowest_effort': {}, 'nearest_k_star': {}}, True
     t0 = time.perf_counter()
     grid = sorted(set(args.stiffness or ()) | set(TESTED_NM_PER_DEG))
-    if args.starts > 3:
+    starts = min(args.starts, 3)
+    if args.starts > starts:
         print('spring_curve: --subjects uses at most 3 starts per point (the interpolation '
               'guess is too slow for 20 subjects)', flush=True)
     tasks = [(int(r['subject']), float(r['height_m']), float(r['mass_kg']),
-              args.nodes_per_domain, min(args.starts, 3), grid)
-             for _, r in subjects.iterrows()]
-    print(f'spring curves of {len(tasks)} subjects: {len(grid)} stiffnesses x '
-          f'{min(args.starts, 3)} starts, {args.workers} solver processes', flush=True)
+              args.nodes_per_domain, starts, grid) for _, r in subjects.iterrows()]
+    print(f'spring curves of {len(tasks)} subjects: {len(grid)} stiffnesses x {starts} '
+          f'starts, {args.workers} solver processes', flush=True)
     # subjects are independent: one solver process per core (each builds its NLP once);
     # each solve's line is printed by its process as it ends, each subject here when done
     from concurrent.futures import as_completed
