@@ -22,11 +22,11 @@ def doc():
     lines = []
     curve = compute_curve(Anthropometry.from_subject(1.83, 80.0, '9link'), [0.56, 0.98, math.inf],
                           starts=2, log=lines.append, include_tested=False)
-    return curve_json(curve), lines
+    return curve_json(curve), lines, curve
 
 
 def test_points_carry_every_field_and_are_verified(doc):
-    d, lines = doc
+    d, lines, _ = doc
     assert [p['k_nm_per_deg'] for p in d['points']] == [0.56, 0.98, 'inf']
     for p in d['points']:
         assert FIELDS <= set(p), FIELDS - set(p)
@@ -43,7 +43,7 @@ def test_points_carry_every_field_and_are_verified(doc):
 
 
 def test_free_optimum_is_checked_against_the_curve(doc):
-    d, _ = doc
+    d, _, _ = doc
     o = d['optimum']
     assert o['verified'] and o['k_nm_per_deg'] >= 0
     lowest = min(p['cost'] for p in d['points'] if p['k_nm_per_deg'] != 'inf')
@@ -62,7 +62,7 @@ def test_a_solver_pool_solves_the_same_pieces(doc):
     """workers=2 (the CLI's default on two cores) runs the pieces in pool processes; each is
     the same solve as in one process: 0.98 from the reference is the fixture's
     continuation-down start (its chain begins there), to 1e-7."""
-    d, _ = doc
+    d, _, _ = doc
     curve = compute_curve(Anthropometry.from_subject(1.83, 80.0, '9link'), [0.98], starts=1,
                           log=lambda s: None, include_tested=False, workers=2)
     pooled = curve_json(curve)
@@ -72,6 +72,39 @@ def test_a_solver_pool_solves_the_same_pieces(doc):
     assert p['start_costs']['continuation-up']['cost'] == pytest.approx(one['cost'], rel=1e-7)
     # the free-k solve ran in the pool too, from that point
     assert pooled['optimum']['verified'] and pooled['optimum']['cost'] <= p['cost'] + 1e-3
+
+
+def test_subjects_are_dealt_into_chains_from_the_body_nearest_the_reference():
+    from toe_opt.tuning.subject_chain import chains, pivot_of
+    who = [(1, 1.60, 50.0), (2, 1.80, 81.0), (3, 1.75, 60.0), (4, 1.55, 45.0), (5, 1.70, 70.0),
+           (6, 1.75, 56.0)]
+    assert pivot_of(who) == (2, 1.80, 81.0)
+    # outwards from 1.80 m: 1.75 (60 kg nearer 81 first), 1.75, 1.70, 1.60, 1.55
+    assert chains(who, who[1], 2) == [[(3, 1.75, 60.0), (5, 1.70, 70.0), (4, 1.55, 45.0)],
+                                      [(6, 1.75, 56.0), (1, 1.60, 50.0)]]
+    assert chains(who, who[1], 1) == [[who[2], who[5], who[4], who[0], who[3]]]
+    assert chains([who[1]], who[1], 2) == []
+
+
+def test_a_neighbour_curve_starts_every_point_from_the_other_body(doc):
+    """Each stiffness of a new body is solved once, warm from the other body's solution at
+    that stiffness, and reaches the optimum a start from the shipped reference reaches."""
+    from toe_opt.collocation.transcription import SolveOptions
+    from toe_opt.tuning.curve_solves import Runner
+    from toe_opt.tuning.subject_chain import neighbour_curve
+    lines = []
+    p1 = Anthropometry.from_subject(1.76, 72.0, '9link')
+    run = Runner(p1, SolveOptions(toe='passive', max_iter=500), lines.append)
+    d = curve_json(neighbour_curve(run, p1, doc[2]))
+    assert (d['height_m'], d['mass_kg']) == (1.76, 72.0)
+    for p in d['points']:
+        assert p['verified'] and list(p['start_costs']) == ['neighbour'], p
+    st, _ = run.solve(0.98 / DEG, 'reference', run.ref)
+    assert st.verified
+    assert d['points'][1]['cost'] == pytest.approx(st.cost, rel=1e-4)
+    o = d['optimum']
+    assert o['verified'] and o['cost'] <= d['points'][0]['cost'] + 1e-3
+    assert sum('free from neighbour' in ln for ln in lines) == 1
 
 
 def test_nearest_tested_spring():

@@ -9,9 +9,12 @@ experiment (Spearman rho per quantity and group).
 
 With ``--subjects XLSX`` (the study's survey) it runs, for every subject's height and mass,
 the curve over the five tested springs (and the ``--stiffness`` grid when one is given) and
-k*, recommends the tested spring nearest to k* (the curve's lowest tested spring when k* is
-not verified or does not agree with the curve), and reports how often that is the subject's
-highest-rated condition, against the rate a random pick would reach.
+k*: the full multi-start curve for the subject nearest the reference body, every other
+subject warm from a similar body's solutions (``--subject-starts full``: every subject's own
+multi-start curve; see toe_opt.tuning.subject_chain). It recommends the tested spring
+nearest to k* (the curve's lowest tested spring when k* is not verified or does not agree
+with the curve), and reports how often that is the subject's highest-rated condition,
+against the rate a random pick would reach.
 
 Exit status: 0 when every point and k* are converged and verified and k* agrees with the
 curve; 1 otherwise (the JSON says what failed); 2 on bad arguments or unreadable data.
@@ -29,7 +32,7 @@ from .model.gait_domains import domains_for
 from .plots import plot_spring_curve
 from .solutions.solution_cache import write_json_atomic
 from .tuning.spring_curve import (DEFAULT_GRID_NM_PER_DEG, MAX_ITER, TESTED_NM_PER_DEG,
-                                  compute_curve, curve_json, nearest_tested, predictions)
+                                  compute_curve, curve_json, predictions)
 from .collocation.transcription import SolveOptions
 
 
@@ -122,10 +125,16 @@ def main(argv=None) -> int:
     ap.add_argument('--workers', type=int, default=min(2, os.cpu_count() or 1),
                     help='solver processes (one curve: its independent pieces; --subjects: '
                          'one subject each); default min(2, cores)')
+    ap.add_argument('--subject-starts', choices=('neighbour', 'full'), default='neighbour',
+                    help="with --subjects: 'neighbour' solves the full multi-start curve for "
+                    'the subject nearest the reference body and starts every other subject '
+                    "from a similar body's solution at the same spring (fast); 'full' "
+                    "solves every subject's own multi-start curve (about 5x slower)")
     ap.add_argument('--json', metavar='OUT', help='write the curve here')
     ap.add_argument('--plot', metavar='DIR', help='write spring_curve.png here')
     args = ap.parse_args(argv)
     if args.subjects:
+        from .spring_curve_subjects import subjects_main
         return subjects_main(args)
     if args.stiffness is None:
         args.stiffness = list(DEFAULT_GRID_NM_PER_DEG)
@@ -168,87 +177,6 @@ def main(argv=None) -> int:
     if not ok:
         print('spring_curve: not every point converged and verified, or k* disagrees with '
               'the curve (see above)', file=sys.stderr)
-    return 0 if ok else 1
-
-
-
-def _recommend(doc: dict) -> dict[str, str]:
-    """One subject's recommendations (condition labels): ``lowest_effort``, the tested
-    condition of lowest J (the locked toe included); ``nearest_k_star``, the finite tested
-    spring nearest to the verified free-k optimum ('' when there is none)."""
-    from toe_study.model_comparison import condition_label
-    o = doc['optimum']
-    b = doc.get('best_tested_spring')
-    return {'lowest_effort': condition_label(b['k_nm_per_deg']) if b else '',
-            'nearest_k_star': condition_label(nearest_tested(o['k_nm_per_rad']))
-            if o['verified'] and o['k_nm_per_rad'] is not None else ''}
-
-
-def _subject_curve(task):
-    """The curve document of one subject (runs in a pool process; its solve lines are
-    printed as they come, prefixed with the subject)."""
-    subj, height, mass, nodes, starts, grid = task
-    params = Anthropometry.from_subject(height, mass, '9link')
-    opts = SolveOptions(nodes_per_domain=nodes, toe='passive', max_iter=MAX_ITER)
-    curve = compute_curve(params, grid, starts, opts,
-                          log=lambda line: print(f'  S{subj}: {line.strip()}', flush=True))
-    return curve_json(curve)
-
-
-def subjects_main(args) -> int:
-    from toe_study.model_comparison import preference_agreement
-    from toe_study.study_data import load_preferences
-    try:
-        subjects, pref = load_preferences(args.subjects)
-    except (ValueError, OSError) as exc:
-        print(f'spring_curve: error: {exc}', file=sys.stderr)
-        return 2
-    import multiprocessing as mp
-    import time
-    from concurrent.futures import ProcessPoolExecutor
-    rows, recommended, ok = [], {'lowest_effort': {}, 'nearest_k_star': {}}, True
-    t0 = time.perf_counter()
-    grid = sorted(set(args.stiffness or ()) | set(TESTED_NM_PER_DEG))
-    starts = min(args.starts, 3)
-    if args.starts > starts:
-        print('spring_curve: --subjects uses at most 3 starts per point (the interpolation '
-              'guess is too slow for 20 subjects)', flush=True)
-    tasks = [(int(r['subject']), float(r['height_m']), float(r['mass_kg']),
-              args.nodes_per_domain, starts, grid) for _, r in subjects.iterrows()]
-    print(f'spring curves of {len(tasks)} subjects: {len(grid)} stiffnesses x {starts} '
-          f'starts, {args.workers} solver processes', flush=True)
-    # subjects are independent: one solver process per core (each builds its NLP once);
-    # each solve's line is printed by its process as it ends, each subject here when done
-    from concurrent.futures import as_completed
-    with ProcessPoolExecutor(max_workers=args.workers,
-                             mp_context=mp.get_context('spawn')) as pool:
-        subject_of = {pool.submit(_subject_curve, t): t[0] for t in tasks}
-        for n, fut in enumerate(as_completed(subject_of), 1):
-            print(f'subject {subject_of[fut]} done ({n} of {len(tasks)}, '
-                  f'{time.perf_counter() - t0:.0f} s)', flush=True)
-        results = [f.result() for f in subject_of]       # in the order submitted
-    for (subj, *_), doc in zip(tasks, results):
-        params = Anthropometry.from_subject(doc['height_m'], doc['mass_kg'], '9link')
-        print(f'subject {subj}: {params.height_m:.2f} m / {params.mass_kg:.1f} kg', flush=True)
-        rec = _recommend(doc)
-        ok &= all(q['verified'] for q in doc['points']) and doc['optimum']['verified']
-        for how, cond in rec.items():
-            if cond:
-                recommended[how][subj] = cond
-        rows.append({'subject': subj, 'height_m': params.height_m, 'mass_kg': params.mass_kg,
-                     'recommended': rec, 'optimum': doc['optimum'], 'points': doc['points']})
-        print(f'  -> lowest-effort tested condition {rec["lowest_effort"] or "none"}, tested '
-              f'spring nearest to k* {rec["nearest_k_star"] or "none"} (Nm/deg)', flush=True)
-    agreement = {how: preference_agreement(r, pref) for how, r in recommended.items()}
-    out = {'subjects': rows, 'agreement': agreement,
-           'wall_time_s': time.perf_counter() - t0}
-    for how, a in agreement.items():
-        print(f'{how}: hit rate {a["hits"]}/{a["n"]} = {a["hit_rate"]:.2f} '
-              f'(chance {a["chance_hit_rate"]:.2f})')
-    print(f'wall time {out["wall_time_s"]:.0f} s')
-    if args.json:
-        write_json_atomic(args.json, out)
-        print(f'wrote {args.json}')
     return 0 if ok else 1
 
 

@@ -33,6 +33,14 @@ class Runner:
         self.options = options
         self._rigid: StepProblem | None = None
 
+    def set_subject(self, params: Anthropometry) -> None:
+        """Solve for another body from now on (same model and options; no rebuild)."""
+        self.params = params
+        self.pb.set_subject(params)
+        if self._rigid is not None:
+            self._rigid.set_subject(
+                Anthropometry.from_subject(params.height_m, params.mass_kg, '7link'))
+
     def rigid(self) -> StepProblem:
         """The 7-link (rigid foot = locked toe) problem for the same subject."""
         if self._rigid is None:

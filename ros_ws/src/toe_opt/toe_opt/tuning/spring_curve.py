@@ -59,19 +59,20 @@ def _grid_rad(grid_nm_per_deg, include_tested: bool = True) -> list[float]:
 def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG,
                   starts: int = 3, options: SolveOptions | None = None,
                   log: Log = print, include_tested: bool = True,
-                  workers: int = 1) -> SpringCurve:
+                  workers: int = 1, runner: Runner | None = None) -> SpringCurve:
     """J(k) over the grid (with the five tested springs unless ``include_tested`` is False)
     and k*. ``workers`` > 1 runs the independent pieces (the two continuation chains, each
     spring's reference start, the locked toe, then the two free-k solves) in that many solver
     processes; every piece is the same sequence of solves as in one process, so the curve is
-    the same."""
+    the same. ``runner``: solve in this process with it (its subject set to ``params``)
+    instead of building one."""
     import time
     t0 = time.perf_counter()
     if not 1 <= starts <= len(START_KINDS):
         raise ValueError(f'starts must be 1..{len(START_KINDS)}')
     opt = options or SolveOptions(max_iter=MAX_ITER)
     opt.toe = 'passive'
-    run = Runner(params, opt, log)
+    run = runner or Runner(params, opt, log)
     ks = _grid_rad(grid_nm_per_deg, include_tested)
     finite = [k for k in ks if math.isfinite(k)]
     points = {k: CurvePoint(k) for k in ks}
@@ -116,13 +117,14 @@ def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG
     return curve
 
 
-def _free_optimum(run: Runner, curve: SpringCurve, pool=None, setup=None) -> Optimum:
+def _free_optimum(run: Runner, curve: SpringCurve, pool=None, setup=None,
+                  seeds=None) -> Optimum:
     """k free, warm from the two best finite-k points (in ``pool``'s processes side by side
-    when given); checked against the curve."""
+    when given), or from ``seeds`` [(kind, StepSolution)]; checked against the curve."""
     finite = sorted([p for p in curve.points if p.best is not None
                      and math.isfinite(p.k_nm_per_rad)], key=lambda p: p.cost)
-    tasks = [('free', f'free from {nm_per_deg_label(p.k_nm_per_deg)}', p.best)
-             for p in finite[:2]]
+    tasks = [('free', kind, sol) for kind, sol in seeds] if seeds is not None else \
+        [('free', f'free from {nm_per_deg_label(p.k_nm_per_deg)}', p.best) for p in finite[:2]]
     if pool is not None:
         solved = list(pool.map(pool_task, [(*setup, t, None) for t in tasks]))
     else:
