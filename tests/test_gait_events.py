@@ -313,3 +313,37 @@ def test_levels_are_learnt_from_the_trial_noise():
     fixed = learn_thresholds(m.t, m.marker('R.Heel')[:, 2], m.marker('R.Toe.Tip')[:, 2], st,
                              m.rate_hz, DetectionConfig(heel_rise_low_m=0.003))
     assert fixed.low_m == 0.003
+
+
+def test_fast_median_is_numpys_to_the_bit():
+    """signals.median (used per stance) returns exactly np.median: odd and even lengths,
+    wide scales, NaN in -> NaN out, empty -> NaN."""
+    from gait_analysis.events.signals import median
+    rng = np.random.default_rng(7)
+    for n in list(range(1, 30)) + [100, 1001]:
+        for scale in (1e-4, 1.0, 1e4):
+            x = rng.normal(size=n) * scale
+            assert median(x) == float(np.median(x)), n
+    assert median(np.array([3.0, 1.0])) == 2.0
+    assert np.isnan(median(np.array([1.0, np.nan, 2.0]))) and np.isnan(median(np.array([])))
+
+
+def test_stance_samples_are_marked_by_search_not_by_scanning():
+    """learn_thresholds' in-stance mask from searchsorted equals the per-stance comparison
+    (overlapping, open-ended, single-sample and empty stances)."""
+    from gait_analysis.events.offline import learn_thresholds
+    t = np.linspace(0.0, 10.0, 1001)
+    z = 0.05 + 1e-4 * np.sin(37.0 * t)
+    stances = [(float('nan'), 0.5), (1.0, 2.0), (1.5, 3.0), (5.0, 5.0), (6.2, 6.1),
+               (9.5, float('nan'))]
+    lv = learn_thresholds(t, z, z, stances, 100.0, DetectionConfig())
+    inside = np.zeros(len(t), bool)
+    for a, b in stances:
+        a = t[0] if not np.isfinite(a) else a
+        b = t[-1] if not np.isfinite(b) else b
+        inside |= (t >= a) & (t <= b)
+    from gait_analysis.events.signals import noise_sigma
+    cuts = np.flatnonzero(np.diff(inside.astype(int))) + 1
+    runs = [r for r, m in zip(np.split(z, cuts), np.split(inside, cuts)) if m[0] and len(r) > 6]
+    assert lv.noise_m == pytest.approx(float(np.median([noise_sigma(r) for r in runs])),
+                                       rel=1e-12)

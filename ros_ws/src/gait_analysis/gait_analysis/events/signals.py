@@ -63,6 +63,20 @@ def percentile(x: np.ndarray, q: float) -> float:
     return float(p[k] + (pos - k) * (p[k + 1] - p[k]))
 
 
+def median(x) -> float:
+    """``np.median`` of a 1-D array (NaN if any value is NaN), without its per-call overhead:
+    the same value to the bit (the mean of the two middle values for an even length)."""
+    x = np.asarray(x, float).ravel()
+    n = len(x)
+    if not n or np.isnan(x).any():
+        return float('nan')
+    k = n // 2
+    if n % 2:
+        return float(np.partition(x, k)[k])
+    p = np.partition(x, (k - 1, k))
+    return float((p[k - 1] + p[k]) / 2)
+
+
 def run_start(mask: np.ndarray, j: int) -> int:
     """Smallest i <= j with mask[i:j] all true (the start of the run ending before j)."""
     false = np.flatnonzero(~mask[:j])
@@ -75,4 +89,4 @@ def noise_sigma(z: np.ndarray) -> float:
     d2 = np.diff(z[np.isfinite(z)], 2)
     if len(d2) < 5:
         return float('nan')
-    return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / np.sqrt(6.0))
+    return float(1.4826 * median(np.abs(d2 - median(d2))) / np.sqrt(6.0))

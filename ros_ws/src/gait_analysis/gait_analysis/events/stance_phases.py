@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .height_fits import transition
+from .signals import median
 
 PLATEAU_S = 0.1          # width of the window a plateau is found in [s]
 RISE_FIT_M = 0.010       # the heel-rise fit ends once the heel is this far above its plateau
@@ -105,7 +106,7 @@ def hinge_onset(t: np.ndarray, z: np.ndarray) -> tuple[float, float] | None:
     t, z = t[ok], z[ok]
     if len(t) < 5:
         return None
-    dt = float(np.median(np.diff(t)))
+    dt = median(np.diff(t))
     cands = np.arange(t[1], t[-2] + 1e-12, dt / ONSET_STEPS)
     line, _ = np.linalg.qr(np.column_stack([np.ones_like(t), t - t[0]]))
     zr = z - line @ (line.T @ z)
@@ -138,7 +139,7 @@ def foot_flat(t, zf, i_from: int, i_to: int, fs: float, low: float, high: float,
     if not len(ok):
         return None
     s0 = i_from + int(ok[0])
-    level = float(np.median(zf[s0:s0 + width]))
+    level = median(zf[s0:s0 + width])
     p = Plateau(s0, s0 + width, level, float(r[ok[0]]))
     td = transition(t, zf - level, i_from, s0 + width, low, high, rising=False)
     if td is None or not t[i_from] <= td[0] <= t[s0 + width - 1]:

@@ -47,11 +47,17 @@ def learn_thresholds(t, heel_z, toe_z, stances, fs: float,
     ``HIGH_PER_LOW`` low levels. Impact speed: ``IMPACT_FRACTION`` of the heel's median peak
     descent speed in the swings (a heel that arrives with a sizeable part of its swing speed
     lands with an impact; one that settles slowly lands softly)."""
-    inside = np.zeros(len(t), bool)
+    # the samples with a <= t <= b for some stance (t ascending): +1 / -1 at each stance's
+    # first and one-past-last sample, summed
+    mark = np.zeros(len(t) + 1, int)
     for a, b in stances:
         a = t[0] if not np.isfinite(a) else a
         b = t[-1] if not np.isfinite(b) else b
-        inside |= (t >= a) & (t <= b)
+        i0, i1 = np.searchsorted(t, a, 'left'), np.searchsorted(t, b, 'right')
+        if i0 < i1:
+            mark[i0] += 1
+            mark[i1] -= 1
+    inside = np.cumsum(mark[:-1]) > 0
     cuts = np.flatnonzero(np.diff(inside.astype(int))) + 1       # stance / swing runs
     in_stance = [run[0] for run in np.split(inside, cuts)]
     sig = []
