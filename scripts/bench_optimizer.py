@@ -16,9 +16,12 @@ then compares the two paths' costs (same local optimum: within 1e-4 relative) an
 solver processes (``--curve-workers``) and compares every point with the curve in
 tests/fixtures/spring_curve_nominal.json (made before the change).
 ``--subjects`` times the 20-subject curve (``spring_curve --subjects``: each study subject's
-J(k) at the five tested springs and k*, 3 starts) with 1 and with 2 solver processes
-(``--subject-workers``) and compares every point's cost and verdict across the runs and with
-``--subjects-before`` (the JSON of an earlier run, e.g. one saved with ``--subjects-save``).
+J(k) at the five tested springs and k*) with 1 and with 2 solver processes
+(``--subject-workers``) for each ``--subject-starts`` (``neighbour``: the pivot subject's
+3-start curve, the others warm from a similar body; ``full``: every subject's own 3-start
+curve, the code before) and compares every point's cost and verdict across the runs and with
+``--subjects-before`` (default tests/fixtures/subject_springs_full.json, the ``full`` run of
+commit dd8f5d2; ``--subjects-save`` writes a new one).
 The CPU model and core count are printed first. Run with the workspace sourced.
 """
 from __future__ import annotations
@@ -102,6 +105,7 @@ def spring_curve_check(workers: int) -> None:
               f'{fmt(ca_)}{str(p["verified"]):>10}  {same}')
 
 
+SUBJECTS_BEFORE = os.path.join(REPO, 'tests', 'fixtures', 'subject_springs_full.json')
 SUBJECTS_XLSX = os.path.join(REPO, '..', 'shared', 'data', 'toe_experiment', '01. Preference.xlsx')
 
 
@@ -118,15 +122,15 @@ def _subject_points(doc: dict) -> dict:
 
 
 def subject_curve_check(xlsx: str, workers: list[int], before_path: str | None,
-                        keep: str | None) -> None:
+                        keep: str | None, starts_modes=('neighbour',)) -> None:
     """The 20-subject curve (``spring_curve --subjects``: the five tested springs and k* per
-    subject, 3 starts) with each worker count; every point compared across the runs."""
+    subject) with each start mode and worker count; every point compared across the runs."""
     runs = []
-    for n in workers:
+    for mode, n in [(m, n) for m in starts_modes for n in workers]:
         out = os.path.join(tempfile.mkdtemp(prefix='toetune-subjects-'), 'subjects.json')
         t0 = time.perf_counter()
         r = subprocess.run([os.path.join(HERE, 'run'), 'toe_opt', 'spring_curve', '--subjects',
-                            xlsx, '--workers', str(n), '--json', out],
+                            xlsx, '--workers', str(n), '--subject-starts', mode, '--json', out],
                            capture_output=True, text=True)
         wall = time.perf_counter() - t0
         if not os.path.exists(out):
@@ -135,10 +139,11 @@ def subject_curve_check(xlsx: str, workers: list[int], before_path: str | None,
         with open(out) as f:
             doc = json.load(f)
         pts = _subject_points(doc)
-        print(f'\n20-subject curve (spring_curve --subjects), {n} worker(s): wall {wall:.0f} s '
-              f'with process start (target <= 600 s); {len(doc["subjects"])} subjects, '
-              f'{sum(v[1] for v in pts.values())} of {len(pts)} points verified', flush=True)
-        runs.append((f'{n} worker(s)', pts))
+        print(f'\n20-subject curve (spring_curve --subjects --subject-starts {mode}), {n} '
+              f'worker(s): wall {wall:.0f} s with process start (target <= 600 s); '
+              f'{len(doc["subjects"])} subjects, {sum(v[1] for v in pts.values())} of '
+              f'{len(pts)} points verified', flush=True)
+        runs.append((f'{mode}, {n} worker(s)', pts))
         if keep and len(runs) == 1:
             with open(keep, 'w') as f:
                 json.dump(doc, f, indent=1)
@@ -154,6 +159,23 @@ def subject_curve_check(xlsx: str, workers: list[int], before_path: str | None,
         print(f'  {name} against {ref_name}: {len(same)} of {len(ref)} points the same optimum '
               f'(cost within 1e-4 relative) and verdict' +
               (f'; differ: {", ".join(f"S{s} {k}" for s, k in diff[:8])}' if diff else ''))
+        if diff:
+            print('    of those: ' + ', '.join(f'{v} {how}' for how, v in
+                                             _differences(ref, pts, diff).items() if v))
+
+
+def _differences(ref: dict, pts: dict, keys) -> dict:
+    """How the points that differ differ: a verdict gained or lost, or (both verified) a
+    lower or higher cost in the second run."""
+    out = {'verified only in the second': 0, 'verified only in the first': 0,
+           'lower cost in the second': 0, 'higher cost in the second': 0}
+    for k in keys:
+        (ca_, va), (cb, vb) = ref[k], pts[k]
+        if va != vb:
+            out['verified only in the second' if vb else 'verified only in the first'] += 1
+        elif va:
+            out['lower cost in the second' if cb < ca_ else 'higher cost in the second'] += 1
+    return out
 
 
 def _same(a, b) -> bool:
@@ -175,7 +197,9 @@ def main() -> int:
     ap.add_argument('--subjects', nargs='?', const=SUBJECTS_XLSX, metavar='XLSX',
                     help='also time the 20-subject curve (default: the study\'s preference file)')
     ap.add_argument('--subject-workers', nargs='+', type=int, default=[1, 2])
-    ap.add_argument('--subjects-before',
+    ap.add_argument('--subject-starts', nargs='+', default=['neighbour'],
+                    choices=['neighbour', 'full'])
+    ap.add_argument('--subjects-before', default=SUBJECTS_BEFORE,
                     help='spring_curve --subjects JSON to compare every point with')
     ap.add_argument('--subjects-save', metavar='JSON',
                     help='write the first subject run\'s sweep JSON here (a new "before")')
@@ -220,7 +244,7 @@ def main() -> int:
             spring_curve_check(n)
     if args.subjects:
         subject_curve_check(args.subjects, args.subject_workers, args.subjects_before,
-                            args.subjects_save)
+                            args.subjects_save, args.subject_starts)
     return 0
 
 
