@@ -87,24 +87,36 @@ def test_subjects_are_dealt_into_chains_from_the_body_nearest_the_reference():
 
 
 def test_a_neighbour_curve_starts_every_point_from_the_other_body(doc):
-    """Each stiffness of a new body is solved once, warm from the other body's solution at
-    that stiffness, and reaches the optimum a start from the shipped reference reaches."""
+    """Each stiffness of a new body starts from the other body's solution at that stiffness
+    (and continues along its own springs), and reaches the optimum a start from the shipped
+    reference reaches."""
     from toe_opt.collocation.transcription import SolveOptions
     from toe_opt.tuning.curve_solves import Runner
-    from toe_opt.tuning.subject_chain import neighbour_curve
+    from toe_opt.tuning.subject_chain import Seeds, neighbour_curve
     lines = []
     p1 = Anthropometry.from_subject(1.76, 72.0, '9link')
     run = Runner(p1, SolveOptions(toe='passive', max_iter=500), lines.append)
-    d = curve_json(neighbour_curve(run, p1, doc[2]))
+    seeds = Seeds()
+    seeds.update(doc[2])
+    assert len(seeds.by_k) == 3 and seeds.optimum is not None
+    d = curve_json(neighbour_curve(run, p1, [p.k_nm_per_rad for p in doc[2].points], seeds))
     assert (d['height_m'], d['mass_kg']) == (1.76, 72.0)
     for p in d['points']:
-        assert p['verified'] and list(p['start_costs']) == ['neighbour'], p
+        assert p['verified'] and list(p['start_costs'])[0] == 'neighbour', p
+        assert p['start_costs']['neighbour']['verified'], p
+    # 0.56 and 0.98 also continue from each other; the locked toe has no continuation
+    assert set(d['points'][0]['start_costs']) == {'neighbour', 'continuation-down'}
+    assert set(d['points'][1]['start_costs']) == {'neighbour', 'continuation-up'}
+    assert list(d['points'][2]['start_costs']) == ['neighbour']
     st, _ = run.solve(0.98 / DEG, 'reference', run.ref)
     assert st.verified
-    assert d['points'][1]['cost'] == pytest.approx(st.cost, rel=1e-4)
+    at = d['points'][1]
+    assert at['start_costs']['neighbour']['cost'] == pytest.approx(st.cost, rel=1e-4)
+    assert at['cost'] <= st.cost * (1 + 1e-4)
     o = d['optimum']
     assert o['verified'] and o['cost'] <= d['points'][0]['cost'] + 1e-3
     assert sum('free from neighbour' in ln for ln in lines) == 1
+    assert sum(' reference ' in ln for ln in lines) == 1      # only the check above
 
 
 def test_nearest_tested_spring():

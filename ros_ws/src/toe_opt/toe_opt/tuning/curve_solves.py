@@ -135,10 +135,12 @@ _WORKER_RUNNERS: dict = {}
 
 def pool_task(args) -> list:
     """A task in a pool process; the process keeps its Runner (and solvers) between tasks.
-    Log lines go to this process's stdout."""
-    params, options, task, chain_seed = args
+    Log lines go to this process's stdout, after ``prefix`` (e.g. the subject)."""
+    params, options, task, chain_seed, prefix = args
     key = (params.height_m, params.mass_kg, repr(options))
+    log = (lambda s: print(f'{prefix}{s.strip()}' if prefix else s, flush=True))
     run = _WORKER_RUNNERS.get(key)
     if run is None:
-        run = _WORKER_RUNNERS[key] = Runner(params, options, lambda s: print(s, flush=True))
+        run = _WORKER_RUNNERS[key] = Runner(params, options, log)
+    run.log = log
     return solve_task(run, task, chain_seed)

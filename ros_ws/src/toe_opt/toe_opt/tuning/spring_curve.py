@@ -59,13 +59,14 @@ def _grid_rad(grid_nm_per_deg, include_tested: bool = True) -> list[float]:
 def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG,
                   starts: int = 3, options: SolveOptions | None = None,
                   log: Log = print, include_tested: bool = True,
-                  workers: int = 1, runner: Runner | None = None) -> SpringCurve:
+                  workers: int = 1, runner: Runner | None = None,
+                  log_prefix: str = '') -> SpringCurve:
     """J(k) over the grid (with the five tested springs unless ``include_tested`` is False)
     and k*. ``workers`` > 1 runs the independent pieces (the two continuation chains, each
     spring's reference start, the locked toe, then the two free-k solves) in that many solver
     processes; every piece is the same sequence of solves as in one process, so the curve is
     the same. ``runner``: solve in this process with it (its subject set to ``params``)
-    instead of building one."""
+    instead of building one. ``log_prefix`` starts the pool processes' lines."""
     import time
     t0 = time.perf_counter()
     if not 1 <= starts <= len(START_KINDS):
@@ -102,14 +103,15 @@ def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG
         pool = ProcessPoolExecutor(workers, mp_context=mp.get_context('spawn'))
     try:
         if pool is not None:
-            results = list(pool.map(pool_task, [(params, opt, t, chain_seed) for t in tasks]))
+            results = list(pool.map(pool_task, [(params, opt, t, chain_seed, log_prefix)
+                                                 for t in tasks]))
         else:
             results = [solve_task(run, t, chain_seed) for t in tasks]
         for res in results:
             for k, st, sol in res:
                 points[k].consider(st, sol)
         curve = SpringCurve(params, [points[k] for k in ks], None)
-        curve.optimum = _free_optimum(run, curve, pool, (params, opt))
+        curve.optimum = _free_optimum(run, curve, pool, (params, opt), log_prefix=log_prefix)
     finally:
         if pool is not None:
             pool.shutdown()
@@ -118,7 +120,7 @@ def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG
 
 
 def _free_optimum(run: Runner, curve: SpringCurve, pool=None, setup=None,
-                  seeds=None) -> Optimum:
+                  seeds=None, log_prefix: str = '') -> Optimum:
     """k free, warm from the two best finite-k points (in ``pool``'s processes side by side
     when given), or from ``seeds`` [(kind, StepSolution)]; checked against the curve."""
     finite = sorted([p for p in curve.points if p.best is not None
@@ -126,7 +128,7 @@ def _free_optimum(run: Runner, curve: SpringCurve, pool=None, setup=None,
     tasks = [('free', kind, sol) for kind, sol in seeds] if seeds is not None else \
         [('free', f'free from {nm_per_deg_label(p.k_nm_per_deg)}', p.best) for p in finite[:2]]
     if pool is not None:
-        solved = list(pool.map(pool_task, [(*setup, t, None) for t in tasks]))
+        solved = list(pool.map(pool_task, [(*setup, t, None, log_prefix) for t in tasks]))
     else:
         solved = [solve_task(run, t, None) for t in tasks]
     best = None

@@ -3,11 +3,15 @@
 A chain is a list of subjects solved one after another in one process, with one Runner
 (the solvers are built once; only the body changes). The first body of the whole run (the
 pivot) gets the full multi-start curve of :func:`.spring_curve.compute_curve`; every other
-body starts each stiffness from the best verified solution of the previous body in its chain
-at the same stiffness (scaled to the new body by ``warm_start``: lengths with height, time
-with sqrt(height)). Only where that start does not verify are the fallbacks solved, in this
-order: this body's nearest verified spring (continuation), then the shipped reference. The
-locked toe starts from the previous body's locked solution, k* from the previous body's k*.
+body starts each stiffness from the latest verified solution along its chain at that
+stiffness (the previous body's, or the one before it where that did not verify; scaled to
+the new body by ``warm_start``: lengths with height, time with sqrt(height)), then continues
+up and down its own springs from those, as the full curve's continuation chains do from the
+reference; the lowest verified cost is kept. The shipped reference is a start only where the
+chain has no verified solution at that stiffness yet: tried on every unverified point, it
+verified 1 of 13 times and cost more CPU than all the other starts of those subjects
+(README). The locked toe starts from the chain's locked solution; k* from the chain's k* and
+from this body's best spring.
 
 Subjects are (id, height m, mass kg); stiffness k in N m/rad.
 """
@@ -15,11 +19,13 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass, field
 
 from ..collocation.transcription import SolveOptions
 from ..model.anthropometry import Anthropometry
 from ..solutions.reference import load_reference
-from .curve_result import AGREE_TOL, CurvePoint, SpringCurve, curve_json
+from ..solutions.solution import StepSolution
+from .curve_result import CurvePoint, SpringCurve, curve_json, nm_per_deg_label
 from .curve_solves import Log, Runner
 from .spring_curve import _free_optimum, _grid_rad, compute_curve
 
@@ -42,43 +48,51 @@ def pivot_of(subjects: list[Subject], height_m: float = 1.83,
                                         s[0]))
 
 
-def neighbour_curve(run: Runner, params: Anthropometry, previous: SpringCurve) -> SpringCurve:
-    """The curve of ``params`` over the stiffnesses of ``previous`` (another body's curve),
-    each point warm from ``previous``'s best verified solution at that stiffness."""
+@dataclass
+class Seeds:
+    """The latest verified solution along a chain at each stiffness [N m/rad] (inf: the
+    locked toe), and of k*: a body whose point did not verify leaves the one before it."""
+    by_k: dict = field(default_factory=dict)
+    optimum: StepSolution | None = None
+
+    def update(self, curve: SpringCurve) -> None:
+        self.by_k.update({p.k_nm_per_rad: p.best for p in curve.points if p.best is not None})
+        o = curve.optimum
+        if o is not None and o.verified and o.solution is not None:
+            self.optimum = o.solution
+
+
+def neighbour_curve(run: Runner, params: Anthropometry, ks: list[float],
+                    seeds: Seeds) -> SpringCurve:
+    """The curve of ``params`` at the stiffnesses ``ks`` [N m/rad], from another body's
+    solutions. Starts per spring: the seed at that stiffness ('neighbour'; the shipped
+    reference where the chain has none), then this body's own continuation up and down the
+    springs from those ('continuation-up', 'continuation-down', each warm from the adjacent
+    spring's best verified solution so far); the lowest verified cost is kept. k* is solved
+    from the seed's k* and from this body's best spring."""
     t0 = time.perf_counter()
     run.set_subject(params)
-    points = [CurvePoint(p.k_nm_per_rad) for p in previous.points]
-    for p, q in zip(points, previous.points):
-        if q.best is not None:
-            p.consider(*run.solve(p.k_nm_per_rad, 'neighbour', q.best))
-    for p in points:                     # fallbacks, only where the neighbour start failed
-        if p.best is not None:
-            continue
-        if math.isinf(p.k_nm_per_rad):
-            p.consider(*run.solve(math.inf, 'reference', load_reference('7link')))
-            continue
-        own = [o for o in points if o.best is not None and math.isfinite(o.k_nm_per_rad)]
-        if own:
-            near = min(own, key=lambda o: abs(o.k_nm_per_rad - p.k_nm_per_rad))
-            p.consider(*run.solve(p.k_nm_per_rad, 'continuation', near.best))
-        if p.best is None:
-            p.consider(*run.solve(p.k_nm_per_rad, 'reference', run.ref))
+    points = [CurvePoint(k) for k in ks]
+    for p in points:
+        seed = seeds.by_k.get(p.k_nm_per_rad)
+        if seed is not None:
+            p.consider(*run.solve(p.k_nm_per_rad, 'neighbour', seed))
+        else:
+            p.consider(*run.solve(p.k_nm_per_rad, 'reference', load_reference('7link')
+                                  if math.isinf(p.k_nm_per_rad) else run.ref))
+    finite = [p for p in points if math.isfinite(p.k_nm_per_rad)]
+    for kind, chain in (('continuation-up', finite), ('continuation-down', finite[::-1])):
+        for prev, p in zip(chain, chain[1:]):
+            if prev.best is not None:
+                p.consider(*run.solve(p.k_nm_per_rad, kind, prev.best))
     curve = SpringCurve(params, points, None)
-    o = previous.optimum
-    curve.optimum = None
-    if o is not None and o.verified and o.solution is not None:
-        curve.optimum = _free_optimum(run, curve, seeds=[('free from neighbour', o.solution)])
-    if not _settled(curve):
-        curve.optimum = _free_optimum(run, curve)
+    best = curve.argmin(springs_only=True)
+    starts = [] if seeds.optimum is None else [('free from neighbour', seeds.optimum)]
+    if best is not None:
+        starts.append((f'free from {nm_per_deg_label(best.k_nm_per_deg)}', best.best))
+    curve.optimum = _free_optimum(run, curve, seeds=starts)
     curve.wall_time_s = time.perf_counter() - t0
     return curve
-
-
-def _settled(curve: SpringCurve) -> bool:
-    """The free-k solve verified and costs no more than the curve's lowest spring point
-    (where it lies against the grid is a finding, not a failed start)."""
-    o, arg = curve.optimum, curve.argmin(springs_only=True)
-    return o is not None and o.verified and (arg is None or o.cost <= arg.cost + AGREE_TOL)
 
 
 _RUNNER: dict = {}
@@ -95,18 +109,22 @@ def _runner(params: Anthropometry, options: SolveOptions, log: Log) -> Runner:
 
 
 def chain_task(args) -> list[dict]:
-    """Solve one chain, in this process: ``args`` = (chain, options, seed curve). Returns
+    """Solve one chain, in this process: ``args`` = (chain, options, the pivot's curve). Returns
     each subject's curve JSON (with ``subject``), in chain order. Each solve's line is
     printed as it ends, prefixed with the subject, and a line when a subject is done."""
-    chain, options, previous = args
+    chain, options, pivot = args
+    ks = [p.k_nm_per_rad for p in pivot.points]
+    seeds = Seeds()
+    seeds.update(pivot)
     out = []
     for subj, height, mass in chain:
         params = Anthropometry.from_subject(height, mass, '9link')
         run = _runner(params, options, lambda s, n=subj: print(f'  S{n}: {s.strip()}',
                                                                  flush=True))
-        previous = neighbour_curve(run, params, previous)
-        out.append({**curve_json(previous), 'subject': subj})
-        print(f'  S{subj}: done in {previous.wall_time_s:.0f} s', flush=True)
+        curve = neighbour_curve(run, params, ks, seeds)
+        seeds.update(curve)
+        out.append({**curve_json(curve), 'subject': subj})
+        print(f'  S{subj}: done in {curve.wall_time_s:.0f} s', flush=True)
     return out
 
 
@@ -123,7 +141,7 @@ def subject_curves(subjects: list[Subject], grid_nm_per_deg, starts: int,
     plog = (lambda s: log(f'  S{subj}: {s.strip()}'))
     run = _runner(p0, options, plog) if workers <= 1 else None
     seed = compute_curve(p0, grid_nm_per_deg, starts, options, workers=workers, log=plog,
-                         runner=run)
+                         runner=run, log_prefix=f'  S{subj}: ')
     docs = {subj: {**curve_json(seed), 'subject': subj}}
     log(f'  S{subj}: done in {seed.wall_time_s:.0f} s')
     tasks = [(c, options, seed) for c in chains(subjects, pivot, workers)]
