@@ -25,7 +25,7 @@ from ..collocation.transcription import SolveOptions
 from ..model.anthropometry import Anthropometry
 from ..solutions.reference import load_reference
 from ..solutions.solution import StepSolution
-from .curve_result import CurvePoint, SpringCurve, curve_json, nm_per_deg_label
+from .curve_result import AGREE_TOL, CurvePoint, SpringCurve, curve_json, nm_per_deg_label
 from .curve_solves import Log, Runner
 from .spring_curve import _free_optimum, _grid_rad, compute_curve
 
@@ -68,8 +68,9 @@ def neighbour_curve(run: Runner, params: Anthropometry, ks: list[float],
     solutions. Starts per spring: the seed at that stiffness ('neighbour'; the shipped
     reference where the chain has none), then this body's own continuation up and down the
     springs from those ('continuation-up', 'continuation-down', each warm from the adjacent
-    spring's best verified solution so far); the lowest verified cost is kept. k* is solved
-    from the seed's k* and from this body's best spring."""
+    spring's best verified solution so far; not down into k = 0); the lowest verified cost
+    is kept. k* is solved from the seed's k*, and from this body's best spring where a
+    continuation found a lower basin there than the neighbour start."""
     t0 = time.perf_counter()
     run.set_subject(params)
     points = [CurvePoint(k) for k in ks]
@@ -83,16 +84,29 @@ def neighbour_curve(run: Runner, params: Anthropometry, ks: list[float],
     finite = [p for p in points if math.isfinite(p.k_nm_per_rad)]
     for kind, chain in (('continuation-up', finite), ('continuation-down', finite[::-1])):
         for prev, p in zip(chain, chain[1:]):
-            if prev.best is not None:
+            # not down into the free hinge (k = 0), a gait of its own: from a spring's
+            # solution 18 of 19 such starts ended unverified after 100-300 iterations
+            if prev.best is not None and not (kind == 'continuation-down' and
+                                              p.k_nm_per_rad == 0):
                 p.consider(*run.solve(p.k_nm_per_rad, kind, prev.best))
     curve = SpringCurve(params, points, None)
     best = curve.argmin(springs_only=True)
     starts = [] if seeds.optimum is None else [('free from neighbour', seeds.optimum)]
-    if best is not None:
+    # from this body's best spring only where a continuation found a new basin there (its
+    # cost below the neighbour start's by more than AGREE_TOL); else the neighbour's k* came
+    # from that basin already (the same k* cost within 1e-4 in all 17 such subjects, tried)
+    if best is not None and (not starts or _new_basin(best)):
         starts.append((f'free from {nm_per_deg_label(best.k_nm_per_deg)}', best.best))
     curve.optimum = _free_optimum(run, curve, seeds=starts)
     curve.wall_time_s = time.perf_counter() - t0
     return curve
+
+
+def _new_basin(point: CurvePoint) -> bool:
+    """``point``'s best verified cost is below its neighbour start's by more than
+    AGREE_TOL (or the neighbour start did not verify)."""
+    nb = [st for st in point.starts if st.kind == 'neighbour' and st.converged and st.verified]
+    return not nb or point.cost < nb[0].cost - AGREE_TOL
 
 
 _RUNNER: dict = {}
