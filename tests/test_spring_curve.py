@@ -86,6 +86,36 @@ def test_subjects_are_dealt_into_chains_from_the_body_nearest_the_reference():
     assert chains([who[1]], who[1], 2) == []
 
 
+def test_a_chain_keeps_the_latest_verified_seed_and_spots_a_new_basin():
+    """Seeds: a point that did not verify leaves the earlier body's solution in place;
+    _new_basin: a continuation more than AGREE_TOL below the neighbour start."""
+    from types import SimpleNamespace as NS
+    from toe_opt.tuning.curve_result import CurvePoint, Optimum, SpringCurve, Start
+    from toe_opt.tuning.subject_chain import Seeds, _new_basin
+
+    def point(k, *starts):
+        p = CurvePoint(k)
+        for kind, cost, ok in starts:
+            p.consider(Start(kind, cost, True, ok, 10, 1.0), NS(stats={'cost': cost}, tag=kind))
+        return p
+    first = SpringCurve(None, [point(0.0, ('neighbour', 4.0, True)),
+                               point(32.1, ('neighbour', 1.7, True))],
+                        Optimum(1.6, 1.4, True, True, '', NS(tag='k*1')))
+    second = SpringCurve(None, [point(0.0, ('neighbour', 3.0, False)),
+                                point(32.1, ('neighbour', 1.7, True),
+                                      ('continuation-up', 1.3, True))],
+                         Optimum(1.5, 1.2, False, False, '', NS(tag='k*2')))
+    seeds = Seeds()
+    seeds.update(first)
+    seeds.update(second)
+    assert seeds.by_k[0.0].stats['cost'] == 4.0             # the unverified 3.0 is not a seed
+    assert seeds.by_k[32.1].tag == 'continuation-up' and seeds.optimum.tag == 'k*1'
+    assert _new_basin(second.points[1]) and not _new_basin(first.points[1])
+    assert _new_basin(point(1.0, ('neighbour', 2.0, False), ('continuation-up', 2.5, True)))
+    assert not _new_basin(point(1.0, ('neighbour', 2.0, True), ('continuation-up', 1.9995,
+                                                                True)))
+
+
 def test_a_neighbour_curve_starts_every_point_from_the_other_body(doc):
     """Each stiffness of a new body starts from the other body's solution at that stiffness
     (and continues along its own springs), and reaches the optimum a start from the shipped
