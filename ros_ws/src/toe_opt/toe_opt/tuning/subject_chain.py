@@ -30,6 +30,10 @@ from .curve_solves import Log, Runner
 from .spring_curve import _free_optimum, _grid_rad, compute_curve
 
 Subject = tuple          # (subject id, height m, mass kg)
+# chains per run, whatever the number of solver processes: the chains decide which optima
+# are found (one chain of the 19 bodies ended at other optima than two chains at 58 of the
+# 120 points, 54 of them higher), so a run's result must not depend on the machine's cores
+CHAINS = 2
 
 
 def chains(subjects: list[Subject], pivot: Subject, n: int) -> list[list[Subject]]:
@@ -145,7 +149,8 @@ def chain_task(args) -> list[dict]:
 def subject_curves(subjects: list[Subject], grid_nm_per_deg, starts: int,
                    options: SolveOptions, workers: int = 1, log: Log = print) -> dict[int, dict]:
     """Curve JSON per subject id: the pivot's full ``starts``-start curve (its pieces in
-    ``workers`` processes), then ``workers`` chains side by side from it."""
+    ``workers`` processes), then :data:`CHAINS` chains from it, side by side in up to
+    ``workers`` processes (the same result with any number)."""
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
     _grid_rad(grid_nm_per_deg)                           # bad values fail before solving
@@ -158,9 +163,10 @@ def subject_curves(subjects: list[Subject], grid_nm_per_deg, starts: int,
                          runner=run, log_prefix=f'  S{subj}: ')
     docs = {subj: {**curve_json(seed), 'subject': subj}}
     log(f'  S{subj}: done in {seed.wall_time_s:.0f} s')
-    tasks = [(c, options, seed) for c in chains(subjects, pivot, workers)]
-    if len(tasks) > 1:
-        with ProcessPoolExecutor(len(tasks), mp_context=mp.get_context('spawn')) as pool:
+    tasks = [(c, options, seed) for c in chains(subjects, pivot, CHAINS)]
+    if min(workers, len(tasks)) > 1:
+        with ProcessPoolExecutor(min(workers, len(tasks)),
+                                 mp_context=mp.get_context('spawn')) as pool:
             results = list(pool.map(chain_task, tasks))
     else:
         results = [chain_task(t) for t in tasks]
