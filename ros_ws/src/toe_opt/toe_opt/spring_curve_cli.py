@@ -124,7 +124,8 @@ def main(argv=None) -> int:
                     'subject and compare with their preferred condition')
     ap.add_argument('--workers', type=int, default=min(2, os.cpu_count() or 1),
                     help='solver processes (one curve: its independent pieces; --subjects: '
-                         'one subject each); default min(2, cores)')
+                         'the two chains, or one subject each with --subject-starts full); '
+                         'default min(2, cores)')
     ap.add_argument('--subject-starts', choices=('neighbour', 'full'), default='neighbour',
                     help="with --subjects: 'neighbour' solves the full multi-start curve for "
                     'the subject nearest the reference body and starts every other subject '

@@ -12,6 +12,7 @@ from .solutions.solution_cache import write_json_atomic
 from .tuning.spring_curve import (MAX_ITER, TESTED_NM_PER_DEG, compute_curve, curve_json,
                                   nearest_tested)
 
+
 def _recommend(doc: dict) -> dict[str, str]:
     """One subject's recommendations (condition labels): ``lowest_effort``, the tested
     condition of lowest J (the locked toe included); ``nearest_k_star``, the finite tested

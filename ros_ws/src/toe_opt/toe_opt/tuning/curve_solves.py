@@ -130,17 +130,25 @@ def solve_task(run: Runner, task: tuple, chain_seed) -> list:
     return out
 
 
-_WORKER_RUNNERS: dict = {}
+_PROCESS_RUNNERS: dict = {}
+
+
+def process_runner(params: Anthropometry, options: SolveOptions, log: Log) -> Runner:
+    """This process's Runner for ``options``, built once (its solvers kept between tasks),
+    set to the body ``params`` and logging to ``log``."""
+    key = repr(options)
+    run = _PROCESS_RUNNERS.get(key)
+    if run is None:
+        run = _PROCESS_RUNNERS[key] = Runner(params, options, log)
+    elif (run.params.height_m, run.params.mass_kg) != (params.height_m, params.mass_kg):
+        run.set_subject(params)
+    run.log = log
+    return run
 
 
 def pool_task(args) -> list:
-    """A task in a pool process; the process keeps its Runner (and solvers) between tasks.
-    Log lines go to this process's stdout, after ``prefix`` (e.g. the subject)."""
+    """A task in a pool process (see :func:`process_runner`). Log lines go to this
+    process's stdout, after ``prefix`` (e.g. the subject)."""
     params, options, task, chain_seed, prefix = args
-    key = (params.height_m, params.mass_kg, repr(options))
     log = (lambda s: print(f'{prefix}{s.strip()}' if prefix else s, flush=True))
-    run = _WORKER_RUNNERS.get(key)
-    if run is None:
-        run = _WORKER_RUNNERS[key] = Runner(params, options, log)
-    run.log = log
-    return solve_task(run, task, chain_seed)
+    return solve_task(process_runner(params, options, log), task, chain_seed)

@@ -8,10 +8,10 @@ stiffness (the previous body's, or the one before it where that did not verify; 
 the new body by ``warm_start``: lengths with height, time with sqrt(height)), then continues
 up and down its own springs from those, as the full curve's continuation chains do from the
 reference; the lowest verified cost is kept. The shipped reference is a start only where the
-chain has no verified solution at that stiffness yet: tried on every unverified point, it
-verified 1 of 13 times and cost more CPU than all the other starts of those subjects
-(README). The locked toe starts from the chain's locked solution; k* from the chain's k* and
-from this body's best spring.
+chain has no verified solution at that stiffness yet: tried as a fallback on every
+unverified point, it verified 1 of 13 times and took 560 s of CPU (README). The locked toe
+starts from the chain's locked solution; k* from the chain's k*, and from this body's best
+spring where a continuation found a lower basin there.
 
 Subjects are (id, height m, mass kg); stiffness k in N m/rad.
 """
@@ -26,7 +26,7 @@ from ..model.anthropometry import Anthropometry
 from ..solutions.reference import load_reference
 from ..solutions.solution import StepSolution
 from .curve_result import AGREE_TOL, CurvePoint, SpringCurve, curve_json, nm_per_deg_label
-from .curve_solves import Log, Runner
+from .curve_solves import Log, Runner, process_runner
 from .spring_curve import _free_optimum, _grid_rad, compute_curve
 
 Subject = tuple          # (subject id, height m, mass kg)
@@ -113,19 +113,6 @@ def _new_basin(point: CurvePoint) -> bool:
     return not nb or point.cost < nb[0].cost - AGREE_TOL
 
 
-_RUNNER: dict = {}
-
-
-def _runner(params: Anthropometry, options: SolveOptions, log: Log) -> Runner:
-    """This process's Runner for ``options`` (built once; the body is set per curve)."""
-    key = repr(options)
-    if key not in _RUNNER:
-        _RUNNER[key] = Runner(params, options, log)
-    run = _RUNNER[key]
-    run.log = log
-    return run
-
-
 def chain_task(args) -> list[dict]:
     """Solve one chain, in this process: ``args`` = (chain, options, the pivot's curve). Returns
     each subject's curve JSON (with ``subject``), in chain order. Each solve's line is
@@ -137,7 +124,7 @@ def chain_task(args) -> list[dict]:
     out = []
     for subj, height, mass in chain:
         params = Anthropometry.from_subject(height, mass, '9link')
-        run = _runner(params, options, lambda s, n=subj: print(f'  S{n}: {s.strip()}',
+        run = process_runner(params, options, lambda s, n=subj: print(f'  S{n}: {s.strip()}',
                                                                  flush=True))
         curve = neighbour_curve(run, params, ks, seeds)
         seeds.update(curve)
@@ -158,7 +145,7 @@ def subject_curves(subjects: list[Subject], grid_nm_per_deg, starts: int,
     p0 = Anthropometry.from_subject(height, mass, '9link')
     log(f'  S{subj} (pivot, {height:.2f} m / {mass:.1f} kg): full {starts}-start curve')
     plog = (lambda s: log(f'  S{subj}: {s.strip()}'))
-    run = _runner(p0, options, plog) if workers <= 1 else None
+    run = process_runner(p0, options, plog) if workers <= 1 else None
     seed = compute_curve(p0, grid_nm_per_deg, starts, options, workers=workers, log=plog,
                          runner=run, log_prefix=f'  S{subj}: ')
     docs = {subj: {**curve_json(seed), 'subject': subj}}
