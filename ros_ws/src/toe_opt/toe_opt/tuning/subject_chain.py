@@ -9,7 +9,7 @@ the new body by ``warm_start``: lengths with height, time with sqrt(height)), th
 up and down its own springs from those, as the full curve's continuation chains do from the
 reference; the lowest verified cost is kept. The shipped reference is a start only where the
 chain has no verified solution at that stiffness yet: tried as a fallback on every
-unverified point, it verified 1 of 13 times and took 560 s of CPU (README). The locked toe
+unverified point, it verified 1 of the 12 that finished, in 560 s of CPU (README). The locked toe
 starts from the chain's locked solution; k* from the chain's k*, and from this body's best
 spring where a continuation found a lower basin there.
 
@@ -89,7 +89,7 @@ def neighbour_curve(run: Runner, params: Anthropometry, ks: list[float],
     for kind, chain in (('continuation-up', finite), ('continuation-down', finite[::-1])):
         for prev, p in zip(chain, chain[1:]):
             # not down into the free hinge (k = 0), a gait of its own: from a spring's
-            # solution 18 of 19 such starts ended unverified after 100-300 iterations
+            # solution none of 18 such starts in the chains verified (100-300 iterations)
             if prev.best is not None and not (kind == 'continuation-down' and
                                               p.k_nm_per_rad == 0):
                 p.consider(*run.solve(p.k_nm_per_rad, kind, prev.best))
