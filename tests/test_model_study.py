@@ -141,6 +141,43 @@ def test_speed_is_matched_and_the_cost_is_effort_per_metre(speed_solution):
     assert not [a for a in active_bounds(sol, w) if 'travel' in a or 'step time' in a]
 
 
+def test_the_work_cost_charges_the_muscles_only_and_braking_at_its_ratio():
+    """(effort + w x work) / L recomputed from the iterate's torques and rates: the passive
+    toe's spring is not charged (its power is not muscle work), negative work at its
+    ratio. Charging the spring's release as work penalised every spring against the locked
+    toe."""
+    from toe_opt.collocation.transcription import WORK_SMOOTHING
+    p = Anthropometry.from_subject(1.83, 80, '9link')
+    opt = SolveOptions(nodes_per_domain=5, toe='passive', max_iter=3, speed_matched=True,
+                       objective='effort+work-per-distance', work_weight=10.0,
+                       negative_work_ratio=0.21)
+    pb = StepProblem(p, opt)
+    pb.fix_stiffness(0.98 * 180 / math.pi)
+    pb.match_speed(1.1)
+    ref = load_reference('9link', 'passive')
+    pb.warm_start(ref.traj, ref.params, dual=False)
+    traj, stats = pb.solve()
+    names = list(ref.coord_names)
+    mg = p.total_mass * 9.81
+    muscles = [i - 3 for i, n in enumerate(names) if i >= 3 and 'mtp' not in n]
+    toes = [i - 3 for i, n in enumerate(names) if i >= 3 and 'mtp' in n]
+    effort = work = spring = 0.0
+    for u, dq, Td in zip(traj.u, traj.dq, traj.durations):
+        K = (u.shape[1] - 1) // 2
+        w = simpson_weights(u.shape[1])
+        effort += Td / K * float(np.sum(w * np.sum(u[muscles] ** 2, 0))) / mg
+        power = u[muscles] * dq[[3 + r for r in muscles]] / (0.1 * mg)     # in 0.1 m g
+        pos = 0.5 * (power + np.sqrt(power ** 2 + WORK_SMOOTHING ** 2))
+        work += 0.1 * Td / K * float(np.sum(w * np.sum(pos + 0.21 * (pos - power), 0)))
+        spring += Td / K * float(np.sum(w * np.sum(np.maximum(
+            u[toes] * dq[[3 + r for r in toes]], 0.0), 0))) / mg
+    walker = Walker(p)
+    L = float(walker.com(traj.q[-1][:, -1])[0] - walker.com(traj.q[0][:, 0])[0])
+    assert spring > 1e-3 * work                  # the spring does work: the test can tell
+    assert stats['cost'] == pytest.approx((effort + 10.0 * work) / L, rel=1e-6)
+    assert stats['charged_work_per_weight_m'] == pytest.approx(work, rel=1e-6)
+
+
 def test_a_saved_solution_keeps_its_speed_and_gait_bounds(speed_solution, tmp_path):
     pb, sol = speed_solution
     w = Walker(sol.params)

@@ -30,6 +30,8 @@ class SolveOptions:
     sequence: str = 'paper'             # contact sequence (model.gait_domains.SEQUENCES)
     objective: str = 'effort'           # transcription.OBJECTIVES
     work_weight: float = 0.0            # objective 'effort+work-per-distance': weight [N s]
+    # ... and negative (braking) joint work charged at this fraction of positive work's rate
+    negative_work_ratio: float = 0.0
     speed_matched: bool = False         # mean speed held at StepProblem.match_speed(v)
     # manifold corrections gamma (see _interval_function): bounded by what Hermite-Simpson
     # integration error can be, and charged in the cost so that the optimiser gains nothing

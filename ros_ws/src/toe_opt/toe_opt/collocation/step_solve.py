@@ -89,6 +89,7 @@ class SolveMixin:
             'setup_time_s': setup,
             'cost': float(np.ravel(out[-2])[0]),
             'correction_penalty': float(np.ravel(out[-1])[0]),
-            'positive_work_per_weight_m': float(np.ravel(out[-4])[0]),
+            # the objective's muscle work / m g [m] (positive, plus negative at its ratio)
+            'charged_work_per_weight_m': float(np.ravel(out[-4])[0]),
             'max_constraint_violation': viol,
         }

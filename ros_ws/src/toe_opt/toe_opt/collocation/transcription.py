@@ -63,7 +63,8 @@ __all__ = ['SolveOptions', 'StepProblem', 'Trajectory']
 
 N_GAIT_PARAMS = 7           # NLP parameters before the toe model's (parameter_values)
 # the objective: effort (paper Eq. 5-6: sum u^2 dt / m g) per step, per metre of COM travel,
-# or per metre with the positive joint work (/ m g, smoothed) added at SolveOptions.work_weight
+# or per metre with the muscles' positive joint work (/ m g, smoothed; negative work counted at
+# SolveOptions.negative_work_ratio) added at SolveOptions.work_weight
 OBJECTIVES = ('effort', 'effort-per-distance', 'effort+work-per-distance')
 WORK_SMOOTHING = 1e-3       # [0.1 m g rad/s]: smooths max(0, power) at zero power
 
@@ -108,7 +109,6 @@ class StepProblem(GuessMixin, ParameterMixin, SolveMixin):
         self.toe = toe = ToeJoint(opt.toe, sw.coord_names, len(self.domains), ti, P[N_GAIT_PARAMS:], mg)
         charged = toe.charged(nu)
         cost, penalty, work = 0, 0, ca.MX(0)
-        joints = list(range(3, nq))
         if opt.objective not in OBJECTIVES:
             raise ValueError(f'objective {opt.objective!r}: one of {", ".join(OBJECTIVES)}')
         with_work = opt.objective == 'effort+work-per-distance'
@@ -180,9 +180,11 @@ class StepProblem(GuessMixin, ParameterMixin, SolveMixin):
             toe.constrain(ti, d, V['u_s'], V['q'])
             cost += dt * ca.sum2(ca.sum1(V['u'][charged, :] ** 2) * weights) / mg
             if with_work:
-                power = V['u_s'] * V['dq'][joints, :]      # [0.1 m g x rad/s] per joint
+                # the muscles' work only: a spring's (or a held toe's) torque is not charged
+                power = V['u_s'][charged, :] * V['dq'][[3 + r for r in charged], :]
                 positive = 0.5 * (power + ca.sqrt(power ** 2 + WORK_SMOOTHING ** 2))
-                work += 0.1 * dt * ca.sum2(ca.sum1(positive) * weights)     # / m g [m]
+                spent = positive + opt.negative_work_ratio * (positive - power)
+                work += 0.1 * dt * ca.sum2(ca.sum1(spent) * weights)     # / m g [m]
             a_lim = np.r_[[opt.max_base_accel_m_s2] * 2, [opt.max_joint_accel_rad_s2] * (nq - 2)]
             ti.subject_to(ti.bounded(-ca.repmat(a_lim, 1, M), V['ddq'], ca.repmat(a_lim, 1, M)))
             g_lim = np.r_[[opt.gamma_limit_m] * nc, [opt.gamma_limit_m_s] * nc,

@@ -42,6 +42,7 @@ class Variant:
     speed_matched: bool
     sequences: tuple[str, ...] | None    # None: every admissible sequence
     work_weight: float = 0.0
+    negative_work_ratio: float = 0.0
 
 
 VARIANTS: tuple[Variant, ...] = (
@@ -56,6 +57,13 @@ VARIANTS: tuple[Variant, ...] = (
             'efficiency), which squared torques undercount at push-off: effort plus positive '
             'joint work per metre, at the measured speed, the cheapest sequence',
             'effort+work-per-distance', True, None, work_weight=10.0),
+    Variant('speed-metabolic', 'muscle also spends energy braking (negative work costs about '
+            'a fifth of positive work per joule: efficiencies +25 % and -120 %); charged only '
+            'for pushing, the two legs can push against each other in double support for '
+            'free: effort plus positive and 0.21 x negative joint work per metre, at the '
+            'measured speed, the cheapest sequence',
+            'effort+work-per-distance', True, None, work_weight=10.0,
+            negative_work_ratio=0.21),
 )
 
 

@@ -98,7 +98,9 @@ class StudySequence:
         nodes = nodes_for(params.model, sequence, options.nodes_per_domain)
         self.base = replace(options, toe='passive', sequence=sequence,
                             objective=variant.objective, speed_matched=variant.speed_matched,
-                            work_weight=variant.work_weight, nodes_per_domain=nodes,
+                            work_weight=variant.work_weight,
+                            negative_work_ratio=variant.negative_work_ratio,
+                            nodes_per_domain=nodes,
                             domain_points=())
         self.params, self.variant, self.sequence, self.log = params, variant, sequence, log
         self.mesh = mesh
