@@ -168,3 +168,41 @@ def test_cli_bad_arguments_are_one_line(tmp_path):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and 'Traceback' not in r.stderr, r.stderr
     assert 'missing.xlsx' in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_subjects_end_to_end_on_three_bodies(tmp_path):
+    """``spring_curve --subjects --subject-ids``: the pivot and one body per chain, coarse
+    mesh (plumbing: at 5 points per domain few points verify), one start, two solver
+    processes; every body gets the five tested springs and k*, its
+    lowest-effort recommendation is its cheapest verified tested point, and the hit rate
+    counts exactly the recommended bodies."""
+    import json
+    pref = os.path.join(os.path.dirname(__file__), 'fixtures', 'toe_experiment',
+                        '01. Preference.xlsx')
+    out = tmp_path / 'subjects.json'
+    r = subprocess.run([RUN, 'toe_opt', 'spring_curve', '--subjects', pref, '--subject-ids',
+                        '12,8,18', '--nodes-per-domain', '5', '--starts', '1',
+                        '--workers', '2', '--json', str(out)], capture_output=True, text=True, timeout=900)
+    assert r.returncode in (0, 1), r.stderr[-2000:]
+    doc = json.loads(out.read_text())
+    assert doc['subject_starts'] == 'neighbour'
+    assert sorted(row['subject'] for row in doc['subjects']) == [8, 12, 18]
+    for row in doc['subjects']:
+        ks = [p['k_nm_per_deg'] for p in row['points']]
+        assert ks == [0.0, 0.56, 0.98, 1.4, 'inf'], ks
+        assert row['wall_time_s'] > 0 and 'k_nm_per_deg' in row['optimum']
+        ok = [p for p in row['points'] if p['verified']]
+        if ok:
+            best = min(ok, key=lambda p: p['cost'])
+            label = 'inf' if best['k_nm_per_deg'] == 'inf' else f'{best["k_nm_per_deg"]:g}'
+            assert row['recommended']['lowest_effort'] == label
+        assert f'subject {row["subject"]}:' in r.stdout
+    recommended = sum(bool(row['recommended']['lowest_effort']) for row in doc['subjects'])
+    assert doc['agreement']['lowest_effort']['n'] == recommended
+    # the pivot (nearest 1.83 m / 80 kg) ran the full curve; the others were chained
+    assert 'S8' in r.stdout and 'S12' in r.stdout and 'S18' in r.stdout
+    # a subject the survey does not have is one line, exit 2
+    r = subprocess.run([RUN, 'toe_opt', 'spring_curve', '--subjects', pref, '--subject-ids',
+                        '8,99'], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and 'no subject 99' in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1

@@ -48,6 +48,16 @@ def _grid(text: str) -> list[float]:
     return out
 
 
+def _ids(text: str) -> list[int]:
+    try:
+        out = [int(tok) for tok in text.replace(',', ' ').split()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'subject numbers {text!r}: integers, e.g. "8,3,12"')
+    if not out:
+        raise argparse.ArgumentTypeError('empty subject list')
+    return out
+
+
 def _domain_times(items) -> dict:
     out = {}
     for it in items:
@@ -122,6 +132,8 @@ def main(argv=None) -> int:
                     'predicted trends with the experiment')
     ap.add_argument('--subjects', metavar='XLSX', help="the study's survey: tune every "
                     'subject and compare with their preferred condition')
+    ap.add_argument('--subject-ids', type=_ids, metavar='LIST',
+                    help='with --subjects: only these subject numbers, e.g. "8,3,12"')
     ap.add_argument('--workers', type=int, default=min(2, os.cpu_count() or 1),
                     help='solver processes (one curve: its independent pieces; --subjects: '
                          'the two chains, or one subject each with --subject-starts full); '
