@@ -43,15 +43,23 @@ class Plateau:
     range_m: float       # max - min in it [m]
 
 
-def _windows(z: np.ndarray, i0: int, i1: int, width: int) -> np.ndarray:
-    """The ``width``-sample windows of z starting at i0 ... i1 - width, (k, width)."""
-    return np.lib.stride_tricks.sliding_window_view(np.asarray(z[i0:i1], float), width)
+def _window_extreme(x: np.ndarray, width: int, op) -> np.ndarray:
+    """``op`` (np.maximum or np.minimum) over each ``width``-sample window of x, by doubling:
+    about 2 log2(width) whole-array calls instead of one reduction per window (NaN
+    propagates, as in ``max``)."""
+    span, m = 1, x
+    while 2 * span <= width:
+        m = op(m[:len(m) - span], m[span:])
+        span *= 2
+    n = len(x) - width + 1
+    return op(m[:n], m[width - span:width - span + n])
 
 
 def _ranges(z: np.ndarray, i0: int, i1: int, width: int) -> np.ndarray:
-    """max - min of each ``width``-sample window starting at i0 ... i1 - width."""
-    win = _windows(z, i0, i1, width)
-    return win.max(axis=1) - win.min(axis=1)
+    """max - min of each ``width``-sample window starting at i0 ... i1 - width (NaN for a
+    window with a missing sample)."""
+    x = np.asarray(z[i0:i1], float)
+    return _window_extreme(x, width, np.maximum) - _window_extreme(x, width, np.minimum)
 
 
 def heel_rise(t, zh, i_from: int, i_to: int, fs: float, rise_m: float = RISE_FIT_M,
@@ -72,8 +80,7 @@ def heel_rise(t, zh, i_from: int, i_to: int, fs: float, rise_m: float = RISE_FIT
     i_from, i_to = max(i_from, 0), min(i_to, len(zh))
     if i_to - i_from < width + 1:
         return None
-    win = _windows(zh, i_from, i_to, width)
-    r = win.max(axis=1) - win.min(axis=1)
+    r = _ranges(zh, i_from, i_to, width)
     r = np.where(np.isfinite(r), r, np.inf)
     best = np.minimum.accumulate(r)                     # flattest window so far ...
     improved = np.r_[True, r[1:] < best[:-1]]
@@ -81,8 +88,10 @@ def heel_rise(t, zh, i_from: int, i_to: int, fs: float, rise_m: float = RISE_FIT
     js = np.arange(max(i_from + width, first_j), i_to)
     k = np.minimum(js - width - i_from, len(r) - 1)      # the windows ending before j
     js, k = js[k >= 0], k[k >= 0]
-    used, which = np.unique(arg[k], return_inverse=True)       # few distinct plateaus
-    level = np.median(win[used], axis=1)[which]
+    a = arg[k]                                  # non-decreasing: few distinct plateaus
+    new = np.r_[True, a[1:] != a[:-1]]
+    level = np.array([median(zh[i_from + u:i_from + u + width]) for u in a[new]])[
+        np.cumsum(new) - 1]
     hit = np.flatnonzero((best[k] <= flat_m) & (zh[js] - level >= rise_m))
     if not len(hit):
         return None
@@ -108,7 +117,9 @@ def hinge_onset(t: np.ndarray, z: np.ndarray) -> tuple[float, float] | None:
         return None
     dt = median(np.diff(t))
     cands = np.arange(t[1], t[-2] + 1e-12, dt / ONSET_STEPS)
-    line, _ = np.linalg.qr(np.column_stack([np.ones_like(t), t - t[0]]))
+    # an orthonormal basis of the line (constant, centred time)
+    x = t - t.mean()
+    line = np.column_stack([np.full(len(t), 1.0 / np.sqrt(len(t))), x / np.sqrt(x @ x)])
     zr = z - line @ (line.T @ z)
     q = np.maximum(t[None, :] - cands[:, None], 0.0) ** 2          # (candidates, samples)
     qr = q - (q @ line) @ line.T
