@@ -179,9 +179,9 @@ def detect_events(markers: MarkerData | None, plates: list[PlateData],
 
 
 def _chosen_markers(markers: MarkerData, cfg: DetectionConfig, warnings: list[str]):
-    """The recording with its chosen heel, toe and pelvis markers under fixed internal names
-    (the detectors' names), the config naming them, and internal -> recording names. The
-    choice is reported in ``warnings`` as a 'markers (...)' line."""
+    """The recording's chosen heel, toe, metatarsal-head and pelvis markers alone, under fixed
+    internal names (the detectors' names), the config naming them, and internal ->
+    recording names. The choice is reported in ``warnings`` as a 'markers (...)' line."""
     choice = recognise(markers.names, cfg.heel, cfg.toe, cfg.pelvis)
     warnings.append(choice.describe())
     if choice.missing_mtp():
@@ -199,8 +199,8 @@ def _chosen_markers(markers: MarkerData, cfg: DetectionConfig, warnings: list[st
         pywarnings.simplefilter('ignore', RuntimeWarning)          # all-NaN frames
         cols.append(np.nanmean(np.stack([markers.marker(n) for n in choice.pelvis]), axis=0))
     extra.append(_INTERNAL['pelvis'])
-    m = MarkerData(markers.t, markers.frame, list(markers.names) + extra,
-                   np.concatenate([markers.positions, np.stack(cols, axis=1)], axis=1))
+    # the detectors read these markers only: the rest of a full marker set is not copied
+    m = MarkerData(markers.t, markers.frame, extra, np.stack(cols, axis=1))
     return m, replace(cfg, heel=_INTERNAL['heel'], toe=_INTERNAL['toe'],
                       mtp=_INTERNAL['mtp'], pelvis=(_INTERNAL['pelvis'],)), back
 
