@@ -169,6 +169,9 @@ class StudySequence:
         if math.isinf(k) and seed is not None and not same_structure and not same_rows:
             # other contact rows (locked_toe): forces mapped by contact point
             pb.resequenced_guess(toes_flat(seed).traj, seed.domain_names, seed.params)
+        elif seed is not None and not math.isinf(k) and toe_locked(seed.options or {}):
+            # a spring from the locked toe: other contact rows, forces mapped by contact point
+            pb.resequenced_guess(seed.traj, seed.domain_names, seed.params)
         elif seed is not None and seed.domain_names == [d.name for d in pb.domains]:
             # a solution of a nearby problem: small barrier when not a dual warm start
             pb.warm_start(seed.traj, seed.params, dual=same_structure, nearby=True)
