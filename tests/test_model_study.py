@@ -383,7 +383,8 @@ def test_the_locked_toe_is_held_and_its_torque_not_charged():
 
 
 def test_the_work_objective_is_effort_plus_positive_work_per_metre():
-    """At the initial guess (no solve): the NLP's cost against the same sum from the arrays."""
+    """At the initial guess (no solve): the NLP's cost against the same sum from the arrays
+    (the muscles' positive work: the passive toe's spring is not charged)."""
     p = Anthropometry.from_subject(1.83, 80, '9link')
     opt = SolveOptions(nodes_per_domain=5, toe='passive', speed_matched=True,
                        objective='effort+work-per-distance', work_weight=100.0)
@@ -401,7 +402,7 @@ def test_the_work_objective_is_effort_plus_positive_work_per_metre():
         q, dq, ddq, u, f, T, g = out[7 * d:7 * d + 7]
         w = simpson_weights(q.shape[1]) * T.item() / ((q.shape[1] - 1) // 2)
         effort += float(np.sum(w * np.sum(u[rows] ** 2, 0))) / mg
-        power = u * dq[3:]                                   # every joint [W]
+        power = u[rows] * dq[[3 + r for r in rows]]     # the muscles' joints [W], no spring
         work += float(np.sum(w * np.sum(np.maximum(power, 0.0), 0))) / mg
     walker = Walker(p)
     q0, qe = out[0][:, 0], out[7 * (nd - 1)][:, -1]
