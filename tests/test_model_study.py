@@ -626,15 +626,15 @@ def test_a_spring_condition_starts_from_the_locked_toe():
     the locked toe (other contact rows): its forces are mapped by contact point. (Before, the
     warm start set the locked toe's force rows on the spring's, and the study stopped with a
     dimension mismatch.)"""
+    from toe_opt.model.toe_models import toe_locked
     from toe_opt.tuning.model_study import variant_named
     from toe_opt.tuning.study_sequence import StudySequence
     p = Anthropometry.from_subject(1.83, 80, '9link')
     run = StudySequence(p, variant_named('speed-effort'), 'coincident',
-                    SolveOptions(nodes_per_domain=5, max_iter=3), lambda s: None,
-                    mesh='per-domain')
+                        SolveOptions(nodes_per_domain=5, max_iter=3), lambda s: None,
+                        mesh='per-domain')
     ref = load_reference('9link', 'passive', 'coincident')
     locked = run.solve('inf', 1.1, ref, False)
-    from toe_opt.model.toe_models import toe_locked
     assert toe_locked(locked.options)
     sol = run.solve('0.98', 1.1, locked, False)
     assert sol.stats['iterations'] >= 1 and [f.shape[0] for f in sol.traj.f] == \

@@ -69,13 +69,14 @@ def subjects_main(args) -> int:
     who = [(int(r['subject']), float(r['height_m']), float(r['mass_kg']))
            for _, r in subjects.iterrows()]
     if args.subject_ids:
-        missing = sorted(set(args.subject_ids) - {s for s, _, _ in who})
+        wanted = set(args.subject_ids)
+        missing = sorted(wanted - {s for s, _, _ in who})
         if missing:
             print(f'spring_curve: error: no subject {", ".join(map(str, missing))} in '
                   f'{args.subjects} (it has {", ".join(str(s) for s, _, _ in who)})',
                   file=sys.stderr)
             return 2
-        who = [w for w in who if w[0] in set(args.subject_ids)]
+        who = [w for w in who if w[0] in wanted]
     print(f'spring curves of {len(who)} subjects: {len(grid)} stiffnesses, '
           + (f'{starts} starts each' if args.subject_starts == 'full' else
              f'{starts} starts for the subject nearest the reference body, then each subject '

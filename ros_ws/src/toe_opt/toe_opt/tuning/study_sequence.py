@@ -164,21 +164,17 @@ class StudySequence:
         pb.fix_stiffness(0.0 if math.isinf(k) else k)
         if self.variant.speed_matched:
             pb.match_speed(speed)
-        same_rows = seed is not None and seed.domain_names == [d.name for d in pb.domains] \
-            and toe_locked(seed.options or {}) == math.isinf(k)
-        if math.isinf(k) and seed is not None and not same_structure and not same_rows:
-            # other contact rows (locked_toe): forces mapped by contact point
-            pb.resequenced_guess(toes_flat(seed).traj, seed.domain_names, seed.params)
-        elif seed is not None and not math.isinf(k) and toe_locked(seed.options or {}):
-            # a spring from the locked toe: other contact rows, forces mapped by contact point
-            pb.resequenced_guess(seed.traj, seed.domain_names, seed.params)
-        elif seed is not None and seed.domain_names == [d.name for d in pb.domains]:
-            # a solution of a nearby problem: small barrier when not a dual warm start
-            pb.warm_start(seed.traj, seed.params, dual=same_structure, nearby=True)
-        elif seed is not None:
-            pb.resequenced_guess(seed.traj, seed.domain_names, seed.params)
-        else:
+        if seed is None:
             raise ValueError('no initial guess')
+        if seed.domain_names == [d.name for d in pb.domains] \
+                and toe_locked(seed.options or {}) == math.isinf(k):
+            # the same contact rows, a nearby problem: small barrier when not a dual warm start
+            pb.warm_start(seed.traj, seed.params, dual=same_structure, nearby=True)
+        else:
+            # another sequence, or the locked toe's contact rows against a spring's (either
+            # way round): forces mapped by contact point; into the locked toe with toes flat
+            pb.resequenced_guess((toes_flat(seed) if math.isinf(k) else seed).traj,
+                                 seed.domain_names, seed.params)
         t0 = time.monotonic()
         last = [t0]
 
