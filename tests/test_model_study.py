@@ -178,6 +178,50 @@ def test_the_work_cost_charges_the_muscles_only_and_braking_at_its_ratio():
     assert stats['charged_work_per_weight_m'] == pytest.approx(work, rel=1e-6)
 
 
+def test_the_excitation_cost_adds_the_torque_rate_and_keeps_torques_continuous():
+    """effort + tau^2 x the integral of (du/dt)^2 (quadratic torques: Simpson's rule is
+    exact), recomputed from the iterate's muscle torques; and the muscle torques do not
+    jump between domains or across the step's wrap (the legs swapped)."""
+    p = Anthropometry.from_subject(1.83, 80, '9link')
+    tau = 0.03
+    opt = SolveOptions(nodes_per_domain=5, toe='passive', max_iter=200, speed_matched=True,
+                       objective='effort-per-distance', torque_rate_time_s=tau)
+    pb = StepProblem(p, opt)
+    pb.fix_stiffness(0.98 * 180 / math.pi)
+    pb.match_speed(1.1)
+    ref = load_reference('9link', 'passive')
+    pb.warm_start(ref.traj, ref.params, dual=False)
+    traj, stats = pb.solve()
+    assert stats['success']                         # about 75 iterations, 3 s
+    names = list(ref.coord_names)
+    mg = p.total_mass * 9.81
+    muscles = [i - 3 for i, n in enumerate(names) if i >= 3 and 'mtp' not in n]
+    effort = rate = 0.0
+    for u, Td in zip(traj.u, traj.durations):
+        K = (u.shape[1] - 1) // 2
+        h = Td / K
+        effort += h * float(np.sum(simpson_weights(u.shape[1]) * np.sum(u[muscles] ** 2, 0))) / mg
+        # du/dt of the quadratic through each interval's three points, at 5 Gauss points
+        for k in range(K):
+            a, m, b = u[muscles, 2 * k], u[muscles, 2 * k + 1], u[muscles, 2 * k + 2]
+            for s, w in zip(*np.polynomial.legendre.leggauss(5)):
+                x = (s + 1) / 2
+                du = ((4 * x - 3) * a + (4 - 8 * x) * m + (4 * x - 1) * b) / h
+                rate += w / 2 * h * float(np.sum(du ** 2)) / mg
+    walker = Walker(p)
+    L = float(walker.com(traj.q[-1][:, -1])[0] - walker.com(traj.q[0][:, 0])[0])
+    assert rate * tau ** 2 > 1e-3 * effort         # the term is there: the test can tell
+    assert stats['cost'] == pytest.approx((effort + tau ** 2 * rate) / L, rel=1e-6)
+    R = walker.relabel()[3:, 3:]
+    jumps = [traj.u[d + 1][muscles, 0] - traj.u[d][muscles, -1] for d in range(len(traj.u) - 1)]
+    jumps.append(traj.u[0][muscles, 0] - (R @ traj.u[-1][:, -1])[muscles])
+    assert max(float(np.max(np.abs(j))) for j in jumps) <= \
+        0.1 * mg * stats['max_constraint_violation'] + 1e-6
+    big = max(float(np.max(np.abs(ref.traj.u[d + 1][muscles, 0] - ref.traj.u[d][muscles, -1])))
+              for d in range(len(ref.traj.u) - 1))
+    assert big > 1.0               # the reference (the paper's effort) jumps: the rows bind
+
+
 def test_a_saved_solution_keeps_its_speed_and_gait_bounds(speed_solution, tmp_path):
     pb, sol = speed_solution
     w = Walker(sol.params)

@@ -32,6 +32,10 @@ class SolveOptions:
     work_weight: float = 0.0            # objective 'effort+work-per-distance': weight [N s]
     # ... and negative (braking) joint work charged at this fraction of positive work's rate
     negative_work_ratio: float = 0.0
+    # activation time constant tau [s] of the muscles' drive (collocation.excitation): when
+    # > 0 the effort is that of the drive, sum u^2 + tau^2 (du/dt)^2, and the charged
+    # torques are continuous across domains and the step's wrap (0: the paper's effort)
+    torque_rate_time_s: float = 0.0
     speed_matched: bool = False         # mean speed held at StepProblem.match_speed(v)
     # manifold corrections gamma (see _interval_function): bounded by what Hermite-Simpson
     # integration error can be, and charged in the cost so that the optimiser gains nothing

@@ -52,6 +52,7 @@ from ..model.gait_domains import Domain, domains_for
 from ..model.toe_models import ToeJoint, toe_locked
 from ..model.walker import CONTACT_POINTS, SIDES, Walker
 from .guesses import GuessMixin
+from .excitation import continuity_rows, rate_effort
 from .hermite_simpson import quadratic, simpson_weights
 from .mesh_functions import contact_terms, interval_function, point_function, weight
 from .nlp_derivatives import Block
@@ -179,6 +180,8 @@ class StepProblem(GuessMixin, ParameterMixin, SolveMixin):
                     ti.subject_to(V['ddq'][i, 0] == 0)
             toe.constrain(ti, d, V['u_s'], V['q'])
             cost += dt * ca.sum2(ca.sum1(V['u'][charged, :] ** 2) * weights) / mg
+            if opt.torque_rate_time_s > 0:
+                cost += opt.torque_rate_time_s ** 2 * rate_effort(V['u'][charged, :], dt) / mg
             if with_work:
                 # the muscles' work only: a spring's (or a held toe's) torque is not charged
                 power = V['u_s'][charged, :] * V['dq'][[3 + r for r in charged], :]
@@ -227,6 +230,10 @@ class StepProblem(GuessMixin, ParameterMixin, SolveMixin):
         # periodicity under leg swap, travel, step time
         R = sw.relabel()
         toe.no_energy_injection(ti, [V['q'][:, -1] for V in self.vars], R)
+        if opt.torque_rate_time_s > 0:
+            for row in continuity_rows([V['u_s'][:, 0] for V in self.vars],
+                                       [V['u_s'][:, -1] for V in self.vars], R[3:, 3:], charged):
+                ti.subject_to(row == 0)
         q0, dq0 = self.vars[0]['q'][:, 0], self.vars[0]['dq'][:, 0]
         qe, dqe = self.vars[-1]['q'][:, -1], self.vars[-1]['dq'][:, -1]
         ti.subject_to((R @ qe)[1:] == q0[1:])

@@ -43,6 +43,7 @@ class Variant:
     sequences: tuple[str, ...] | None    # None: every admissible sequence
     work_weight: float = 0.0
     negative_work_ratio: float = 0.0
+    torque_rate_time_s: float = 0.0
 
 
 VARIANTS: tuple[Variant, ...] = (
@@ -64,6 +65,14 @@ VARIANTS: tuple[Variant, ...] = (
             'measured speed, the cheapest sequence',
             'effort+work-per-distance', True, None, work_weight=10.0,
             negative_work_ratio=0.21),
+    Variant('speed-excitation', 'muscle torque is made through activation dynamics '
+            '(time constants about 15 ms rising and 50 ms falling), so the drive is '
+            'u + tau du/dt and a torque cannot jump: the effort of that drive, sum u^2 + '
+            'tau^2 (du/dt)^2 with tau = 0.03 s and the torques continuous, per metre at the '
+            'measured speed, the cheapest sequence. It charges the fast torque swings that '
+            'whip light segments, the job the 300 rad/s^2 mesh bound does without a physical '
+            'reason',
+            'effort-per-distance', True, None, torque_rate_time_s=0.03),
 )
 
 

@@ -100,6 +100,7 @@ class StudySequence:
                             objective=variant.objective, speed_matched=variant.speed_matched,
                             work_weight=variant.work_weight,
                             negative_work_ratio=variant.negative_work_ratio,
+                            torque_rate_time_s=variant.torque_rate_time_s,
                             nodes_per_domain=nodes,
                             domain_points=())
         self.params, self.variant, self.sequence, self.log = params, variant, sequence, log
