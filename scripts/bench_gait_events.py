@@ -21,8 +21,8 @@ import time
 
 import numpy as np
 from bench_ros import node_under_test  # first: the isolated ROS domain, before rclpy loads
+from gait_analysis.events.live import LEARN_S   # gait_events' learn_s (its default)
 
-LEARN_S = 1.0            # gait_events' learn_s (its default)
 
 
 def _tiled(minutes: float, n_markers: int):

@@ -31,6 +31,7 @@ import json
 import sys
 
 import numpy as np
+from gait_analysis.events.live import LEARN_S   # the live detectors' learning second
 
 KINDS = ('heel_strike', 'foot_flat', 'heel_off', 'toe_joint_off', 'toe_off')
 # a live event is scored only if the stream goes on this long after it [s]: foot-flat is
@@ -38,7 +39,6 @@ KINDS = ('heel_strike', 'foot_flat', 'heel_off', 'toe_joint_off', 'toe_off')
 # causal filter lags by its group delay
 LIVE_DECISION_S = 0.15
 COP_FOREFOOT = 0.8
-LEARN_S = 1.0            # the live detectors' learning second (gait_events learn_s)
 # gait name -> (toe model, contact sequence) of a shipped reference (toe_opt solutions.reference)
 GAITS = {'paper': ('actuated', 'paper'), 'coincident': ('passive', 'coincident'),
          'ts-after-to': ('passive', 'ts-after-to')}

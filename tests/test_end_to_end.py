@@ -13,6 +13,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import GaitEvent, StiffnessSchedule, StiffnessSetpoint, StrideTiming
 from toe_msgs.srv import GetStiffness
 
+from gait_analysis.events.live import LEARN_S       # gait_events' learn_s (its default)
 from ros_helpers import LATCHED, REPO_ROOT, Launched, RosClient, wait_for
 from toe_opt.event_codes import domain_walk, full_steps, opening_codes
 from toe_opt.model.gait_domains import domains_for
@@ -239,7 +240,6 @@ NAMES = [d.name for d in domains_for('9link', SEQUENCE)]
 # the domain the other foot's heel strike opens: a step is full once its stance foot's own
 # heel strike (that domain, one step earlier) is in the recording
 STRUCK = NAMES[opening_codes(NAMES)['LHS']]
-LEARN_S = 1.0                    # gait_events' learn_s (its default)
 FIX = os.path.join(REPO_ROOT, 'tests', 'fixtures', 'opensim_walk')
 TRC, MOT = (os.path.join(FIX, f) for f in ('subject01_walk1.trc', 'subject01_walk1_grf.mot'))
 

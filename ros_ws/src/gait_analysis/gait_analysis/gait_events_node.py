@@ -38,6 +38,7 @@ from .io.bag_write import write_events_bag
 from .events.offline import DetectionConfig, detect_events, parse_plate_sides
 from .gait_event import GaitEvent, events_to_csv, events_to_json
 from .json_safe import write_text
+from .events.live import LEARN_S
 from .events.live_session import LiveSession
 from .msg_convert import event_to_msg
 
@@ -64,7 +65,7 @@ class GaitEventsNode(Node):
         self.declare_parameter('toe_marker', '')
         self.declare_parameter('pelvis_markers', [''])
         self.declare_parameter('window_s', 3.0)
-        self.declare_parameter('learn_s', 1.0)
+        self.declare_parameter('learn_s', LEARN_S)
         self.declare_parameter('linger_s', 1.0)
         gp = lambda n: self.get_parameter(n).value          # noqa: E731
         self.failed: int = 0                  # offline: exit status (2 unreadable, 1 output)

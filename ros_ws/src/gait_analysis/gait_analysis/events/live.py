@@ -40,6 +40,7 @@ from .stance_phases import RISE_FIT_M, heel_rise
 from ..gait_event import GaitEvent
 from ..io.marker_sets import recognise
 
+LEARN_S = 1.0                        # default learning time [s] before live levels hold
 LIVE_LOW_M = 0.002                   # touch-down / lift level over the contact height
 LIVE_HIGH_M = 0.015                  # a lift has risen this far
 LIVE_IMPACT_M_S = 0.5                # arriving faster than this at the low level: impact
@@ -50,7 +51,7 @@ class FootStream(HeelStrike, LevelLearning):
 
     KEEP_S = 4.0                            # samples kept for the fits [s]
 
-    def __init__(self, side: str, cfg: DetectionConfig | None = None, learn_s: float = 1.0,
+    def __init__(self, side: str, cfg: DetectionConfig | None = None, learn_s: float = LEARN_S,
                  names: tuple[str, str] | None = None, mtp_name: str | None = None):
         """``names``: (heel, toe) marker names, as marker_sets.recognise chose them; the
         caller (the node) sets them from the first frame when not given. ``mtp_name``: the
@@ -266,7 +267,7 @@ class FootStream(HeelStrike, LevelLearning):
 
 
 def stream_markers(markers, cfg: DetectionConfig | None = None,
-                   learn_s: float = 1.0) -> list[tuple[GaitEvent, int]]:
+                   learn_s: float = LEARN_S) -> list[tuple[GaitEvent, int]]:
     """A recording's frames through both feet's :class:`FootStream`, one at a time, with the
     heel, toe and metatarsal-head markers recognised as the node recognises them: each
     event with the index of the frame that decided it."""
