@@ -141,75 +141,75 @@ def test_speed_is_matched_and_the_cost_is_effort_per_metre(speed_solution):
     assert not [a for a in active_bounds(sol, w) if 'travel' in a or 'step time' in a]
 
 
+def _coarse_speed_solve(max_iter: int, **objective):
+    """A 5-point passive-toe step at 1.1 m/s and 0.98 Nm/deg, started from the shipped
+    reference: the walker, the iterate, its stats, the muscle rows (u), m g and the travel."""
+    p = Anthropometry.from_subject(1.83, 80, '9link')
+    opt = SolveOptions(nodes_per_domain=5, toe='passive', max_iter=max_iter,
+                       speed_matched=True, **objective)
+    pb = StepProblem(p, opt)
+    pb.fix_stiffness(0.98 * 180 / math.pi)
+    pb.match_speed(1.1)
+    ref = load_reference('9link', 'passive')
+    pb.warm_start(ref.traj, ref.params, dual=False)
+    traj, stats = pb.solve()
+    names = list(ref.coord_names)
+    muscles = [i - 3 for i, n in enumerate(names) if i >= 3 and 'mtp' not in n]
+    walker = Walker(p)
+    L = float(walker.com(traj.q[-1][:, -1])[0] - walker.com(traj.q[0][:, 0])[0])
+    return walker, traj, stats, muscles, p.total_mass * 9.81, L
+
+
+def _effort(traj, rows, mg) -> float:
+    """Sum u^2 dt / m g over ``rows`` by Simpson's rule, domain by domain."""
+    return sum((Td / ((u.shape[1] - 1) // 2)) * float(
+        np.sum(simpson_weights(u.shape[1]) * np.sum(u[rows] ** 2, 0))) / mg
+        for u, Td in zip(traj.u, traj.durations))
+
+
 def test_the_work_cost_charges_the_muscles_only_and_braking_at_its_ratio():
     """(effort + w x work) / L recomputed from the iterate's torques and rates: the passive
     toe's spring is not charged (its power is not muscle work), negative work at its
     ratio. Charging the spring's release as work penalised every spring against the locked
     toe."""
     from toe_opt.collocation.transcription import WORK_SMOOTHING
-    p = Anthropometry.from_subject(1.83, 80, '9link')
-    opt = SolveOptions(nodes_per_domain=5, toe='passive', max_iter=3, speed_matched=True,
-                       objective='effort+work-per-distance', work_weight=10.0,
-                       negative_work_ratio=0.21)
-    pb = StepProblem(p, opt)
-    pb.fix_stiffness(0.98 * 180 / math.pi)
-    pb.match_speed(1.1)
-    ref = load_reference('9link', 'passive')
-    pb.warm_start(ref.traj, ref.params, dual=False)
-    traj, stats = pb.solve()
-    names = list(ref.coord_names)
-    mg = p.total_mass * 9.81
-    muscles = [i - 3 for i, n in enumerate(names) if i >= 3 and 'mtp' not in n]
-    toes = [i - 3 for i, n in enumerate(names) if i >= 3 and 'mtp' in n]
-    effort = work = spring = 0.0
+    walker, traj, stats, muscles, mg, L = _coarse_speed_solve(
+        3, objective='effort+work-per-distance', work_weight=10.0, negative_work_ratio=0.21)
+    toes = [r for r in range(len(traj.u[0])) if r not in muscles]
+    work = spring = 0.0
     for u, dq, Td in zip(traj.u, traj.dq, traj.durations):
         K = (u.shape[1] - 1) // 2
         w = simpson_weights(u.shape[1])
-        effort += Td / K * float(np.sum(w * np.sum(u[muscles] ** 2, 0))) / mg
         power = u[muscles] * dq[[3 + r for r in muscles]] / (0.1 * mg)     # in 0.1 m g
         pos = 0.5 * (power + np.sqrt(power ** 2 + WORK_SMOOTHING ** 2))
         work += 0.1 * Td / K * float(np.sum(w * np.sum(pos + 0.21 * (pos - power), 0)))
         spring += Td / K * float(np.sum(w * np.sum(np.maximum(
             u[toes] * dq[[3 + r for r in toes]], 0.0), 0))) / mg
-    walker = Walker(p)
-    L = float(walker.com(traj.q[-1][:, -1])[0] - walker.com(traj.q[0][:, 0])[0])
     assert spring > 1e-3 * work                  # the spring does work: the test can tell
-    assert stats['cost'] == pytest.approx((effort + 10.0 * work) / L, rel=1e-6)
+    assert stats['cost'] == pytest.approx((_effort(traj, muscles, mg) + 10.0 * work) / L,
+                                          rel=1e-6)
     assert stats['charged_work_per_weight_m'] == pytest.approx(work, rel=1e-6)
 
 
 def test_the_excitation_cost_adds_the_torque_rate_and_keeps_torques_continuous():
-    """effort + tau^2 x the integral of (du/dt)^2 (quadratic torques: Simpson's rule is
-    exact), recomputed from the iterate's muscle torques; and the muscle torques do not
+    """effort + tau^2 x the integral of (du/dt)^2, recomputed from the solution's muscle
+    torques by Gauss quadrature of each interval's quadratic; and the muscle torques do not
     jump between domains or across the step's wrap (the legs swapped)."""
-    p = Anthropometry.from_subject(1.83, 80, '9link')
     tau = 0.03
-    opt = SolveOptions(nodes_per_domain=5, toe='passive', max_iter=200, speed_matched=True,
-                       objective='effort-per-distance', torque_rate_time_s=tau)
-    pb = StepProblem(p, opt)
-    pb.fix_stiffness(0.98 * 180 / math.pi)
-    pb.match_speed(1.1)
-    ref = load_reference('9link', 'passive')
-    pb.warm_start(ref.traj, ref.params, dual=False)
-    traj, stats = pb.solve()
+    walker, traj, stats, muscles, mg, L = _coarse_speed_solve(
+        200, objective='effort-per-distance', torque_rate_time_s=tau)
     assert stats['success']                         # about 75 iterations, 3 s
-    names = list(ref.coord_names)
-    mg = p.total_mass * 9.81
-    muscles = [i - 3 for i, n in enumerate(names) if i >= 3 and 'mtp' not in n]
-    effort = rate = 0.0
+    rate = 0.0
     for u, Td in zip(traj.u, traj.durations):
         K = (u.shape[1] - 1) // 2
         h = Td / K
-        effort += h * float(np.sum(simpson_weights(u.shape[1]) * np.sum(u[muscles] ** 2, 0))) / mg
-        # du/dt of the quadratic through each interval's three points, at 5 Gauss points
         for k in range(K):
             a, m, b = u[muscles, 2 * k], u[muscles, 2 * k + 1], u[muscles, 2 * k + 2]
             for s, w in zip(*np.polynomial.legendre.leggauss(5)):
                 x = (s + 1) / 2
                 du = ((4 * x - 3) * a + (4 - 8 * x) * m + (4 * x - 1) * b) / h
                 rate += w / 2 * h * float(np.sum(du ** 2)) / mg
-    walker = Walker(p)
-    L = float(walker.com(traj.q[-1][:, -1])[0] - walker.com(traj.q[0][:, 0])[0])
+    effort = _effort(traj, muscles, mg)
     assert rate * tau ** 2 > 1e-3 * effort         # the term is there: the test can tell
     assert stats['cost'] == pytest.approx((effort + tau ** 2 * rate) / L, rel=1e-6)
     R = walker.relabel()[3:, 3:]
@@ -217,6 +217,7 @@ def test_the_excitation_cost_adds_the_torque_rate_and_keeps_torques_continuous()
     jumps.append(traj.u[0][muscles, 0] - (R @ traj.u[-1][:, -1])[muscles])
     assert max(float(np.max(np.abs(j))) for j in jumps) <= \
         0.1 * mg * stats['max_constraint_violation'] + 1e-6
+    ref = load_reference('9link', 'passive')
     big = max(float(np.max(np.abs(ref.traj.u[d + 1][muscles, 0] - ref.traj.u[d][muscles, -1])))
               for d in range(len(ref.traj.u) - 1))
     assert big > 1.0               # the reference (the paper's effort) jumps: the rows bind
