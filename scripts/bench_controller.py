@@ -18,17 +18,27 @@ import numpy as np
 from bench_ros import node_under_test  # first: the isolated ROS domain, before rclpy loads
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import GaitEvent, ImpedanceState, StiffnessSchedule, StiffnessSetpoint
+from toe_opt.event_codes import EVENT_TYPE_CODES
 from toe_opt.machine import cpu_name
+from toe_opt.model.gait_domains import domains_for, sequences_for
 
-DOMAINS = ['LTO_RHO', 'RHO_LHS', 'LHS_LTS', 'LTS_RTJO', 'RTJO_RTO']
-WALK = [(0, 3), (1, 2), (0, 0), (0, 1), (1, 5)]        # the events opening them, in order
+
+def opening_event(domain_name: str) -> tuple[int, int]:
+    """(GaitEvent side, type) of the first event that opens ``domain_name``."""
+    code = domain_name.split('_')[0].split('+')[0]              # e.g. 'LTO'
+    kind = min(k for k, v in EVENT_TYPE_CODES.items() if v == code[1:])
+    return (0 if code[0] == 'L' else 1), kind
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--events', type=int, default=2000)
     ap.add_argument('--rate', type=float, default=100.0)
+    ap.add_argument('--sequence', default='paper', choices=sequences_for('9link'),
+                    help="the schedule's contact sequence (its domains, in order)")
     args = ap.parse_args(argv)
+    domains = [d.name for d in domains_for('9link', args.sequence)]
+    walk = [opening_event(n) for n in domains]          # the events opening them, in order
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
     with node_under_test('toe_opt', 'reference_controller', '-p', 'event_timeout_s:=5.0',
@@ -47,7 +57,7 @@ def main(argv=None) -> int:
         sched = StiffnessSchedule(solution_id='bench')
         sched.setpoints = [StiffnessSetpoint(domain_index=i, domain_name=n,
                                              stiffness=10.0 * (i + 1), damping=0.1)
-                           for i, n in enumerate(DOMAINS)]
+                           for i, n in enumerate(domains)]
         end = time.monotonic() + 30
         while pe.get_subscription_count() == 0 and time.monotonic() < end:
             time.sleep(0.05)
@@ -56,11 +66,11 @@ def main(argv=None) -> int:
         lat, missed = [], 0
         period = 1.0 / args.rate
         for i in range(args.events):
-            side, kind = WALK[i % len(WALK)]
+            side, kind = walk[i % len(walk)]
             got.clear()
             t0 = time.perf_counter()
             pe.publish(GaitEvent(side=side, type=kind, source=GaitEvent.SOURCE_MARKERS))
-            if got.wait(1.0) and box.get('name') == DOMAINS[i % len(DOMAINS)]:
+            if got.wait(1.0) and box.get('name') == domains[i % len(domains)]:
                 lat.append(box['t'] - t0)
             else:
                 missed += 1
