@@ -19,7 +19,8 @@ from toe_opt.model.gait_domains import (closing_events, closing_index, domains_f
 from toe_opt.model.walker import Walker
 from toe_opt.solutions.reference import load_reference
 from toe_opt.solutions.solution import StepSolution, is_push_off
-from toe_opt.tuning.model_study import VARIANTS, active_bounds, collapsed_domains
+from toe_opt.tuning.model_study import active_bounds, collapsed_domains
+from toe_opt.tuning.variants import VARIANTS
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STUDY = os.path.join(REPO, 'tests', 'fixtures', 'toe_experiment')   # = the shared copy
@@ -172,7 +173,7 @@ def test_the_work_cost_charges_the_muscles_only_and_braking_at_its_ratio():
     toe's spring is not charged (its power is not muscle work), negative work at its
     ratio. Charging the spring's release as work penalised every spring against the locked
     toe."""
-    from toe_opt.collocation.transcription import WORK_SMOOTHING
+    from toe_opt.collocation.effort import WORK_SMOOTHING
     walker, traj, stats, muscles, mg, L = _coarse_speed_solve(
         3, objective='effort+work-per-distance', work_weight=10.0, negative_work_ratio=0.21)
     toes = [r for r in range(len(traj.u[0])) if r not in muscles]
@@ -221,6 +222,21 @@ def test_the_excitation_cost_adds_the_torque_rate_and_keeps_torques_continuous()
     big = max(float(np.max(np.abs(ref.traj.u[d + 1][muscles, 0] - ref.traj.u[d][muscles, -1])))
               for d in range(len(ref.traj.u) - 1))
     assert big > 1.0               # the reference (the paper's effort) jumps: the rows bind
+
+
+def test_the_force_time_effort_is_the_smoothed_absolute_torque():
+    """sum |u| dt / m g per metre (|u| smoothed at ABS_SMOOTHING_NM), recomputed from the
+    iterate's muscle torques; an unknown norm is refused."""
+    from toe_opt.collocation.effort import ABS_SMOOTHING_NM, effort_integrand
+    walker, traj, stats, muscles, mg, L = _coarse_speed_solve(
+        3, objective='effort-per-distance', effort_norm='absolute')
+    s = ABS_SMOOTHING_NM
+    effort = sum(Td / ((u.shape[1] - 1) // 2) * float(np.sum(simpson_weights(u.shape[1]) * np.sum(
+        np.sqrt(u[muscles] ** 2 + s ** 2) - s, 0))) / mg for u, Td in zip(traj.u, traj.durations))
+    assert stats['cost'] == pytest.approx(effort / L, rel=1e-6)
+    assert abs(effort - _effort(traj, muscles, mg)) > 0.1 * effort     # not the squared one
+    with pytest.raises(ValueError, match='effort norm'):
+        effort_integrand(np.ones((2, 3)), 'cubed')
 
 
 def test_a_saved_solution_keeps_its_speed_and_gait_bounds(speed_solution, tmp_path):
@@ -655,7 +671,7 @@ def test_the_locked_toe_is_held_at_rate_and_acceleration_too():
 
 
 def test_every_sequence_gets_the_paper_sequences_points_per_step():
-    from toe_opt.tuning.model_study import nodes_for
+    from toe_opt.tuning.study_sequence import nodes_for
     for seq in sequences_for('9link'):
         n = len(domains_for('9link', seq))
         for nodes in (5, 11, 21):
@@ -672,7 +688,7 @@ def test_a_spring_condition_starts_from_the_locked_toe():
     warm start set the locked toe's force rows on the spring's, and the study stopped with a
     dimension mismatch.)"""
     from toe_opt.model.toe_models import toe_locked
-    from toe_opt.tuning.model_study import variant_named
+    from toe_opt.tuning.variants import variant_named
     from toe_opt.tuning.study_sequence import StudySequence
     p = Anthropometry.from_subject(1.83, 80, '9link')
     run = StudySequence(p, variant_named('speed-effort'), 'coincident',

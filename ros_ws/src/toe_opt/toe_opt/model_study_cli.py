@@ -25,7 +25,9 @@ from .model.gait_domains import sequences_for
 from .solutions.solution_cache import write_json_atomic
 from .machine import cpu_name
 from .model_study_text import summary_lines
-from .tuning.model_study import CONDITIONS, MESHES, VARIANTS, run_variant, variant_named
+from .tuning.model_study import CONDITIONS, run_variant
+from .tuning.study_sequence import MESHES
+from .tuning.variants import VARIANTS, variant_named
 
 
 def _cpu() -> str:

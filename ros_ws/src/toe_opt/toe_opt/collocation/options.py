@@ -36,6 +36,9 @@ class SolveOptions:
     # > 0 the effort is that of the drive, sum u^2 + tau^2 (du/dt)^2, and the charged
     # torques are continuous across domains and the step's wrap (0: the paper's effort)
     torque_rate_time_s: float = 0.0
+    # the effort's integrand (collocation.effort): 'squared' sum u^2 (the paper) or
+    # 'absolute' sum |u| (smoothed), each dt / m g
+    effort_norm: str = 'squared'
     speed_matched: bool = False         # mean speed held at StepProblem.match_speed(v)
     # manifold corrections gamma (see _interval_function): bounded by what Hermite-Simpson
     # integration error can be, and charged in the cost so that the optimiser gains nothing

@@ -27,9 +27,10 @@ FORMAT = 1
 NAMES = ('nlp', 'grad_f', 'jac_g', 'hess_lag')
 # modules whose source defines the NLP and its derivatives (below the toe_opt package)
 _SOURCES = ('model/anthropometry', 'model/gait_domains', 'model/toe_models', 'model/walker',
-            'collocation/hermite_simpson', 'collocation/excitation',
-            'collocation/nlp_derivatives', 'collocation/mesh_functions', 'collocation/nlp_parameters', 'collocation/options',
-            'collocation/transcription', 'collocation/solver_cache')
+            'collocation/hermite_simpson', 'collocation/effort', 'collocation/excitation',
+            'collocation/nlp_derivatives', 'collocation/mesh_functions',
+            'collocation/nlp_parameters', 'collocation/options', 'collocation/transcription',
+            'collocation/solver_cache')
 
 
 def cache_dir() -> str | None:

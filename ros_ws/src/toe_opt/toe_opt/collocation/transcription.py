@@ -52,6 +52,7 @@ from ..model.gait_domains import Domain, domains_for
 from ..model.toe_models import ToeJoint, toe_locked
 from ..model.walker import CONTACT_POINTS, SIDES, Walker
 from .guesses import GuessMixin
+from .effort import effort_integrand, work_integrand
 from .excitation import continuity_rows, rate_effort
 from .hermite_simpson import quadratic, simpson_weights
 from .mesh_functions import contact_terms, interval_function, point_function, weight
@@ -63,11 +64,11 @@ from .options import SolveOptions, Trajectory, domain_point_counts
 __all__ = ['SolveOptions', 'StepProblem', 'Trajectory']
 
 N_GAIT_PARAMS = 7           # NLP parameters before the toe model's (parameter_values)
-# the objective: effort (paper Eq. 5-6: sum u^2 dt / m g) per step, per metre of COM travel,
+# the objective: effort (paper Eq. 5-6: sum u^2 dt / m g; or sum |u| dt / m g, and the torque
+# rate: SolveOptions.effort_norm, torque_rate_time_s) per step, per metre of COM travel,
 # or per metre with the muscles' positive joint work (/ m g, smoothed; negative work counted at
 # SolveOptions.negative_work_ratio) added at SolveOptions.work_weight
 OBJECTIVES = ('effort', 'effort-per-distance', 'effort+work-per-distance')
-WORK_SMOOTHING = 1e-3       # [0.1 m g rad/s]: smooths max(0, power) at zero power
 
 
 class StepProblem(GuessMixin, ParameterMixin, SolveMixin):
@@ -179,15 +180,15 @@ class StepProblem(GuessMixin, ParameterMixin, SolveMixin):
                     ti.subject_to(V['dq'][i, 0] == 0)
                     ti.subject_to(V['ddq'][i, 0] == 0)
             toe.constrain(ti, d, V['u_s'], V['q'])
-            cost += dt * ca.sum2(ca.sum1(V['u'][charged, :] ** 2) * weights) / mg
+            cost += dt * ca.sum2(effort_integrand(V['u'][charged, :], opt.effort_norm)
+                                 * weights) / mg
             if opt.torque_rate_time_s > 0:
                 cost += opt.torque_rate_time_s ** 2 * rate_effort(V['u'][charged, :], dt) / mg
             if with_work:
                 # the muscles' work only: a spring's (or a held toe's) torque is not charged
                 power = V['u_s'][charged, :] * V['dq'][[3 + r for r in charged], :]
-                positive = 0.5 * (power + ca.sqrt(power ** 2 + WORK_SMOOTHING ** 2))
-                spent = positive + opt.negative_work_ratio * (positive - power)
-                work += 0.1 * dt * ca.sum2(ca.sum1(spent) * weights)     # / m g [m]
+                spent = work_integrand(power, opt.negative_work_ratio)
+                work += 0.1 * dt * ca.sum2(spent * weights)     # / m g [m]
             a_lim = np.r_[[opt.max_base_accel_m_s2] * 2, [opt.max_joint_accel_rad_s2] * (nq - 2)]
             ti.subject_to(ti.bounded(-ca.repmat(a_lim, 1, M), V['ddq'], ca.repmat(a_lim, 1, M)))
             g_lim = np.r_[[opt.gamma_limit_m] * nc, [opt.gamma_limit_m_s] * nc,

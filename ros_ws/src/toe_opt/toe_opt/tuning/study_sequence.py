@@ -101,6 +101,7 @@ class StudySequence:
                             work_weight=variant.work_weight,
                             negative_work_ratio=variant.negative_work_ratio,
                             torque_rate_time_s=variant.torque_rate_time_s,
+                            effort_norm=variant.effort_norm,
                             nodes_per_domain=nodes,
                             domain_points=())
         self.params, self.variant, self.sequence, self.log = params, variant, sequence, log

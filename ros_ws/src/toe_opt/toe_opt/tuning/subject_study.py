@@ -17,7 +17,8 @@ from ..model.anthropometry import Anthropometry
 from ..model.stiffness import DEG
 from ..solutions.reference import load_reference
 from ..solutions.solution import StepSolution
-from .model_study import ORDER, Log, Variant, _first, _ok, _Sequence
+from .model_study import ORDER, Log, _first, _ok, _Sequence
+from .variants import Variant
 
 
 @dataclass(frozen=True)
