@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import shlex
 import sys
 import time
 
@@ -103,12 +104,15 @@ def _figures(doc: dict, study, curves: dict, json_path: str) -> list[str]:
     from .model_study_plots import plot_stance_curves
     table = study_curve_table(study, curves)
     stem = os.path.splitext(json_path)[0]
-    return [plot_stance_curves(v, table, f'{stem}_curves_{v["name"]}.png')
+    caption = (f'{doc.get("command", "model_study")}\n{doc["height_m"]:.2f} m / '
+               f'{doc["mass_kg"]:.0f} kg, {doc["mesh"]} mesh, {doc["machine"]}')
+    return [plot_stance_curves(v, table, f'{stem}_curves_{v["name"]}.png', caption=caption)
             for v in doc['variants']]
 
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    command = shlex.join(['model_study'] + list(sys.argv[1:] if argv is None else argv))
     try:
         variants = [variant_named(v.strip()) for v in args.variants.split(',') if v.strip()]
         if args.sequences:
@@ -144,7 +148,8 @@ def main(argv=None) -> int:
             return _per_subject(args, variants, study, options)
         doc = {'height_m': args.height, 'mass_kg': args.mass, 'nodes_per_domain': args.nodes,
                'mesh': args.mesh, 'speeds_m_s': {c: speeds.get(c) for c in conds}, 'machine': _cpu(),
-               'sequences': args.sequences or 'every variant\'s own', 'variants': []}
+               'sequences': args.sequences or 'every variant\'s own', 'command': command,
+               'variants': []}
         print(f'model study {args.height:.2f} m / {args.mass:.1f} kg, {len(variants)} '
               f'variant(s) x {len(conds)} condition(s), {args.nodes} points per domain '
               f'of the paper sequence, {args.mesh} mesh ({doc["machine"]})', flush=True)

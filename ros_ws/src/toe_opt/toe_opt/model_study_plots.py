@@ -16,10 +16,12 @@ LABELS = {'hip': 'hip [deg] (+ flexion)', 'knee': 'knee [deg] (- flexion)',
           'ankle': 'ankle [deg] (+ dorsiflexion)', 'toe': 'toe [deg] (+ dorsiflexion)'}
 
 
-def plot_stance_curves(variant: dict, study: dict, path: str, shape=('ankle',)) -> str:
+def plot_stance_curves(variant: dict, study: dict, path: str, shape=('ankle',),
+                       caption: str = '') -> str:
     """``variant``: a model-study JSON variant (points with ``stance_curves_deg``);
     ``study``: joint -> condition -> mean stance curve [deg]. Joints in ``shape`` are drawn
-    with each curve's stance mean removed (their published zero is not the model's)."""
+    with each curve's stance mean removed (their published zero is not the model's);
+    ``caption``: the command and machine, printed under the title."""
     fig, axes = plt.subplots(2, 2, figsize=(9.6, 7.0), sharex=True)
     for ax, joint in zip(axes.ravel(), ('hip', 'knee', 'ankle', 'toe')):
         for p in variant['points']:
@@ -43,8 +45,8 @@ def plot_stance_curves(variant: dict, study: dict, path: str, shape=('ankle',)) 
     if handles:
         fig.legend(handles, labels, loc='lower center', ncol=5, fontsize=7)
     fig.suptitle(f'model study, variant {variant["name"]}: model (solid) against the study '
-                 'mean (dashed) over stance', fontsize=9)
-    fig.tight_layout(rect=(0, 0.08, 1, 0.96))
+                 'mean (dashed) over stance' + (f'\n{caption}' if caption else ''), fontsize=8)
+    fig.tight_layout(rect=(0, 0.08, 1, 0.93 if caption else 0.96))
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
