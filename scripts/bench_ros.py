@@ -18,7 +18,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 def node_under_test(pkg: str, exe: str, *ros_args: str, client: str):
     """Start ``scripts/run PKG EXE --ros-args ...`` in its own process group and a client
     node ``client`` spun by a SingleThreadedExecutor on a thread; yields (process, node) and
-    stops both (SIGINT to the node's group) on the way out."""
+    stops both (SIGINT to the node's group, SIGKILL if it has not stopped
+    20 s later) on the way out."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     cmd = [os.path.join(HERE, 'run'), pkg, exe] + (['--ros-args', *ros_args] if ros_args
@@ -37,7 +38,14 @@ def node_under_test(pkg: str, exe: str, *ros_args: str, client: str):
         yield proc, node
     finally:
         os.killpg(proc.pid, signal.SIGINT)
-        proc.wait(timeout=20)
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            # a node that ignores SIGINT must not outlive the bench (one left busy-spinning
+            # took a core for two hours): kill its whole group
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=5)
+            print(f'{pkg} {exe}: did not stop on SIGINT in 20 s; killed', flush=True)
         ex.shutdown()
         spin.join(timeout=2)
         node.destroy_node()
