@@ -20,12 +20,12 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import GaitEvent, ImpedanceState, StiffnessSchedule, StiffnessSetpoint
 from toe_opt.event_codes import EVENT_TYPE_CODES
 from toe_opt.machine import cpu_name
-from toe_opt.model.gait_domains import domains_for, sequences_for
+from toe_opt.model.gait_domains import domains_for, opening_events, sequences_for
 
 
 def opening_event(domain_name: str) -> tuple[int, int]:
     """(GaitEvent side, type) of the first event that opens ``domain_name``."""
-    code = domain_name.split('_')[0].split('+')[0]              # e.g. 'LTO'
+    code = opening_events(domain_name)[0]                        # e.g. 'LTO'
     kind = min(k for k, v in EVENT_TYPE_CODES.items() if v == code[1:])
     return (0 if code[0] == 'L' else 1), kind
 

@@ -14,14 +14,11 @@ import numpy as np
 
 
 def rate_effort(u, h):
-    """Integral of sum_rows (du/dt)^2 over a domain whose torques ``u`` (rows x 2K + 1
-    points, casadi or numpy) are quadratic over K intervals of length ``h`` [s]."""
+    """Integral of sum_rows (du/dt)^2 over a domain whose torques ``u`` (casadi, rows x
+    2K + 1 points) are quadratic over K intervals of length ``h`` [s]."""
     a, m, b = u[:, 0:-1:2], u[:, 1::2], u[:, 2::2]
     ra, rb = (-3 * a + 4 * m - b) / h, (a - 4 * m + 3 * b) / h
-    terms = ra ** 2 + ra * rb + rb ** 2
-    if isinstance(u, np.ndarray):
-        return float(h / 3 * np.sum(terms))
-    return h / 3 * ca.sum2(ca.sum1(terms))
+    return h / 3 * ca.sum2(ca.sum1(ra ** 2 + ra * rb + rb ** 2))
 
 
 def continuity_rows(first_u, last_u, relabel_u: np.ndarray, charged: list[int]) -> list:

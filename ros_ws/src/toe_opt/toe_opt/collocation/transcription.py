@@ -180,10 +180,10 @@ class StepProblem(GuessMixin, ParameterMixin, SolveMixin):
                     ti.subject_to(V['dq'][i, 0] == 0)
                     ti.subject_to(V['ddq'][i, 0] == 0)
             toe.constrain(ti, d, V['u_s'], V['q'])
-            cost += dt * ca.sum2(effort_integrand(V['u'][charged, :], opt.effort_norm)
-                                 * weights) / mg
+            u_charged = V['u'][charged, :]
+            cost += dt * ca.sum2(effort_integrand(u_charged, opt.effort_norm) * weights) / mg
             if opt.torque_rate_time_s > 0:
-                cost += opt.torque_rate_time_s ** 2 * rate_effort(V['u'][charged, :], dt) / mg
+                cost += opt.torque_rate_time_s ** 2 * rate_effort(u_charged, dt) / mg
             if with_work:
                 # the muscles' work only: a spring's (or a held toe's) torque is not charged
                 power = V['u_s'][charged, :] * V['dq'][[3 + r for r in charged], :]
