@@ -55,7 +55,8 @@ from .guesses import GuessMixin
 from .effort import effort_integrand, work_integrand
 from .excitation import continuity_rows, rate_effort
 from .hermite_simpson import quadratic, simpson_weights
-from .mesh_functions import contact_terms, interval_function, point_function, weight
+from .domain_events import link_domains
+from .mesh_functions import interval_function, point_function, weight
 from .nlp_derivatives import Block
 from .nlp_parameters import ParameterMixin
 from .step_solve import SolveMixin
@@ -204,30 +205,9 @@ class StepProblem(GuessMixin, ParameterMixin, SolveMixin):
             ti.subject_to(ca.vec(e) == 0)
             if clear.shape[0]:
                 ti.subject_to(ca.vec(clear) >= 0)
-        # events between domains
-        self.impulses = []
+        # events between domains: continuity, impact maps
         mtot = mg / G
-        for d, dom in enumerate(self.domains[:-1]):
-            A, Bv = self.vars[d], self.vars[d + 1]
-            q_minus, dq_minus = A['q'][:, -1], A['dq'][:, -1]
-            ti.subject_to(Bv['q'][:, 0] == q_minus)
-            if dom.impact:
-                for s, pt in dom.new_contacts:
-                    ti.subject_to(sw.contact(s, pt)(q_minus, dq_minus, S)[0][1] == 0)
-                nxt = self.domains[d + 1]
-                Jn = ca.Function('Jn', [sw._q, sw._dq, self._subject], [
-                    contact_terms(sw, self._subject, nxt, sw._q, sw._dq)[1]])(q_minus, dq_minus, S)
-                lam_s = ti.variable(nxt.n_constraints)          # in units of m x 1 m/s
-                lam = mtot * lam_s
-                self.impulses.append(lam_s)
-                ti.subject_to((sw.mass_matrix(q_minus, S) @ (Bv['dq'][:, 0] - dq_minus)
-                               - Jn.T @ lam) / mtot == 0)
-                ti.subject_to(Jn @ Bv['dq'][:, 0] == 0)
-                for idx in nxt.force_layout().values():
-                    for k in idx['z']:
-                        ti.subject_to(lam_s[k] >= 0)
-            else:
-                ti.subject_to(Bv['dq'][:, 0] == dq_minus)
+        self.impulses = link_domains(ti, sw, self._subject, S, self.domains, self.vars, mtot)
         # periodicity under leg swap, travel, step time
         R = sw.relabel()
         toe.no_energy_injection(ti, [V['q'][:, -1] for V in self.vars], R)
