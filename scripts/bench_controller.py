@@ -20,7 +20,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import GaitEvent, ImpedanceState, StiffnessSchedule, StiffnessSetpoint
 from toe_opt.event_codes import EVENT_TYPE_CODES
 from toe_opt.machine import cpu_name
-from toe_opt.model.gait_domains import domains_for, opening_events, sequences_for
+from toe_opt.event_codes import opening_events
+from toe_opt.model.gait_domains import domains_for, sequences_for
 
 
 def opening_event(domain_name: str) -> tuple[int, int]:

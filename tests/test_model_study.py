@@ -14,8 +14,9 @@ from toe_opt.collocation.hermite_simpson import simpson_weights
 from toe_opt.collocation.transcription import SolveOptions, StepProblem
 from toe_opt.event_codes import domain_walk, opening_codes
 from toe_opt.model.anthropometry import Anthropometry
-from toe_opt.model.gait_domains import (closing_events, closing_index, domains_for, event_order,
-                                        sequence_named, sequences_for)
+from toe_opt.event_codes import closing_events
+from toe_opt.model.gait_domains import (closing_index, domains_for, event_order, sequence_named,
+                                        sequences_for)
 from toe_opt.model.walker import Walker
 from toe_opt.solutions.reference import load_reference
 from toe_opt.solutions.solution import StepSolution, is_push_off

@@ -15,12 +15,24 @@ EVENT_WORDS = {'heel_strike': 'HS', 'foot_flat': 'TS', 'toe_strike': 'TS', 'heel
 SIDE_LETTER = {'left': 'L', 'right': 'R'}
 
 
+def opening_events(domain_name: str) -> tuple[str, ...]:
+    """The events that open the domain named ``domain_name``: 'RHO+LHS_LTS+RTJO' ->
+    ('RHO', 'LHS')."""
+    return tuple(domain_name.split('_')[0].split('+'))
+
+
+def closing_events(domain_name: str) -> tuple[str, ...]:
+    """The events that close the domain named ``domain_name``: 'RHO+LHS_LTS+RTJO' ->
+    ('LTS', 'RTJO')."""
+    return tuple(domain_name.split('_')[-1].split('+'))
+
+
 def opening_codes(domain_names) -> dict[str, int]:
     """Event code (both sides) -> index of the domain it opens. ValueError for a name whose
     first code is not a side letter and an event."""
     out = {}
     for i, name in enumerate(domain_names):
-        for opening in name.split('_')[0].split('+'):      # e.g. 'LTO'; 'RHO+LHS': both
+        for opening in opening_events(name):                # e.g. 'LTO'; 'RHO+LHS': both
             if len(opening) < 2 or opening[0] not in 'LR':
                 raise ValueError(f'domain {name!r}: no opening event code')
             mirror = {'L': 'R', 'R': 'L'}[opening[0]] + opening[1:]

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..event_codes import closing_events
+
 
 @dataclass(frozen=True)
 class Constraint:
@@ -193,18 +195,6 @@ def event_order(domains) -> list[str]:
     """The events of a step in order, e.g. ['RHO', 'LHS', 'LTS', 'RTJO', 'RTO']; events
     at one instant in their written order."""
     return [e for d in domains for e in d.events]
-
-
-def opening_events(domain_name: str) -> tuple[str, ...]:
-    """The events that open the domain named ``domain_name``: 'RHO+LHS_LTS+RTJO' ->
-    ('RHO', 'LHS')."""
-    return tuple(domain_name.split('_')[0].split('+'))
-
-
-def closing_events(domain_name: str) -> tuple[str, ...]:
-    """The events that close the domain named ``domain_name``: 'RHO+LHS_LTS+RTJO' ->
-    ('LTS', 'RTJO')."""
-    return tuple(domain_name.split('_')[-1].split('+'))
 
 
 def closing_index(domain_names, event: str) -> int:

@@ -12,8 +12,8 @@ import numpy as np
 from ..model.anthropometry import Anthropometry
 from ..atomic_file import atomic_write, atomic_write_text
 from ..errors import SolutionFileError
-from ..model.gait_domains import (Domain, closing_events, domains_for, opening_events,
-                                  sequence_named)
+from ..event_codes import closing_events, opening_events
+from ..model.gait_domains import Domain, domains_for, sequence_named
 from ..model.toe_models import toe_locked
 from ..collocation.hermite_simpson import simpson_weights
 from ..model.stiffness import DomainStiffness, domain_stiffness, nm_per_rad_to_nm_per_deg
