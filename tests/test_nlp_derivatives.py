@@ -80,3 +80,43 @@ def test_an_entry_of_another_nlp_is_refused(tmp_path):
     # the same sizes, another function: g scaled
     other = ca.Function('fg', [ti.x, ti.p], [ti.f, 1.001 * ti.g])
     assert cache.load('k', other, pb7.parameter_values) is None
+
+
+# imported by the transcription but not defining its f, g or derivatives (start values,
+# IPOPT's options and run, the heap, progress lines, files, event-name parsing)
+_NOT_DEFINING = {'atomic_file', 'collocation/guesses', 'collocation/heap',
+                 'collocation/ipopt_solver', 'collocation/progress', 'collocation/step_solve',
+                 'event_codes'}
+
+
+def _relative_imports(root: str, module: str) -> set[str]:
+    import ast
+    pkg = module.split('/')[:-1]
+    out = set()
+    with open(os.path.join(root, f'{module}.py')) as f:
+        tree = ast.parse(f.read())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level:
+            base = pkg[:len(pkg) - (node.level - 1)]
+            target = '/'.join(base + (node.module.split('.') if node.module else []))
+            if os.path.exists(os.path.join(root, f'{target}.py')):
+                out.add(target)
+            else:
+                out |= {f'{target}/{a.name}' for a in node.names
+                        if os.path.exists(os.path.join(root, f'{target}/{a.name}.py'))}
+    return out
+
+
+def test_the_cache_key_hashes_every_module_that_defines_the_nlp():
+    """A module moved out of the transcription must join the key's sources: otherwise a
+    change in it would reuse the old entry until the probe comparison caught it."""
+    import toe_opt
+    from toe_opt.collocation.solver_cache import _SOURCES
+    root = os.path.dirname(os.path.abspath(toe_opt.__file__))
+    seen, todo = set(), ['collocation/transcription']
+    while todo:
+        m = todo.pop()
+        if m not in seen:
+            seen.add(m)
+            todo += sorted(_relative_imports(root, m))
+    assert seen - _NOT_DEFINING == set(_SOURCES)
