@@ -359,11 +359,12 @@ def test_subjects_come_with_their_own_measured_speeds():
 
 def test_cli_writes_the_documented_json(tmp_path):
     out = tmp_path / 'ms.json'
-    r = subprocess.run([sys.executable, '-m', 'toe_opt.model_study_cli', '--variants', 'paper',
-                        '--conditions', '0.98', '--nodes', '7', '--max-iter', '300',
-                        '--max-wall-time', '30', '--study', STUDY, '--json', str(out)],
-                       capture_output=True, text=True, timeout=900)
+    args = [sys.executable, '-m', 'toe_opt.model_study_cli', '--variants', 'paper',
+            '--conditions', '0.98', '--nodes', '7', '--max-iter', '300',
+            '--max-wall-time', '30', '--study', STUDY, '--cache', str(tmp_path / 'cache')]
+    r = subprocess.run([*args, '--json', str(out)], capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr
+    assert '(cached)' not in r.stdout
     doc = json.loads(out.read_text())
     (v,) = doc['variants']
     assert v['name'] == 'paper' and v['reason']
@@ -392,6 +393,37 @@ def test_cli_writes_the_documented_json(tmp_path):
     t = p['sequences_tried']['paper']
     assert (f"{'*' if p['verified'] else ' '} 0.98 paper" in r.stdout
             and f"converged {'y' if t['converged'] else 'n'}" in r.stdout)
+    _rerun_takes_the_cached_solves(args, r.stdout, doc, tmp_path)
+
+
+def _rerun_takes_the_cached_solves(args, first_stdout, doc, tmp_path):
+    """The same command again: every converged solve comes from the cache (checked again),
+    the others are solved again, and the points are the same; a damaged entry is moved
+    aside with a note."""
+    import re
+    from toe_opt.tuning.study_cache import StudyCache
+    out2 = tmp_path / 'ms2.json'
+    r = subprocess.run([*args, '--json', str(out2)], capture_output=True, text=True,
+                       timeout=900)
+    assert r.returncode == 0, r.stderr
+    solve_line = re.compile(r'^  paper +paper +0\.98 Nm/deg +(\S+) .*cost (\S+)')
+    first = [solve_line.match(x) for x in first_stdout.splitlines()]
+    again = [(m, x) for m, x in ((solve_line.match(x), x) for x in r.stdout.splitlines()) if m]
+    first = [m for m in first if m]
+    assert first and len(again) == len(first)
+    for a, (b, line) in zip(first, again):
+        assert (a.group(1), a.group(2)) == (b.group(1), b.group(2))
+        assert line.endswith('(cached)') == (a.group(1) == 'Solve_Succeeded'), line
+    p1, p2 = (json.loads(f.read_text())['variants'][0]['points'][0] for f in (tmp_path / 'ms.json', out2))
+    for key in ('verified', 'cost', 'stance_time_s', 'step_length_m', 'stance_curves_deg'):
+        assert p1.get(key) == p2.get(key), key
+    entries = sorted((tmp_path / 'cache').glob('*.json'))
+    assert len(entries) == sum(1 for a in first if a.group(1) == 'Solve_Succeeded')
+    if entries:
+        entries[0].write_text('{"arrays": ')
+        sol, note = StudyCache(str(tmp_path / 'cache')).load(entries[0].stem)
+        assert sol is None and 'unreadable' in note and 'moved aside' in note
+        assert not entries[0].exists() and (tmp_path / 'cache' / (entries[0].name + '.corrupt')).exists()
 
 
 def test_every_tried_sequence_is_printed_with_its_verdict_and_mesh():
@@ -544,7 +576,7 @@ def _fake_study(monkeypatch, fails):
                                options={'toe': 'passive'})
 
     class FakeSequence:
-        def __init__(self, params, variant, sequence, options, log, mesh=None):
+        def __init__(self, params, variant, sequence, options, log, mesh=None, cache=None):
             self.params, self.variant, self.sequence = params, variant, sequence
             self.spring = self.locked = SimpleNamespace(prepare=lambda _: 0.0)
 

@@ -25,8 +25,10 @@ from .model.anthropometry import Anthropometry
 from .model.gait_domains import sequences_for
 from .solutions.solution_cache import write_json_atomic
 from .machine import cpu_name
+from .model_study_per_subject import per_subject
 from .model_study_text import summary_lines
 from .tuning.model_study import CONDITIONS, run_variant
+from .tuning.study_cache import StudyCache, cache_dir as study_cache_dir
 from .tuning.study_sequence import MESHES
 from .tuning.variants import VARIANTS, variant_named
 
@@ -54,6 +56,10 @@ def _parser() -> argparse.ArgumentParser:
                     'step); per-domain: the same points in every domain')
     ap.add_argument('--max-iter', type=int, default=500, help='IPOPT iterations per solve')
     ap.add_argument('--max-wall-time', type=float, default=240.0, help='seconds per solve')
+    ap.add_argument('--cache', metavar='DIR', default=study_cache_dir(),
+                    help='converged solves are kept here and a rerun takes them instead of '
+                    'solving again (default $TOETUNE_STUDY_CACHE or ~/.cache/toetune/study)')
+    ap.add_argument('--no-cache', action='store_true', help='solve everything again')
     ap.add_argument('--per-subject', action='store_true',
                     help="instead: every study subject at their own height, mass and measured "
                     "speed (needs --study; one contact sequence, --sequence; conditions "
@@ -145,14 +151,19 @@ def main(argv=None) -> int:
         options = SolveOptions(nodes_per_domain=args.nodes, max_iter=args.max_iter,
                                max_wall_time_s=args.max_wall_time)
         if args.per_subject:
-            return _per_subject(args, variants, study, options)
+            return per_subject(args, variants, study, options, _cpu())
+        cache = None if args.no_cache or not args.cache else StudyCache(args.cache)
         doc = {'height_m': args.height, 'mass_kg': args.mass, 'nodes_per_domain': args.nodes,
                'mesh': args.mesh, 'speeds_m_s': {c: speeds.get(c) for c in conds}, 'machine': _cpu(),
                'sequences': args.sequences or 'every variant\'s own', 'command': command,
+               'solves_cache': None if cache is None else cache.directory,
                'variants': []}
         print(f'model study {args.height:.2f} m / {args.mass:.1f} kg, {len(variants)} '
               f'variant(s) x {len(conds)} condition(s), {args.nodes} points per domain '
               f'of the paper sequence, {args.mesh} mesh ({doc["machine"]})', flush=True)
+        if cache is not None:
+            print(f'solves cache: {cache.directory} (--no-cache to solve everything again)',
+                  flush=True)
         t0 = time.perf_counter()
         curves = None               # the study's joint-angle curves, read once
         if study is not None:
@@ -164,7 +175,7 @@ def main(argv=None) -> int:
             solved: dict = {}
             points = run_variant(params, v, speeds, options, lambda s: print(s, flush=True),
                                  conds, seeds=seeds if v.speed_matched else None,
-                                 solved=solved, mesh=args.mesh)
+                                 solved=solved, mesh=args.mesh, cache=cache)
             if v.speed_matched:
                 seeds = solved
             entry = {'name': v.name, 'reason': v.reason, 'objective': v.objective,
@@ -194,49 +205,6 @@ def main(argv=None) -> int:
         except OSError as exc:
             print(f'model_study: error: {exc}', file=sys.stderr)
             return 2
-    return 0
-
-
-def _per_subject(args, variants, study, options) -> int:
-    """``--per-subject``: run, print, write; 0 when it ran."""
-    from toe_study.model_comparison import preference_agreement
-    from .tuning.subject_study import recommendation_spread, run_subjects, subjects_from_study
-    conds = [c for c in CONDITIONS if c in args.conditions.split(',')] \
-        if args.conditions != ','.join(CONDITIONS) else ['0.56', '0.98', '1.4']
-    subjects = subjects_from_study(study, conds)
-    if args.subjects:
-        want = {int(x) for x in args.subjects.split(',') if x.strip()}
-        subjects = [s for s in subjects if s.subject in want]
-        if not subjects:
-            raise ValueError(f'--subjects: none of {sorted(want)} in the study')
-    doc = {'nodes_per_domain': args.nodes, 'machine': _cpu(), 'conditions': conds,
-           'sequence': args.sequence, 'mesh': args.mesh, 'per_subject': []}
-    print(f'model study per subject: {len(subjects)} subject(s) x {len(conds)} condition(s), '
-          f'{len(variants)} variant(s) ({doc["machine"]})', flush=True)
-    t0 = time.perf_counter()
-    for v in variants:
-        print(f'variant {v.name}: {v.reason}', flush=True)
-        doc['per_subject'].append({'name': v.name})
-
-        def save(rows, entry=doc['per_subject'][-1]):
-            rec = {r['subject']: r['recommended'] for r in rows if r['recommended'] is not None}
-            entry.update(subjects=rows, spread=recommendation_spread(rows),
-                         agreement=preference_agreement(rec, study.preference) if rec else None,
-                         complete=len(rows) == len(subjects))
-            if args.json:                       # after every subject: a long run keeps it
-                write_json_atomic(args.json, doc)
-        save(run_subjects(subjects, v, options, lambda s: print(s, flush=True), conds,
-                          sequence=args.sequence, on_subject=save, mesh=args.mesh))
-        entry = doc['per_subject'][-1]
-        a = entry['agreement']
-        print(f'{v.name}: recommendations {entry["spread"]["recommendations"]}; hit rate '
-              + ('—' if a is None else f'{a["hits"]}/{a["n"]} = {a["hit_rate"]:.2f} (chance '
-                 f'{a["chance_hit_rate"]:.2f})'), flush=True)
-    doc['wall_time_s'] = time.perf_counter() - t0
-    print(f'wall time {doc["wall_time_s"]:.0f} s ({doc["machine"]})')
-    if args.json:
-        write_json_atomic(args.json, doc)
-        print(f'wrote {args.json}')
     return 0
 
 

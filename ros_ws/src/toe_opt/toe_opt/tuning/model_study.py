@@ -24,6 +24,7 @@ from ..solutions.solution import StepSolution
 from ..solutions.stance_curves import stance_curves
 from ..verification.checks import verification_note
 from .speed_ramp import speed_ramp
+from .study_cache import StudyCache
 from .variants import Variant
 from .study_sequence import Log, StudySequence as _Sequence
 
@@ -109,7 +110,7 @@ def _nearest(cond: str, done: dict) -> str | None:
 def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float],
                 options: SolveOptions, log: Log, conditions=CONDITIONS,
                 seeds: dict | None = None, solved: dict | None = None,
-                mesh: str = 'equal-step') -> list[dict]:
+                mesh: str = 'equal-step', cache: StudyCache | None = None) -> list[dict]:
     """Points (CONDITIONS order) of one variant; ``speeds``: condition -> m/s (used only by
     speed-matched variants). Each sequence starts from its own shipped passive reference;
     one without one, or whose own start fails, from the cheapest converged, verified optimum
@@ -117,14 +118,15 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
     ``seeds``: condition -> sequence -> a converged, verified solution of another variant at
     the same speed (e.g. the effort-only optimum for the work variant), used where this
     variant has no solved neighbour yet. ``solved``: filled the same way with this variant's
-    converged, verified solutions. ``mesh``: :data:`~.study_sequence.MESHES`."""
+    converged, verified solutions. ``mesh``: :data:`~.study_sequence.MESHES`. ``cache``:
+    converged solves made before are taken from it (:mod:`.study_cache`)."""
     seqs = variant.sequences or sequences_for(params.model)
     ref = load_reference(params.model, 'passive') or load_reference(params.model)
     results: dict[str, dict[str, StepSolution]] = {c: {} for c in conditions}
     first_result: StepSolution | None = None
     for seq in seqs:
         t0 = time.perf_counter()
-        run = _Sequence(params, variant, seq, options, log, mesh=mesh)
+        run = _Sequence(params, variant, seq, options, log, mesh=mesh, cache=cache)
         log(f'  {variant.name} {seq}: solvers ready in '
             f'{run.spring.prepare(False) + run.locked.prepare(False):.1f} s')
         done: dict[str, StepSolution] = {}

@@ -36,6 +36,7 @@ from ..model.toe_models import toe_locked
 from ..solutions.reference import toes_flat
 from ..solutions.solution import StepSolution
 from ..verification.checks import verification_note
+from .study_cache import StudyCache
 
 Log = Callable[[str], None]
 MESHES = ('equal-step', 'per-domain')
@@ -89,10 +90,11 @@ def kept_after_remesh(first: StepSolution, again: StepSolution) -> bool:
 
 class StudySequence:
     """The NLPs of one variant and one contact sequence (spring and locked toe), one per
-    mesh it has used; ``spring`` / ``locked``: those of the current mesh."""
+    mesh it has used; ``spring`` / ``locked``: those of the current mesh. ``cache``: converged
+    solves are taken from it and kept in it (:mod:`.study_cache`)."""
 
     def __init__(self, params: Anthropometry, variant, sequence: str, options: SolveOptions,
-                 log: Log, mesh: str = 'equal-step'):
+                 log: Log, mesh: str = 'equal-step', cache: StudyCache | None = None):
         if mesh not in MESHES:
             raise ValueError(f'mesh {mesh!r}: one of {", ".join(MESHES)}')
         nodes = nodes_for(params.model, sequence, options.nodes_per_domain)
@@ -105,7 +107,7 @@ class StudySequence:
                             nodes_per_domain=nodes,
                             domain_points=())
         self.params, self.variant, self.sequence, self.log = params, variant, sequence, log
-        self.mesh = mesh
+        self.mesh, self.cache = mesh, cache
         self.intervals = step_intervals(params.model, options.nodes_per_domain)
         self._problems: dict[tuple, StepProblem] = {}
         self._points = {False: (), True: ()}            # locked -> current domain_points
@@ -168,8 +170,19 @@ class StudySequence:
             pb.match_speed(speed)
         if seed is None:
             raise ValueError('no initial guess')
-        if seed.domain_names == [d.name for d in pb.domains] \
-                and toe_locked(seed.options or {}) == math.isinf(k):
+        rows = seed.domain_names == [d.name for d in pb.domains] \
+            and toe_locked(seed.options or {}) == math.isinf(k)
+        start = ('dual' if same_structure else 'nearby') if rows else 'resequenced'
+        key = None if self.cache is None else self.cache.key(
+            pb, k, speed if self.variant.speed_matched else None, seed, start)
+        if key is not None:
+            sol, note = self.cache.load(key)
+            if note:
+                self.log(f'    {note}')
+            if sol is not None:
+                self._report(pb, condition, sol, ' (cached)')
+                return sol
+        if rows:
             # the same contact rows, a nearby problem: small barrier when not a dual warm start
             pb.warm_start(seed.traj, seed.params, dual=same_structure, nearby=True)
         else:
@@ -187,9 +200,15 @@ class StudySequence:
                          f'iteration {it}, cost {cost:.4f}, infeasibility {inf:.1e}')
         traj, stats = pb.solve(beat)
         sol = StepSolution.from_problem(pb, traj, stats)
+        self._report(pb, condition, sol)
+        if key is not None:
+            self.cache.store(key, sol)
+        return sol
+
+    def _report(self, pb: StepProblem, condition: str, sol: StepSolution, note: str = ''):
+        stats = sol.stats
         self.log(f'  {self.variant.name:<18} {self.sequence:<13} {condition:>5} Nm/deg  '
                  f'{stats["status"]:<26} {stats["iterations"]:4d} it '
                  f'{stats["solve_time_s"]:6.1f} s  cost {stats["cost"]:.4f}  '
                  f'{verification_note(sol.verification)[1]}'
-                 + (f'  points {list(pb.points)}' if self.mesh == 'equal-step' else ''))
-        return sol
+                 + (f'  points {list(pb.points)}' if self.mesh == 'equal-step' else '') + note)
