@@ -7,10 +7,10 @@ optima), so the key hashes both: the body, every solve option but the wall-clock
 mesh's points, IPOPT's iteration cap and the derivatives included), the toe stiffness
 [N m/rad] and the walking speed [m/s], the whole start (every array of the seed's trajectory,
 its multipliers, its domains, body and options) and the kind of start, and the source of the
-modules that define the NLP, the start, the solve and the check. Only converged solves are
-kept: a wall-clock stop depends on the machine. A loaded answer is checked again by the
-physics check (:mod:`toe_opt.verification.verify`), never trusted; an unreadable entry is moved
-aside and the solve made again.
+modules that define the NLP, the start and the solve. Only converged solves are kept: a
+wall-clock stop depends on the machine. A loaded answer is checked again by today's physics
+check (:mod:`toe_opt.verification.verify`), never trusted; an unreadable entry is moved aside
+and the solve made again.
 
 Where: ``$TOETUNE_STUDY_CACHE`` (``off`` disables it), else ``$XDG_CACHE_HOME/toetune/study``
 (``~/.cache/toetune/study``).
@@ -32,9 +32,11 @@ from ..solutions.solution_cache import CacheCorrupt, SolutionCache
 FORMAT = 1
 # the option that only cuts a solve short (a cut solve is never stored) and the log's
 _NOT_IN_KEY = ('max_wall_time_s', 'print_level')
-# below the toe_opt package: every module of these folders, and these modules
-_SOURCE_DIRS = ('model', 'collocation', 'verification', 'solutions')
-_SOURCE_FILES = ('tuning/study_sequence.py', 'tuning/study_cache.py')
+# below the toe_opt package: every module of these folders, and these modules (not the
+# check's: a loaded solve is checked again by the code of the day)
+_SOURCE_DIRS = ('model', 'collocation')
+_SOURCE_FILES = ('solutions/solution.py', 'solutions/reference.py', 'tuning/study_sequence.py',
+                 'tuning/study_cache.py')
 
 
 def cache_dir() -> str | None:
