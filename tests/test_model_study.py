@@ -311,6 +311,8 @@ def test_cli_refuses_bad_arguments_in_one_line():
     assert r.returncode == 2 and "--sequence: unknown 'moonwalk'" in r.stderr
     assert 'coincident' in r.stderr and len(r.stderr.strip().splitlines()) == 1
     for args, msg in ((['--sequences', 'paper,moonwalk'], "--sequences: unknown ['moonwalk']"),
+                      (['--max-wall-time', '-1'], '--max-wall-time: seconds >= 0'),
+                      (['--max-iter', '0'], '--max-iter: at least 1'),
                       (['--variants', 'paper', '--sequences', 'coincident'],
                        '--sequences: variant paper tries none of coincident')):
         r = subprocess.run([sys.executable, '-m', 'toe_opt.model_study_cli', *args],

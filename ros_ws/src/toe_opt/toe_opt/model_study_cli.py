@@ -55,7 +55,9 @@ def _parser() -> argparse.ArgumentParser:
                     help="equal-step: the step's intervals shared by domain duration (one time "
                     'step); per-domain: the same points in every domain')
     ap.add_argument('--max-iter', type=int, default=500, help='IPOPT iterations per solve')
-    ap.add_argument('--max-wall-time', type=float, default=240.0, help='seconds per solve')
+    ap.add_argument('--max-wall-time', type=float, default=0.0,
+                    help='seconds per solve (default 0: none, so that --max-iter alone ends a '
+                    "solve and a result does not depend on the machine's speed)")
     ap.add_argument('--cache', metavar='DIR', default=study_cache_dir(),
                     help='converged solves are kept here and a rerun takes them instead of '
                     'solving again (default $TOETUNE_STUDY_CACHE or ~/.cache/toetune/study)')
@@ -130,6 +132,10 @@ def main(argv=None) -> int:
             raise ValueError(f'--conditions: unknown {sorted(unknown)}; use {",".join(CONDITIONS)}')
         if not (1.2 <= args.height <= 2.2 and 30 <= args.mass <= 150):
             raise ValueError('--height 1.2..2.2 m and --mass 30..150 kg')
+        if not (math.isfinite(args.max_wall_time) and args.max_wall_time >= 0):
+            raise ValueError('--max-wall-time: seconds >= 0 (0: none)')
+        if args.max_iter < 1:
+            raise ValueError('--max-iter: at least 1')
         study = _study(args)
         if args.speed is not None:
             if not (math.isfinite(args.speed) and 0.1 <= args.speed <= 3.0):
