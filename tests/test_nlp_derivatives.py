@@ -86,7 +86,7 @@ def test_an_entry_of_another_nlp_is_refused(tmp_path):
 # IPOPT's options and run, the heap, progress lines, files, event-name parsing)
 _NOT_DEFINING = {'atomic_file', 'collocation/guesses', 'collocation/heap',
                  'collocation/ipopt_solver', 'collocation/progress', 'collocation/step_solve',
-                 'event_codes'}
+                 'event_codes', 'cache_folders'}
 
 
 def _relative_imports(root: str, module: str) -> set[str]:

@@ -107,9 +107,9 @@ def test_gait_analysis_layers_import_downwards():
 
 # toe_opt's layers, bottom to top: model <- collocation <- verification <- solutions <- tuning;
 # the node, its worker and the CLIs (top-level modules) may import any of them; errors,
-# atomic_file, event_codes and machine are the shared foundation
+# atomic_file, event_codes, machine and cache_folders are the shared foundation
 TO_ORDER = ('foundation', 'model', 'collocation', 'verification', 'solutions', 'tuning')
-TO_FOUNDATION = {'errors', 'atomic_file', 'event_codes', 'machine'}
+TO_FOUNDATION = {'errors', 'atomic_file', 'event_codes', 'machine', 'cache_folders'}
 # beside the stack: the reference controller's core imports only the foundation
 TO_SIDE = {'control': ('foundation', 'control')}
 

@@ -21,6 +21,7 @@ import os
 import casadi as ca
 import numpy as np
 
+from ..cache_folders import cache_folder
 from ..atomic_file import atomic_write
 
 FORMAT = 1
@@ -36,11 +37,7 @@ _SOURCES = ('model/anthropometry', 'model/gait_domains', 'model/toe_models', 'mo
 
 def cache_dir() -> str | None:
     """The cache folder, or None when disabled (``TOETUNE_SOLVER_CACHE=off``)."""
-    env = os.environ.get('TOETUNE_SOLVER_CACHE')
-    if env:
-        return None if env.lower() in ('off', '0', 'none') else os.path.expanduser(env)
-    base = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache')
-    return os.path.join(base, 'toetune', 'solvers')
+    return cache_folder('TOETUNE_SOLVER_CACHE', 'solvers')
 
 
 def _source_hash() -> str:

@@ -25,6 +25,7 @@ from dataclasses import asdict, fields
 import casadi as ca
 import numpy as np
 
+from ..cache_folders import cache_folder
 from ..model.walker import Walker
 from ..solutions.solution import StepSolution
 from ..solutions.solution_cache import CacheCorrupt, SolutionCache
@@ -41,11 +42,7 @@ _SOURCE_FILES = ('solutions/solution.py', 'solutions/reference.py', 'tuning/stud
 
 def cache_dir() -> str | None:
     """The cache folder, or None when disabled (``TOETUNE_STUDY_CACHE=off``)."""
-    env = os.environ.get('TOETUNE_STUDY_CACHE')
-    if env:
-        return None if env.lower() in ('off', '0', 'none') else os.path.expanduser(env)
-    base = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache')
-    return os.path.join(base, 'toetune', 'study')
+    return cache_folder('TOETUNE_STUDY_CACHE', 'study')
 
 
 def _source_hash() -> str:
