@@ -735,3 +735,33 @@ def test_a_spring_condition_starts_from_the_locked_toe():
     sol = run.solve('0.98', 1.1, locked, False)
     assert sol.stats['iterations'] >= 1 and [f.shape[0] for f in sol.traj.f] == \
         [d.n_constraints for d in run.spring.domains]
+
+
+def test_a_double_support_cap_holds_and_is_reported_as_an_active_bound():
+    """max_double_support_s (the probe of scripts/double_support_cost.py): the domains with
+    both feet down last no longer than the cap, the optimum says it sits on it, and it costs
+    no less than the free one."""
+    from dataclasses import replace
+    p = Anthropometry.from_subject(1.83, 80, '9link')
+    base = SolveOptions(nodes_per_domain=5, toe='passive', max_iter=300, speed_matched=True,
+                        objective='effort-per-distance')
+    ref = load_reference('9link', 'passive')
+    out = []
+    for cap in (0.0, None):
+        if cap is None:                      # 80 % of the free optimum's double support
+            cap = 0.8 * out[0][1]
+        pb = StepProblem(p, replace(base, max_double_support_s=cap))
+        pb.fix_stiffness(0.98 * 180 / math.pi)
+        pb.match_speed(1.1)
+        pb.warm_start(ref.traj, ref.params, dual=False)
+        traj, stats = pb.solve()
+        assert stats['success'], stats['status']
+        sol = StepSolution.from_problem(pb, traj, stats, verify=False)
+        ds = sum(T for T, d in zip(traj.durations, pb.domains) if d.double_support)
+        out.append((stats['cost'], ds, sol.active_bounds(Walker(p))))
+    (free_cost, free_ds, free_bounds), (cost, ds, bounds) = out
+    assert sum(d.double_support for d in pb.domains) == 3       # LHS_LTS, LTS_RTJO, RTJO_RTO
+    assert free_ds > 0.05 and not any('double support' in b for b in free_bounds)
+    assert ds <= 0.8 * free_ds + 1e-6
+    assert f'max double support {0.8 * free_ds:g} s' in bounds
+    assert cost >= free_cost * (1 - 1e-3)

@@ -19,6 +19,9 @@ class SolveOptions:
     min_domain_time_s: float = 0.02
     # per-domain minimum durations overriding min_domain_time_s, e.g. {'RHO_LHS': 0.1}
     min_domain_times: dict = field(default_factory=dict)
+    # a probe, not a model: the domains with both feet on the ground last at most this long
+    # per step [s] (0: no bound); an optimum on it reports it as an active bound
+    max_double_support_s: float = 0.0
     friction: float = 0.8
     torque_limit_nm: float = 400.0
     max_iter: int = 3000

@@ -224,6 +224,9 @@ class StepProblem(GuessMixin, ParameterMixin, SolveMixin):
         ti.subject_to(ti.bounded(P[2], travel, P[3]))
         self.step_time = sum(V['T'] for V in self.vars)
         ti.subject_to(ti.bounded(P[4], self.step_time, P[5]))
+        if opt.max_double_support_s > 0:
+            ti.subject_to(sum(V['T'] for V, dom in zip(self.vars, self.domains)
+                              if dom.double_support) <= opt.max_double_support_s)
         if opt.speed_matched:
             ti.subject_to(travel - P[6] * self.step_time == 0)
         if opt.objective != 'effort':

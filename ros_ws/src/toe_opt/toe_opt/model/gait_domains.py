@@ -46,6 +46,11 @@ class Domain:
         world-frame components [N] of the ground's force on the point."""
         return tuple((c.side, c.point, a) for c in self.contacts for a in c.axes)
 
+    @property
+    def double_support(self) -> bool:
+        """Both feet on the ground in this domain."""
+        return {c.side for c in self.contacts} == {'r', 'l'}
+
     def flat_feet(self) -> set[str]:
         """Sides whose heel, toe joint and toe tip are all held (foot and toe flat)."""
         return {s for s in ('r', 'l')

@@ -1,5 +1,6 @@
 """Which non-physical bounds a solved step sits on: the travel and step-time bounds it was
-solved with, the minimum domain durations and the mesh's acceleration limits. A result that
+solved with, the minimum domain durations, a double-support probe's cap and the mesh's
+acceleration limits. A result that
 leans on one of them is shaped by the transcription, not by the physics, and says so.
 Lengths [m], times [s], accelerations [m/s^2, rad/s^2]; ``sol`` is a
 :class:`.solution.StepSolution`.
@@ -35,6 +36,11 @@ def active_bounds(sol, walker, tol: float = 1e-4) -> list[str]:
         out += [f'min domain time {lows[n]:g} s ({n})'
                 for n, T in zip(sol.domain_names, sol.traj.durations)
                 if T <= lows[n] + tol]
+    cap = o.get('max_double_support_s') or 0.0
+    if cap > 0:
+        ds = sum(T for T, d in zip(sol.traj.durations, sol.domains) if d.double_support)
+        if ds >= cap - tol:
+            out.append(f'max double support {cap:g} s')
     return out + acceleration_bounds(sol)
 
 

@@ -1,0 +1,188 @@
+#!/usr/bin/env python3
+"""What the model's effort says about a human double support: the speed-matched optimum solved
+again with its double support capped, each cap warm from the last.
+
+The model's optima spend 0.26-0.28 s per step with both feet down where the study's subjects
+spend about 0.10-0.16 s, and that is most of their stance-time error. A cap (SolveOptions.
+max_double_support_s, a probe and not a model) asks how much more the model's walk costs
+when it is held to shorter double supports at the same body, speed and spring: a few percent
+says the landscape is flat there and the model barely prefers its own timing; tens of percent
+say the effort itself rules the human timing out. Each capped optimum is checked by the
+independent physics check like every result, and its row says whether it sits on the cap.
+
+    python scripts/double_support_cost.py --study ../shared/data/toe_experiment \\
+        --condition 0.98 --sequence coincident --caps 0.24,0.20,0.16,0.12 \\
+        --json docs/benchmarks/double_support_cost.json --figure docs/figures/double_support_cost.png
+
+Without ``--seed`` the uncapped optimum is solved first as ``model_study --sequences SEQUENCE
+--max-iter 3000`` solves it, all five conditions (its solves cache makes that instant after
+such a run); ``--seed FILE`` starts from a solution file (e.g. an entry of the study cache). Units: s, m, m/s; cost per metre / m g.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from dataclasses import replace
+
+from toe_opt.collocation.options import SolveOptions
+from toe_opt.errors import ToeOptError
+from toe_opt.machine import cpu_name
+from toe_opt.model.anthropometry import Anthropometry
+from toe_opt.model.walker import Walker
+from toe_opt.solutions.gait_metrics import gait_metrics
+from toe_opt.solutions.solution import StepSolution
+from toe_opt.solutions.solution_cache import write_json_atomic
+from toe_opt.tuning.model_study import CONDITIONS, active_bounds, run_variant
+from toe_opt.tuning.study_cache import StudyCache, cache_dir
+from toe_opt.tuning.study_sequence import StudySequence
+from toe_opt.tuning.variants import variant_named
+
+
+def double_support_s(sol: StepSolution) -> float:
+    """Time per step [s] with both feet on the ground."""
+    return float(sum(T for T, d in zip(sol.traj.durations, sol.domains) if d.double_support))
+
+
+def study_double_support_s(stance_time_s: float, stance_pct: float) -> float:
+    """Double support per step [s] of a symmetric gait from its stance time and stance
+    fraction of the cycle: stance minus half the cycle."""
+    return stance_time_s * (1.0 - 50.0 / stance_pct)
+
+
+def row(cap: float | None, sol: StepSolution, base_cost: float | None) -> dict:
+    m = gait_metrics(sol, Walker(sol.params))
+    cost = float(sol.stats['cost'])
+    return {'cap_s': cap, 'double_support_s': double_support_s(sol), 'cost': cost,
+            'cost_rise_pct': None if base_cost is None else 100.0 * (cost / base_cost - 1),
+            'converged': bool(sol.stats['success']), 'verified': bool(sol.verified),
+            'active_bounds': active_bounds(sol, Walker(sol.params)),
+            'stance_time_s': m['stance_time_s'], 'stance_pct_gait_cycle': m['stance_pct_gait_cycle'],
+            'step_time_s': sol.step_time_s, 'step_length_m': m['step_length_m'],
+            'speed_m_s': m['speed_m_s'], 'domain_durations_s': [float(t) for t in sol.traj.durations]}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--height', type=float, default=1.83)
+    ap.add_argument('--mass', type=float, default=80.0)
+    ap.add_argument('--study', required=True, metavar='DIR')
+    ap.add_argument('--condition', default='0.98', choices=[c for c in CONDITIONS if c != 'inf'])
+    ap.add_argument('--sequence', default='coincident')
+    ap.add_argument('--variant', default='speed-effort')
+    ap.add_argument('--caps', default='0.24,0.20,0.16,0.12', help='double support caps [s]')
+    ap.add_argument('--seed', metavar='FILE', help='the uncapped optimum (a solution file)')
+    ap.add_argument('--max-iter', type=int, default=3000)
+    ap.add_argument('--json', metavar='PATH')
+    ap.add_argument('--figure', metavar='PNG')
+    args = ap.parse_args(argv)
+    try:
+        caps = [float(x) for x in args.caps.split(',') if x.strip()]
+        if not caps or any(not 0 < c < 1 for c in caps):
+            raise ValueError('--caps: seconds in (0, 1)')
+        from toe_study.model_comparison import group_means
+        from toe_study.study_data import load_study
+        means = group_means(load_study(args.study))['Total']
+        i = CONDITIONS.index(args.condition)
+        speed = float(means['speed_m_s'][i])
+        study_ds = study_double_support_s(means['stance_time_s'][i],
+                                          means['stance_pct_gait_cycle'][i])
+        v = variant_named(args.variant)
+        if not v.speed_matched:
+            raise ValueError(f'--variant {v.name}: not speed-matched')
+        v = replace(v, sequences=(args.sequence,))
+        params = Anthropometry.from_subject(args.height, args.mass, '9link')
+        options = SolveOptions(max_iter=args.max_iter)
+        folder = cache_dir()
+        cache = StudyCache(folder) if folder else None
+        log = lambda s: print(s, flush=True)   # noqa: E731
+        t0 = time.perf_counter()
+        if args.seed:
+            seed = StepSolution.load(args.seed)
+            if seed.sequence != args.sequence:
+                raise ValueError(f'--seed walks {seed.sequence}, not {args.sequence}')
+        else:
+            # every condition, as model_study solves them: its chain reaches this optimum
+            solved: dict = {}
+            speeds = dict(zip(CONDITIONS, (float(x) for x in means['speed_m_s'])))
+            run_variant(params, v, speeds, options, log, CONDITIONS, solved=solved, cache=cache)
+            seed = (solved.get(args.condition) or {}).get(args.sequence)
+            if seed is None:
+                raise ValueError(f'no converged, verified {args.variant} optimum at '
+                                 f'{args.condition} Nm/deg to start from')
+        rows = [row(None, seed, None)]
+        base = rows[0]['cost']
+        log(f'uncapped: double support {rows[0]["double_support_s"]:.3f} s, cost {base:.4f}; '
+            f'the study (Total, {args.condition} Nm/deg): {study_ds:.3f} s')
+        for cap in caps:
+            run = StudySequence(params, v, args.sequence,
+                                replace(options, max_double_support_s=cap), log, cache=cache)
+            sol = run.solve(args.condition, speed, seed, False)
+            rows.append(row(cap, sol, base))
+            r = rows[-1]
+            log(f'cap {cap:.3f} s: double support {r["double_support_s"]:.3f} s, cost '
+                f'{r["cost"]:.4f} ({r["cost_rise_pct"]:+.1f} %), stance {r["stance_time_s"]:.3f} s, '
+                f'step {r["step_length_m"]:.3f} m, converged {r["converged"]}, verified '
+                f'{r["verified"]}')
+            if r['converged'] and r['verified']:
+                seed = sol
+    except (ValueError, OSError, ToeOptError) as exc:
+        print(f'double_support_cost: error: {exc}', file=sys.stderr)
+        return 2
+    doc = {'height_m': args.height, 'mass_kg': args.mass, 'condition': args.condition,
+           'sequence': args.sequence, 'variant': args.variant, 'speed_m_s': speed,
+           'study_double_support_s': study_ds, 'rows': rows,
+           'machine': f'{os.cpu_count()} x {cpu_name()}',
+           'command': 'python scripts/double_support_cost.py ' + ' '.join(argv or sys.argv[1:]),
+           'wall_time_s': time.perf_counter() - t0}
+    print(json.dumps({k: doc[k] for k in ('speed_m_s', 'study_double_support_s')}))
+    print(f'{"cap s":>6} {"DS s":>6} {"cost":>8} {"rise":>7} {"stance s":>8} {"step m":>7} '
+          f'verified  bounds')
+    for r in rows:
+        cap = '-' if r['cap_s'] is None else f'{r["cap_s"]:.3f}'
+        rise = '' if r['cost_rise_pct'] is None else f'{r["cost_rise_pct"]:+.1f}%'
+        print(f'{cap:>6} {r["double_support_s"]:6.3f} {r["cost"]:8.4f} {rise:>7} '
+              f'{r["stance_time_s"]:8.3f} {r["step_length_m"]:7.3f} '
+              f'{"yes" if r["verified"] and r["converged"] else "no":>8}  '
+              f'{", ".join(r["active_bounds"]) or "-"}')
+    print(f'wall time {doc["wall_time_s"]:.0f} s ({doc["machine"]})')
+    if args.json:
+        write_json_atomic(args.json, doc)
+        print(f'wrote {args.json}')
+    if args.figure:
+        _figure(doc, args.figure)
+        print(f'wrote {args.figure}')
+    return 0
+
+
+def _figure(doc: dict, path: str) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    ok = [r for r in doc['rows'] if r['converged'] and r['verified']]
+    bad = [r for r in doc['rows'] if r not in ok]
+    ax.plot([r['double_support_s'] for r in ok], [r['cost'] for r in ok], 'o-',
+            label='verified optimum')
+    if bad:
+        ax.plot([r['double_support_s'] for r in bad], [r['cost'] for r in bad], 'x',
+                color='tab:red', label='not converged or not verified')
+    ax.axvline(doc['study_double_support_s'], ls='--', color='k',
+               label=f'study (Total mean, {doc["condition"]} Nm/deg)')
+    ax.set_xlabel('double support per step [s]')
+    ax.set_ylabel('effort per metre [/ m g]')
+    ax.set_title(f'{doc["variant"]}, {doc["sequence"]}, {doc["condition"]} Nm/deg at '
+                 f'{doc["speed_m_s"]:.3f} m/s\n{doc["height_m"]:.2f} m / {doc["mass_kg"]:.0f} kg, '
+                 f'{doc["machine"]}', fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
