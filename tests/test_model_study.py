@@ -765,3 +765,34 @@ def test_a_double_support_cap_holds_and_is_reported_as_an_active_bound():
     assert ds <= 0.8 * free_ds + 1e-6
     assert f'max double support {0.8 * free_ds:g} s' in bounds
     assert cost >= free_cost * (1 - 1e-3)
+
+
+def test_the_study_cache_key_follows_the_start_and_the_problem(tmp_path):
+    """The same seed read back from its file gives the same key (a rerun finds its entries);
+    another seed, stiffness, speed, kind of start or option gives another; the wall-clock
+    limit does not (a cut solve is never stored)."""
+    from dataclasses import replace
+    from toe_opt.tuning.study_cache import StudyCache
+    p = Anthropometry.from_subject(1.83, 80, '9link')
+    opt = SolveOptions(nodes_per_domain=5, toe='passive', speed_matched=True,
+                       objective='effort-per-distance')
+    pb = StepProblem(p, opt)
+    cache = StudyCache(str(tmp_path / 'c'))
+    ref = load_reference('9link', 'passive')
+    ref.save(str(tmp_path / 'ref.json'), Walker(ref.params))
+    back = StepSolution.load(str(tmp_path / 'ref.json'))
+    k = 0.98 * 180 / math.pi
+    key = cache.key(pb, k, 1.1, ref, 'nearby')
+    assert cache.key(pb, k, 1.1, back, 'nearby') == key
+    other = load_reference('9link', 'passive', 'coincident')
+    assert len({key, cache.key(pb, k, 1.1, other, 'nearby'), cache.key(pb, 2 * k, 1.1, ref, 'nearby'),
+                cache.key(pb, k, 1.2, ref, 'nearby'), cache.key(pb, k, 1.1, ref, 'dual')}) == 5
+    pb.opt = replace(opt, max_wall_time_s=60.0)
+    assert cache.key(pb, k, 1.1, ref, 'nearby') == key
+    pb.opt = replace(opt, max_iter=100)
+    assert cache.key(pb, k, 1.1, ref, 'nearby') != key
+    sol = StepSolution.from_problem(pb, ref.traj, {'success': False, 'status': 'cut',
+                                                   'iterations': 1, 'solve_time_s': 1.0,
+                                                   'cost': 1.0}, verify=False)
+    cache.store(key, sol)                    # not converged: not kept
+    assert cache.load(key) == (None, None)
