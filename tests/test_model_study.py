@@ -796,3 +796,24 @@ def test_the_study_cache_key_follows_the_start_and_the_problem(tmp_path):
                                                    'cost': 1.0}, verify=False)
     cache.store(key, sol)                    # not converged: not kept
     assert cache.load(key) == (None, None)
+
+
+def test_the_speed_ramp_ends_at_the_measured_speed_itself():
+    """The last solve of a speed ramp is at the target speed, not at its value rounded for
+    the log (1.1188 for the study's 1.11884 m/s)."""
+    from types import SimpleNamespace
+    from toe_opt.tuning.model_study import _first
+    ref = load_reference('9link', 'passive', 'coincident')
+    speeds = []
+
+    class Run:
+        variant = SimpleNamespace(name='speed-effort', speed_matched=True)
+        params, sequence = Anthropometry.from_subject(1.83, 80, '9link'), 'coincident'
+
+        def solve(self, cond, v, seed, same):
+            speeds.append(v)
+            return SimpleNamespace(stats={'success': True})
+    lines = []
+    _first(Run(), '0.98', 1.1188416, ref, lines.append)
+    assert len(speeds) >= 2 and speeds[-1] == 1.1188416
+    assert '1.1188]' in lines[0]

@@ -82,8 +82,9 @@ def _first(run: _Sequence, cond: str, target: float | None, seed: StepSolution,
     from the seed's own speed, each later step warm from the one before."""
     if target is None or not run.variant.speed_matched:
         return run.solve(cond, target, seed, same)
-    ramp = [round(v, 4) for v in speed_ramp(seed, run.params, target)]
-    log(f'  {run.variant.name} {run.sequence} {cond}: speed ramp {ramp} m/s')
+    ramp = list(speed_ramp(seed, run.params, target))
+    log(f'  {run.variant.name} {run.sequence} {cond}: speed ramp '
+        f'{[round(v, 4) for v in ramp]} m/s')
     sol = seed
     for v in ramp:
         sol = run.solve(cond, v, sol, same)
