@@ -3,6 +3,7 @@ study's mean curves (one panel per joint, one colour per condition). Matplotlib,
 from __future__ import annotations
 
 import os
+import textwrap
 
 import matplotlib
 
@@ -44,9 +45,11 @@ def plot_stance_curves(variant: dict, study: dict, path: str, shape=('ankle',),
     handles, labels = axes[0, 0].get_legend_handles_labels()
     if handles:
         fig.legend(handles, labels, loc='lower center', ncol=5, fontsize=7)
+    # a long command wraps instead of running off the page
+    lines = [w for line in caption.splitlines() for w in textwrap.wrap(line, 150)]
     fig.suptitle(f'model study, variant {variant["name"]}: model (solid) against the study '
-                 'mean (dashed) over stance' + (f'\n{caption}' if caption else ''), fontsize=8)
-    fig.tight_layout(rect=(0, 0.08, 1, 0.93 if caption else 0.96))
+                 'mean (dashed) over stance' + ''.join(f'\n{x}' for x in lines), fontsize=8)
+    fig.tight_layout(rect=(0, 0.08, 1, 0.96 - 0.018 * len(lines)))
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
