@@ -119,6 +119,9 @@ def main(argv=None) -> int:
         for cap in caps:
             run = StudySequence(params, v, args.sequence,
                                 replace(options, max_double_support_s=cap), log, cache=cache)
+            # on the seed's own mesh (then re-meshed as model_study does): the costs compare
+            # at one mesh, and the start is the seed itself
+            run.use_mesh(False, seed.options.get('domain_points') or ())
             sol = run.solve(args.condition, speed, seed, False)
             rows.append(row(cap, sol, base))
             r = rows[-1]

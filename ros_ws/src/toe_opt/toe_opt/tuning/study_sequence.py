@@ -129,6 +129,11 @@ class StudySequence:
             self.spring = pb
         return pb
 
+    def use_mesh(self, locked: bool, points) -> None:
+        """Solve the spring (or ``locked``) toe on ``points`` per domain from now on (empty:
+        the uniform mesh)."""
+        self._problem(locked, tuple(int(n) for n in points))
+
     def _allocation(self, locked: bool, sol: StepSolution) -> tuple:
         doms = (self.locked if locked else self.spring).domains
         return allocate_points(durations_in(sol, doms), self.intervals)
