@@ -161,24 +161,28 @@ def main(argv=None) -> int:
 
 
 def _figure(doc: dict, path: str) -> None:
+    import textwrap
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    ok = [r for r in doc['rows'] if r['converged'] and r['verified']]
-    bad = [r for r in doc['rows'] if r not in ok]
-    ax.plot([r['double_support_s'] for r in ok], [r['cost'] for r in ok], 'o-',
-            label='verified optimum')
-    if bad:
-        ax.plot([r['double_support_s'] for r in bad], [r['cost'] for r in bad], 'x',
-                color='tab:red', label='not converged or not verified')
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    kinds = (('o', 'tab:blue', 'verified optimum', lambda r: r['converged'] and r['verified']),
+             ('v', 'tab:orange', 'verified, not converged: an upper bound',
+              lambda r: r['verified'] and not r['converged']),
+             ('x', 'tab:red', 'not verified', lambda r: not r['verified']))
+    for marker, colour, label, pick in kinds:
+        rows = [r for r in doc['rows'] if pick(r)]
+        if rows:
+            ax.plot([r['double_support_s'] for r in rows], [r['cost'] for r in rows], marker,
+                    color=colour, ls='none', label=label)
     ax.axvline(doc['study_double_support_s'], ls='--', color='k',
                label=f'study (Total mean, {doc["condition"]} Nm/deg)')
     ax.set_xlabel('double support per step [s]')
     ax.set_ylabel('effort per metre [/ m g]')
+    cmd = '\n'.join(textwrap.wrap(doc.get('command', ''), 95))
     ax.set_title(f'{doc["variant"]}, {doc["sequence"]}, {doc["condition"]} Nm/deg at '
-                 f'{doc["speed_m_s"]:.3f} m/s\n{doc["height_m"]:.2f} m / {doc["mass_kg"]:.0f} kg, '
-                 f'{doc["machine"]}', fontsize=9)
+                 f'{doc["speed_m_s"]:.3f} m/s, {doc["height_m"]:.2f} m / {doc["mass_kg"]:.0f} kg, '
+                 f'{doc["machine"]}\n{cmd}', fontsize=7)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
