@@ -12,9 +12,8 @@ import pytest
 
 from toe_opt.collocation.hermite_simpson import simpson_weights
 from toe_opt.collocation.transcription import SolveOptions, StepProblem
-from toe_opt.event_codes import domain_walk, opening_codes
+from toe_opt.event_codes import closing_events, domain_walk, opening_codes
 from toe_opt.model.anthropometry import Anthropometry
-from toe_opt.event_codes import closing_events
 from toe_opt.model.gait_domains import (closing_index, domains_for, event_order, sequence_named,
                                         sequences_for)
 from toe_opt.model.walker import Walker
@@ -817,3 +816,15 @@ def test_the_speed_ramp_ends_at_the_measured_speed_itself():
     _first(Run(), '0.98', 1.1188416, ref, lines.append)
     assert len(speeds) >= 2 and speeds[-1] == 1.1188416
     assert '1.1188]' in lines[0]
+
+
+def test_the_double_support_probe_refuses_bad_arguments_in_one_line(tmp_path):
+    script = os.path.join(REPO, 'scripts', 'double_support_cost.py')
+    for args, msg in ((['--caps', '0.2,1.5'], '--caps: seconds in (0, 1)'),
+                      (['--variant', 'paper'], '--variant paper: not speed-matched'),
+                      (['--seed', str(tmp_path / 'none.json')], 'cannot read solution')):
+        r = subprocess.run([sys.executable, script, '--study', STUDY, *args],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2, r.stderr
+        assert r.stderr.startswith('double_support_cost: error: ') and msg in r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1
