@@ -18,9 +18,8 @@ import numpy as np
 from bench_ros import node_under_test  # first: the isolated ROS domain, before rclpy loads
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from toe_msgs.msg import GaitEvent, ImpedanceState, StiffnessSchedule, StiffnessSetpoint
-from toe_opt.event_codes import EVENT_TYPE_CODES
+from toe_opt.event_codes import EVENT_TYPE_CODES, opening_events
 from toe_opt.machine import cpu_name
-from toe_opt.event_codes import opening_events
 from toe_opt.model.gait_domains import domains_for, sequences_for
 
 

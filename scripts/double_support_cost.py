@@ -41,11 +41,6 @@ from toe_opt.tuning.study_sequence import StudySequence
 from toe_opt.tuning.variants import variant_named
 
 
-def double_support_s(sol: StepSolution) -> float:
-    """Time per step [s] with both feet on the ground."""
-    return float(sum(T for T, d in zip(sol.traj.durations, sol.domains) if d.double_support))
-
-
 def study_double_support_s(stance_time_s: float, stance_pct: float) -> float:
     """Double support per step [s] of a symmetric gait from its stance time and stance
     fraction of the cycle: stance minus half the cycle."""
@@ -53,12 +48,13 @@ def study_double_support_s(stance_time_s: float, stance_pct: float) -> float:
 
 
 def row(cap: float | None, sol: StepSolution, base_cost: float | None) -> dict:
-    m = gait_metrics(sol, Walker(sol.params))
+    walker = Walker(sol.params)
+    m = gait_metrics(sol, walker)
     cost = float(sol.stats['cost'])
-    return {'cap_s': cap, 'double_support_s': double_support_s(sol), 'cost': cost,
+    return {'cap_s': cap, 'double_support_s': sol.double_support_s, 'cost': cost,
             'cost_rise_pct': None if base_cost is None else 100.0 * (cost / base_cost - 1),
             'converged': bool(sol.stats['success']), 'verified': bool(sol.verified),
-            'active_bounds': active_bounds(sol, Walker(sol.params)),
+            'active_bounds': active_bounds(sol, walker),
             'stance_time_s': m['stance_time_s'], 'stance_pct_gait_cycle': m['stance_pct_gait_cycle'],
             'step_time_s': sol.step_time_s, 'step_length_m': m['step_length_m'],
             'speed_m_s': m['speed_m_s'], 'domain_durations_s': [float(t) for t in sol.traj.durations]}

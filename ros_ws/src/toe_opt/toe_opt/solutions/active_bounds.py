@@ -37,10 +37,8 @@ def active_bounds(sol, walker, tol: float = 1e-4) -> list[str]:
                 for n, T in zip(sol.domain_names, sol.traj.durations)
                 if T <= lows[n] + tol]
     cap = o.get('max_double_support_s') or 0.0
-    if cap > 0:
-        ds = sum(T for T, d in zip(sol.traj.durations, sol.domains) if d.double_support)
-        if ds >= cap - tol:
-            out.append(f'max double support {cap:g} s')
+    if cap > 0 and sol.double_support_s >= cap - tol:
+        out.append(f'max double support {cap:g} s')
     return out + acceleration_bounds(sol)
 
 

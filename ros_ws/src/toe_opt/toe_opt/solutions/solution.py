@@ -87,6 +87,12 @@ class StepSolution:
     def step_time_s(self) -> float:
         return float(np.sum(self.traj.durations))
 
+    @property
+    def double_support_s(self) -> float:
+        """Time per step [s] with both feet on the ground."""
+        return float(sum(T for T, d in zip(self.traj.durations, self.domains)
+                         if d.double_support))
+
     def step_length_m(self, walker) -> float:
         """COM travel over the step [m]."""
         q0, qe = self.traj.q[0][:, 0], self.traj.q[-1][:, -1]
