@@ -133,3 +133,41 @@ def test_toe_opt_layers_import_downwards():
             bad.append(('/'.join(parts), '.'.join(target)))
     assert seen == set(TO_ORDER) | set(TO_SIDE) | {'top'}, seen
     assert not bad, bad
+
+
+# imported by the transcription but not defining its f, g or derivatives (start values,
+# IPOPT's options and run, the heap, progress lines, files, event-name parsing, cache folders)
+_NOT_DEFINING = {'atomic_file', 'collocation/guesses', 'collocation/heap',
+                 'collocation/ipopt_solver', 'collocation/progress', 'collocation/step_solve',
+                 'event_codes', 'cache_folders'}
+
+
+def _toe_opt_import_graph() -> dict[str, set[str]]:
+    """toe_opt module ('collocation/transcription') -> the toe_opt modules it imports."""
+    root = os.path.join(SRC, 'toe_opt', 'toe_opt')
+
+    def module(parts):
+        path = '/'.join(parts)
+        return path if os.path.exists(os.path.join(root, f'{path}.py')) else None
+    graph: dict[str, set[str]] = {}
+    for parts, target, names in _internal_imports('toe_opt'):
+        deps = graph.setdefault('/'.join(parts), set())
+        if target is None:
+            continue
+        found = module(target)
+        deps |= {found} if found else {m for m in (module(target + [n]) for n in names) if m}
+    return graph
+
+
+def test_the_solver_cache_key_hashes_every_module_that_defines_the_nlp():
+    """A module moved out of the transcription must join the derivative cache key's sources:
+    otherwise a change in it would reuse the old entry until the probe comparison caught it."""
+    from toe_opt.collocation.solver_cache import _SOURCES
+    graph = _toe_opt_import_graph()
+    seen, todo = set(), ['collocation/transcription']
+    while todo:
+        m = todo.pop()
+        if m not in seen:
+            seen.add(m)
+            todo += sorted(graph[m])
+    assert seen - _NOT_DEFINING == set(_SOURCES)
