@@ -31,6 +31,7 @@ from toe_opt.collocation.options import SolveOptions
 from toe_opt.errors import ToeOptError
 from toe_opt.machine import cpu_name
 from toe_opt.model.anthropometry import Anthropometry
+from toe_opt.model.gait_domains import sequences_for
 from toe_opt.model.walker import Walker
 from toe_opt.solutions.gait_metrics import gait_metrics
 from toe_opt.solutions.solution import StepSolution
@@ -85,6 +86,9 @@ def main(argv=None) -> int:
         speed = float(means['speed_m_s'][i])
         study_ds = study_double_support_s(means['stance_time_s'][i],
                                           means['stance_pct_gait_cycle'][i])
+        if args.sequence not in sequences_for('9link'):
+            raise ValueError(f'--sequence: unknown {args.sequence!r}; use '
+                             f'{", ".join(sequences_for("9link"))}')
         v = variant_named(args.variant)
         if not v.speed_matched:
             raise ValueError(f'--variant {v.name}: not speed-matched')

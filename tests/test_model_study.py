@@ -822,6 +822,7 @@ def test_the_double_support_probe_refuses_bad_arguments_in_one_line(tmp_path):
     script = os.path.join(REPO, 'scripts', 'double_support_cost.py')
     for args, msg in ((['--caps', '0.2,1.5'], '--caps: seconds in (0, 1)'),
                       (['--variant', 'paper'], '--variant paper: not speed-matched'),
+                      (['--sequence', 'moonwalk'], "--sequence: unknown 'moonwalk'"),
                       (['--seed', str(tmp_path / 'none.json')], 'cannot read solution')):
         r = subprocess.run([sys.executable, script, '--study', STUDY, *args],
                            capture_output=True, text=True, timeout=120)
