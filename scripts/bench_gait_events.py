@@ -96,6 +96,9 @@ def offline(minutes: float, n_markers: int, storages: list[str], repeat: int = 1
         shutil.rmtree(d, ignore_errors=True)
 
 
+MATCH_S = 1e-3     # a received marker event is the streamed one within this [s]
+
+
 def _report(what: str, delays) -> None:
     d = np.array(delays) * 1e3
     if not len(d):
@@ -116,6 +119,9 @@ def _live_markers(node, got, seconds: float) -> None:
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     m, _ = _tiled(seconds / 60.0, 40)               # a full lab marker set
     deciding = {(e.side, e.type, round(e.time_s, 6)): i for e, i in stream_markers(m)}
+    by_kind: dict = {}
+    for key in deciding:
+        by_kind.setdefault(key[:2], []).append(key)
     pub = node.create_publisher(MarkerFrame, '/mocap/markers',
                                 QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
     t_end = time.time() + 10
@@ -137,14 +143,23 @@ def _live_markers(node, got, seconds: float) -> None:
     side_name = {0: 'left', 1: 'right'}
     type_name = {0: 'heel_strike', 1: 'foot_flat', 2: 'heel_off', 3: 'toe_off',
                  5: 'toe_joint_off'}
-    delays, learning = [], []
+    delays, learning, received = [], [], set()
     learnt = m.t[0] + LEARN_S
     for t_rx, kind, t_ev, side, source in got:
         if source != 1 or kind not in type_name:             # markers only
             continue
-        i = deciding.get((side_name[side], type_name[kind], round(t_ev, 6)))
-        if i is not None:
+        # the same event: same foot and type, within MATCH_S (the node's stamps are
+        # rounded to nanoseconds, which can move a fit's sample window by one frame)
+        near = [k for k in by_kind.get((side_name[side], type_name[kind]), ())
+                if abs(k[2] - t_ev) <= MATCH_S and k not in received]
+        if near:
+            key = min(near, key=lambda k: abs(k[2] - t_ev))
+            i = deciding[key]
+            received.add(key)
             (learning if t_ev < learnt else delays).append(t_rx - sent[i])
+    for key in sorted(set(deciding) - received, key=lambda k: k[2]):
+        print(f'  not received: {key[0]} {key[1]} at {key[2]:.6f} s (decided by frame '
+              f'{deciding[key]} of {len(m.t)})', flush=True)
     _report(f'live markers: {len(delays) + len(learning)} of {len(deciding)} events from '
             f'{len(m.t)} frames at 100 Hz ({len(m.names)} markers); after the learning '
             f'second, {len(delays)}', delays)
