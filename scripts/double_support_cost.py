@@ -31,15 +31,12 @@ from toe_opt.collocation.options import SolveOptions
 from toe_opt.errors import ToeOptError
 from toe_opt.machine import cpu_name
 from toe_opt.model.anthropometry import Anthropometry
-from toe_opt.model.gait_domains import sequences_for
-from toe_opt.model.walker import Walker
-from toe_opt.solutions.gait_metrics import gait_metrics
 from toe_opt.solutions.solution import StepSolution
 from toe_opt.solutions.solution_cache import write_json_atomic
-from toe_opt.tuning.model_study import CONDITIONS, active_bounds, run_variant
+from toe_opt.tuning.model_study import CONDITIONS
 from toe_opt.tuning.study_cache import StudyCache, cache_dir
+from toe_opt.tuning.study_optimum import gait_row, study_optimum
 from toe_opt.tuning.study_sequence import StudySequence
-from toe_opt.tuning.variants import variant_named
 
 
 def study_double_support_s(stance_time_s: float, stance_pct: float) -> float:
@@ -49,16 +46,9 @@ def study_double_support_s(stance_time_s: float, stance_pct: float) -> float:
 
 
 def row(cap: float | None, sol: StepSolution, base_cost: float | None) -> dict:
-    walker = Walker(sol.params)
-    m = gait_metrics(sol, walker)
-    cost = float(sol.stats['cost'])
-    return {'cap_s': cap, 'double_support_s': sol.double_support_s, 'cost': cost,
-            'cost_rise_pct': None if base_cost is None else 100.0 * (cost / base_cost - 1),
-            'converged': bool(sol.stats['success']), 'verified': bool(sol.verified),
-            'active_bounds': active_bounds(sol, walker),
-            'stance_time_s': m['stance_time_s'], 'stance_pct_gait_cycle': m['stance_pct_gait_cycle'],
-            'step_time_s': sol.step_time_s, 'step_length_m': m['step_length_m'],
-            'speed_m_s': m['speed_m_s'], 'domain_durations_s': [float(t) for t in sol.traj.durations]}
+    r = gait_row(sol)
+    return {'cap_s': cap, **r, 'cost_rise_pct': None if base_cost is None
+            else 100.0 * (r['cost'] / base_cost - 1)}
 
 
 def main(argv=None) -> int:
@@ -79,39 +69,18 @@ def main(argv=None) -> int:
         caps = [float(x) for x in args.caps.split(',') if x.strip()]
         if not caps or any(not 0 < c < 1 for c in caps):
             raise ValueError('--caps: seconds in (0, 1)')
-        from toe_study.model_comparison import group_means
-        from toe_study.study_data import load_study
-        means = group_means(load_study(args.study))['Total']
         i = CONDITIONS.index(args.condition)
-        speed = float(means['speed_m_s'][i])
-        study_ds = study_double_support_s(means['stance_time_s'][i],
-                                          means['stance_pct_gait_cycle'][i])
-        if args.sequence not in sequences_for('9link'):
-            raise ValueError(f'--sequence: unknown {args.sequence!r}; use '
-                             f'{", ".join(sequences_for("9link"))}')
-        v = variant_named(args.variant)
-        if not v.speed_matched:
-            raise ValueError(f'--variant {v.name}: not speed-matched')
-        v = replace(v, sequences=(args.sequence,))
         params = Anthropometry.from_subject(args.height, args.mass, '9link')
         options = SolveOptions(max_iter=args.max_iter)
         folder = cache_dir()
         cache = StudyCache(folder) if folder else None
         log = lambda s: print(s, flush=True)   # noqa: E731
         t0 = time.perf_counter()
-        if args.seed:
-            seed = StepSolution.load(args.seed)
-            if seed.sequence != args.sequence:
-                raise ValueError(f'--seed walks {seed.sequence}, not {args.sequence}')
-        else:
-            # every condition, as model_study solves them: its chain reaches this optimum
-            solved: dict = {}
-            speeds = dict(zip(CONDITIONS, (float(x) for x in means['speed_m_s'])))
-            run_variant(params, v, speeds, options, log, CONDITIONS, solved=solved, cache=cache)
-            seed = (solved.get(args.condition) or {}).get(args.sequence)
-            if seed is None:
-                raise ValueError(f'no converged, verified {args.variant} optimum at '
-                                 f'{args.condition} Nm/deg to start from')
+        start = study_optimum(args.study, params, args.variant, args.sequence,
+                              args.condition, options, log, cache, args.seed)
+        v, speed, seed, means = start.variant, start.speed_m_s, start.seed, start.means
+        study_ds = study_double_support_s(means['stance_time_s'][i],
+                                          means['stance_pct_gait_cycle'][i])
         rows = [row(None, seed, None)]
         base = rows[0]['cost']
         log(f'uncapped: double support {rows[0]["double_support_s"]:.3f} s, cost {base:.4f}; '

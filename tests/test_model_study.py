@@ -829,3 +829,26 @@ def test_the_double_support_probe_refuses_bad_arguments_in_one_line(tmp_path):
         assert r.returncode == 2, r.stderr
         assert r.stderr.startswith('double_support_cost: error: ') and msg in r.stderr
         assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_the_mesh_refinement_probe_refuses_bad_arguments_in_one_line(tmp_path):
+    script = os.path.join(REPO, 'scripts', 'mesh_refinement_gait.py')
+    for args, msg in ((['--refine', '0'], '--refine: whole multipliers >= 1'),
+                      (['--accels', '300,-5'], '--accels: positive rad/s^2'),
+                      (['--max-iter', '0'], '--max-iter: at least 1'),
+                      (['--variant', 'paper'], '--variant paper: not speed-matched'),
+                      (['--sequence', 'moonwalk'], "--sequence: unknown 'moonwalk'"),
+                      (['--seed', str(tmp_path / 'none.json')], 'cannot read solution')):
+        r = subprocess.run([sys.executable, script, '--study', STUDY, *args],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2, r.stderr
+        assert r.stderr.startswith('mesh_refinement_gait: error: ') and msg in r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_a_refined_mesh_multiplies_each_domains_intervals():
+    sys.path.insert(0, os.path.join(REPO, 'scripts'))
+    from mesh_refinement_gait import refined
+    assert refined([33, 11, 9], 2) == [65, 21, 17]
+    assert refined([33, 11, 9], 1) == [33, 11, 9]
+    assert refined((5, 3), 3) == [13, 7]
