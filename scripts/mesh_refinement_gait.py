@@ -16,7 +16,10 @@ check like every result and says which bounds are active.
 
 ``--refine F``: each domain's Hermite-Simpson intervals times F (and the seed's mesh first);
 ``--accels``: joint acceleration bounds [rad/s²] (the hip point's scaled with them, 30 m/s²
-at 300), each tried on every mesh. The seed is found as ``double_support_cost.py`` finds it.
+at 300), each tried on every mesh: a bound's solves go from the seed's mesh to the finest,
+each warm from the last verified one at that bound (a tighter bound is never started from a
+looser one's solution: it would start hundreds of rad/s² outside its bound). The seed is
+found as ``double_support_cost.py`` finds it.
 Units: s, m, m/s, rad/s²; cost per metre / m g.
 """
 from __future__ import annotations
@@ -85,8 +88,9 @@ def main(argv=None) -> int:
                  **gait_row(seed)}]
         log(f'seed: points {list(base_points)}, cost {rows[0]["cost"]:.4f}, double support '
             f'{rows[0]["double_support_s"]:.3f} s')
-        for f in [1] + [f for f in factors if f != 1]:
-            for a in accels:
+        for a in accels:
+            start_from = seed            # each bound's mesh chain starts from the seed
+            for f in [1] + [f for f in factors if f != 1]:
                 if f == 1 and a == BASE_ACCEL[0]:
                     continue                                    # the seed itself
                 opts = replace(options, max_joint_accel_rad_s2=a,
@@ -95,7 +99,7 @@ def main(argv=None) -> int:
                                     mesh='per-domain', cache=cache)
                 pts = refined(base_points, f)
                 run.use_mesh(False, pts)
-                sol = run.solve(args.condition, start.speed_m_s, seed, False)
+                sol = run.solve(args.condition, start.speed_m_s, start_from, False)
                 r = {'refine': f, 'joint_accel_rad_s2': a, 'seed': False, **gait_row(sol)}
                 rows.append(r)
                 log(f'refine x{f} {pts} at {a:.0f} rad/s^2: cost {r["cost"]:.4f}, double '
@@ -103,7 +107,7 @@ def main(argv=None) -> int:
                     f'step {r["step_length_m"]:.3f} m, converged {r["converged"]}, verified '
                     f'{r["verified"]}; {", ".join(r["active_bounds"]) or "no active bound"}')
                 if r['converged'] and r['verified']:
-                    seed = sol
+                    start_from = sol     # the next finer mesh at this bound starts here
     except (ValueError, OSError, ToeOptError) as exc:
         print(f'mesh_refinement_gait: error: {exc}', file=sys.stderr)
         return 2

@@ -739,21 +739,24 @@ def test_a_spring_condition_starts_from_the_locked_toe():
 def test_a_double_support_cap_holds_and_is_reported_as_an_active_bound():
     """max_double_support_s (the probe of scripts/double_support_cost.py): the domains with
     both feet down last no longer than the cap, the optimum says it sits on it, and it costs
-    no less than the free one."""
+    no less than the free one. The capped solve starts from the free optimum, as the probe's
+    do: from the reference resampled onto this mesh it found another basin below the cap
+    (5.117 with 0.199 s, against the free 5.365 with 0.318 s)."""
     from dataclasses import replace
     p = Anthropometry.from_subject(1.83, 80, '9link')
     base = SolveOptions(nodes_per_domain=5, toe='passive', max_iter=300, speed_matched=True,
                         objective='effort-per-distance')
     ref = load_reference('9link', 'passive')
-    out = []
+    out, start = [], (ref.traj, ref.params)
     for cap in (0.0, None):
         if cap is None:                      # 80 % of the free optimum's double support
             cap = 0.8 * out[0][1]
         pb = StepProblem(p, replace(base, max_double_support_s=cap))
         pb.fix_stiffness(0.98 * 180 / math.pi)
         pb.match_speed(1.1)
-        pb.warm_start(ref.traj, ref.params, dual=False)
+        pb.warm_start(*start, dual=False)
         traj, stats = pb.solve()
+        start = (traj, p)
         assert stats['success'], stats['status']
         sol = StepSolution.from_problem(pb, traj, stats, verify=False)
         ds = sum(T for T, d in zip(traj.durations, pb.domains) if d.double_support)

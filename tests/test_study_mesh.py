@@ -115,3 +115,55 @@ def test_a_remeshed_solve_replaces_the_first_only_as_the_same_optimum_or_a_verif
     assert not kept_after_remesh(s(2.9985, verified=False), s(2.79, ok=False))
     assert kept_after_remesh(s(6.06, verified=False), s(6.0836))    # verified where it was not
     assert not kept_after_remesh(s(2.5), s(2.5, verified=False))    # loses its verdict
+
+
+def test_resampling_follows_the_hermite_simpson_interpolant():
+    """A motion the transcription represents exactly (q cubic in time: q' quadratic, q''
+    linear) comes out of :func:`resample` exact at any new points; joining the points by
+    straight lines does not."""
+    from toe_opt.collocation.hermite_simpson import resample
+    T, M_old, M_new = 0.4, 7, 13
+    c = np.array([[0.1, -0.5, 2.0, -3.0], [0.0, 1.0, 0.5, 4.0]])      # rows: coefficients
+
+    def motion(t):
+        q = c[:, :1] + c[:, 1:2] * t + c[:, 2:3] * t ** 2 + c[:, 3:4] * t ** 3
+        dq = c[:, 1:2] + 2 * c[:, 2:3] * t + 3 * c[:, 3:4] * t ** 2
+        ddq = 2 * c[:, 2:3] + 6 * c[:, 3:4] * t
+        return q, dq, ddq
+    t_old, t_new = np.linspace(0, T, M_old), np.linspace(0, T, M_new)
+    q, dq, ddq = motion(t_old)
+    force = np.vstack([t_old ** 2, 1 - t_old])                          # quadratic forces
+    q2, dq2, ddq2, (f2,) = resample(q, dq, ddq, (force,), M_new, T)
+    for got, want in zip((q2, dq2, ddq2), motion(t_new)):
+        np.testing.assert_allclose(got, want, atol=1e-12)
+    np.testing.assert_allclose(f2, np.vstack([t_new ** 2, 1 - t_new]), atol=1e-12)
+    linear = np.array([np.interp(t_new, t_old, row) for row in q])
+    assert np.abs(linear - motion(t_new)[0]).max() > 1e-3
+
+
+def test_a_warm_start_onto_a_finer_mesh_keeps_the_defects_and_the_impacts():
+    """The shipped passive reference (11 points per domain) as the start of a 21-point NLP:
+    resampled along its interpolant with its impulses, it breaks a fifth of the equality
+    rows a straight-line resampling without impulses broke (1258 rows, up to 2.3), and no
+    acceleration bound by more than a few rad/s^2."""
+    import casadi as ca
+    p = Anthropometry.from_subject(1.83, 80, '9link')
+    ref = load_reference('9link', 'passive')
+    assert {q.shape[1] for q in ref.traj.q} == {11}
+    pb = StepProblem(p, SolveOptions(toe='passive', nodes_per_domain=21))
+    pb.fix_stiffness(float(ref.traj.stiffness[0]))
+    pb.warm_start(ref.traj, ref.params, dual=False, nearby=True)
+    x0, pv = pb._x0, pb._parameters()
+    _, g = ca.Function('fg', [pb.opti.x, pb.opti.p], [pb.opti.f, pb.opti.g])(x0, pv)
+    g = np.array(g).ravel()
+    lbg, ubg = (np.array(b).ravel() for b in pb._bounds(pv))
+    viol = np.maximum(lbg - g, 0) + np.maximum(g - ubg, 0)
+    eq = lbg == ubg
+    assert (viol[eq] > 1e-3).sum() < 400 and viol[eq].max() < 2.0
+    assert viol[~eq].max() < 0.1
+    # every impact's impulse as the reference had it (per kg)
+    imps = [np.asarray(pb.opti.debug.value(lam, pb.opti.initial())).ravel()
+            for lam in pb.impulses]
+    assert len(imps) == len(ref.traj.impulses) > 0
+    for got, want in zip(imps, ref.traj.impulses):
+        np.testing.assert_allclose(got * p.total_mass, want, rtol=1e-9, atol=1e-12)

@@ -6,6 +6,7 @@ import numpy as np
 
 from ..model.anthropometry import G, Anthropometry
 from ..model.gait_domains import domains_for, sequence_named
+from .hermite_simpson import resample
 from .options import Trajectory
 
 
@@ -109,17 +110,34 @@ class GuessMixin:
         src_mg = src.total_mass * G
         pos = np.ones(self.walker.nq)
         pos[:2] = lr                                     # base x, z are lengths; rest angles
+        a_lim = np.r_[[self.opt.max_base_accel_m_s2] * 2,
+                      [self.opt.max_joint_accel_rad_s2] * (self.walker.nq - 2)][:, None]
         for d, V in enumerate(self.vars):
             M = self.points[d]
-            s_old = np.linspace(0, 1, traj.q[d].shape[1])
-            s_new = np.linspace(0, 1, M)
-            res = lambda a: np.array([np.interp(s_new, s_old, row) for row in a])  # noqa: E731
-            self.opti.set_initial(V['q'], res(traj.q[d]) * pos[:, None])
-            self.opti.set_initial(V['dq'], res(traj.dq[d]) * (pos / tr)[:, None])
-            self.opti.set_initial(V['ddq'], res(traj.ddq[d]) * (pos / lr)[:, None])
-            self.opti.set_initial(V['u_s'], res(traj.u[d]) / (0.1 * src_mg))
-            self.opti.set_initial(V['f_s'], res(traj.f[d]) / src_mg)
+            if traj.q[d].shape[1] == M:
+                q, dq, ddq, (u, f) = traj.q[d], traj.dq[d], traj.ddq[d], (traj.u[d], traj.f[d])
+                ddq = ddq * (pos / lr)[:, None]
+            else:
+                # another mesh: along the source's own interpolant, within the mesh's
+                # acceleration bounds (between two points on a bound the quadratic bulges
+                # past it: the shipped reference on 21 points started 75 rad/s^2 outside)
+                q, dq, ddq, (u, f) = resample(traj.q[d], traj.dq[d], traj.ddq[d],
+                                              (traj.u[d], traj.f[d]), M, traj.durations[d])
+                ddq = np.clip(ddq * (pos / lr)[:, None], -a_lim, a_lim)
+                self.opti.set_initial(V['gamma'], 0)
+            self.opti.set_initial(V['q'], q * pos[:, None])
+            self.opti.set_initial(V['dq'], dq * (pos / tr)[:, None])
+            self.opti.set_initial(V['ddq'], ddq)
+            self.opti.set_initial(V['u_s'], u / (0.1 * src_mg))
+            self.opti.set_initial(V['f_s'], f / src_mg)
             self.opti.set_initial(V['T'], traj.durations[d] * tr)
+        if not same_mesh and traj.impulses is not None \
+                and len(traj.impulses) == len(self.impulses):
+            # impacts do not depend on the mesh: each impulse [N s] per kg, in this body's
+            # time scale (a velocity jump scales with sqrt(height))
+            for lam, imp in zip(self.impulses, traj.impulses):
+                if np.size(imp) == lam.shape[0]:
+                    self.opti.set_initial(lam, np.asarray(imp, float) / src.total_mass * tr)
         self._spring_guess(traj, src, lr)
         self._x0 = self._initial_x()
 

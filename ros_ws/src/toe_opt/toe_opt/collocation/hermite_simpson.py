@@ -47,3 +47,28 @@ def simpson_weights(n_points: int) -> np.ndarray:
     w[1::2] = 2.0 / 3.0
     w[0] = w[-1] = 1.0 / 6.0
     return w
+
+
+def resample(q, dq, ddq, controls, n_points: int, duration: float):
+    """One domain's points (columns; ``2K + 1`` of them) moved onto ``n_points`` points over
+    the same ``duration`` [s] along the Hermite-Simpson interpolant itself: q and q' as
+    :func:`interpolate` gives them from q' and q'', q'' and each array of ``controls``
+    (torques, contact forces) by :func:`quadratic`. A solution resampled this way nearly
+    satisfies the defects of the new mesh (a linear interpolation of the points does not:
+    on a mesh twice as fine it broke a thousand defect rows by up to 1.3). Returns
+    (q, dq, ddq, [controls]) on the new points."""
+    q, dq, ddq = (np.asarray(a, float) for a in (q, dq, ddq))
+    k_old = (q.shape[1] - 1) // 2
+    dt = duration / k_old
+    s = np.linspace(0.0, 1.0, n_points) * k_old
+    i = np.minimum(np.floor(s).astype(int), k_old - 1)        # old interval of each point
+    sig = s - i                                                # position in it, [0, 1]
+    a, m, b = 2 * i, 2 * i + 1, 2 * i + 2
+
+    def along(x, f):
+        return interpolate(x[:, a], f[:, a], f[:, m], f[:, b], dt, sig)
+
+    def quad(y):
+        y = np.asarray(y, float)
+        return quadratic(y[:, a], y[:, m], y[:, b], sig)
+    return along(q, dq), along(dq, ddq), quad(ddq), [quad(c) for c in controls]
