@@ -244,9 +244,8 @@ def main(argv=None) -> int:
     ap.add_argument('--markdown', action='store_true', help='print the README tables')
     ap.add_argument('--plot', help='write the error-distribution figure (PNG) here')
     a = ap.parse_args(argv)
-    try:
-        import gaitkit  # noqa: F401
-    except ImportError:
+    import importlib.util
+    if importlib.util.find_spec('gaitkit') is None:
         print('warning: gaitkit not installed (pip install gaitkit==1.5.0): ToeTune only',
               file=sys.stderr)
         a.methods = []

@@ -83,7 +83,7 @@ def main() -> int:
         ax.scatter(Lg[~np.isfinite(grid)], Tg[~np.isfinite(grid)], c='r', marker='x', s=30,
                    label='not converged / not verified')
         ax.plot(s_ref['step_length_m'], s_ref['step_time_s'], 'w*', ms=14, mec='k',
-                label=f'optimum with bounds (L >= 0.6 m, T <= 0.7 s)')
+                label='optimum with bounds (L >= 0.6 m, T <= 0.7 s)')
         ax.plot(*PAPER[model], 'rs', ms=8, label='paper, Table 3')
         ax.set_xlabel('step length (COM travel) [m]')
         ax.set_ylabel('step time [s]')

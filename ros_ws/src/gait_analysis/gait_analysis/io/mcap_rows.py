@@ -174,7 +174,7 @@ def _mcap_topics(mm, topics: list[str]) -> dict[str, Blocks | None]:
             out[topic] = None if rows is None else out[topic] + [rows]
     todo = [t for t, offs in direct.items() if offs and out[t] is not None]
     with ThreadPoolExecutor(max_workers=2) as pool:     # numpy copies without the GIL
-        gathered = list(pool.map(lambda t: _gather(whole, np.concatenate(direct[t])), todo))
+        gathered = list(pool.map(lambda t, w=whole: _gather(w, np.concatenate(direct[t])), todo))
     for topic, rows in zip(todo, gathered):
         out[topic] = None if rows is None else out[topic] + [rows]
     del whole
