@@ -14,7 +14,9 @@ independent physics check like every result, and its row says whether it sits on
         --condition 0.98 --sequence coincident --caps 0.24,0.20,0.16,0.12 \\
         --json docs/benchmarks/double_support_cost.json --figure docs/figures/double_support_cost.png
 
-Without ``--seed`` the uncapped optimum is solved first as ``model_study --sequences SEQUENCE
+``--start reference`` solves every cap from the shipped passive reference instead of from
+the last capped solve (a start outside the uncapped optimum's basin: from there IPOPT crept
+for 3000 iterations at every cap). Without ``--seed`` the uncapped optimum is solved first as ``model_study --sequences SEQUENCE
 --max-iter 3000`` solves it, all five conditions (its solves cache makes that instant after
 such a run); ``--seed FILE`` starts from a solution file (e.g. an entry of the study cache). Units: s, m, m/s; cost per metre / m g.
 """
@@ -31,6 +33,7 @@ from toe_opt.collocation.options import SolveOptions
 from toe_opt.errors import ToeOptError
 from toe_opt.machine import cpu_name
 from toe_opt.model.anthropometry import Anthropometry
+from toe_opt.solutions.reference import load_reference
 from toe_opt.solutions.solution import StepSolution
 from toe_opt.solutions.solution_cache import write_json_atomic
 from toe_opt.tuning.model_study import CONDITIONS
@@ -61,6 +64,9 @@ def main(argv=None) -> int:
     ap.add_argument('--variant', default='speed-effort')
     ap.add_argument('--caps', default='0.24,0.20,0.16,0.12', help='double support caps [s]')
     ap.add_argument('--seed', metavar='FILE', help='the uncapped optimum (a solution file)')
+    ap.add_argument('--start', choices=('optimum', 'reference'), default='optimum',
+                    help='each cap from the last verified capped solve (first: the uncapped '
+                    "optimum), or from the shipped passive reference (another basin's start)")
     ap.add_argument('--max-iter', type=int, default=3000)
     ap.add_argument('--json', metavar='PATH')
     ap.add_argument('--figure', metavar='PNG')
@@ -85,13 +91,15 @@ def main(argv=None) -> int:
         base = rows[0]['cost']
         log(f'uncapped: double support {rows[0]["double_support_s"]:.3f} s, cost {base:.4f}; '
             f'the study (Total, {args.condition} Nm/deg): {study_ds:.3f} s')
+        ref = load_reference('9link', 'passive') if args.start == 'reference' else None
         for cap in caps:
             run = StudySequence(params, v, args.sequence,
                                 replace(options, max_double_support_s=cap), log, cache=cache)
             # on the seed's own mesh (then re-meshed as model_study does): the costs compare
-            # at one mesh, and the start is the seed itself
-            run.use_mesh(False, seed.options.get('domain_points') or ())
-            sol = run.solve(args.condition, speed, seed, False)
+            # at one mesh; from the reference, on the uncapped optimum's
+            run.use_mesh(False, (seed if ref is None else start.seed).options.get(
+                'domain_points') or ())
+            sol = run.solve(args.condition, speed, seed if ref is None else ref, False)
             rows.append(row(cap, sol, base))
             r = rows[-1]
             log(f'cap {cap:.3f} s: double support {r["double_support_s"]:.3f} s, cost '
@@ -104,6 +112,7 @@ def main(argv=None) -> int:
         print(f'double_support_cost: error: {exc}', file=sys.stderr)
         return 2
     doc = {'height_m': args.height, 'mass_kg': args.mass, 'condition': args.condition,
+           'start': args.start,
            'sequence': args.sequence, 'variant': args.variant, 'speed_m_s': speed,
            'study_double_support_s': study_ds, 'rows': rows,
            'machine': f'{os.cpu_count()} x {cpu_name()}',
@@ -149,7 +158,8 @@ def _figure(doc: dict, path: str) -> None:
     ax.set_xlabel('double support per step [s]')
     ax.set_ylabel('effort per metre [/ m g]')
     cmd = '\n'.join(textwrap.wrap(doc.get('command', ''), 95))
-    ax.set_title(f'{doc["variant"]}, {doc["sequence"]}, {doc["condition"]} Nm/deg at '
+    ax.set_title(f'{doc["variant"]}, {doc["sequence"]}, {doc["condition"]} Nm/deg, caps from '
+                 f'the {"shipped reference" if doc.get("start") == "reference" else "optimum"} at '
                  f'{doc["speed_m_s"]:.3f} m/s, {doc["height_m"]:.2f} m / {doc["mass_kg"]:.0f} kg, '
                  f'{doc["machine"]}\n{cmd}', fontsize=7)
     ax.grid(alpha=0.3)
