@@ -159,7 +159,7 @@ def _figure(doc: dict, path: str) -> None:
     ax.set_ylabel('effort per metre [/ m g]')
     cmd = '\n'.join(textwrap.wrap(doc.get('command', ''), 95))
     ax.set_title(f'{doc["variant"]}, {doc["sequence"]}, {doc["condition"]} Nm/deg, caps from '
-                 f'the {"shipped reference" if doc.get("start") == "reference" else "optimum"} at '
+                 f'the {"shipped reference" if doc.get("start") == "reference" else "optimum"},\n'
                  f'{doc["speed_m_s"]:.3f} m/s, {doc["height_m"]:.2f} m / {doc["mass_kg"]:.0f} kg, '
                  f'{doc["machine"]}\n{cmd}', fontsize=7)
     ax.grid(alpha=0.3)
