@@ -22,23 +22,20 @@ such a run); ``--seed FILE`` starts from a solution file (e.g. an entry of the s
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
 import time
 from dataclasses import replace
 
-from toe_opt.collocation.options import SolveOptions
+from probe_args import probe_parser, probe_start
 from toe_opt.errors import ToeOptError
 from toe_opt.machine import cpu_name
-from toe_opt.model.anthropometry import Anthropometry
 from toe_opt.solutions.reference import load_reference
 from toe_opt.solutions.solution import StepSolution
 from toe_opt.solutions.solution_cache import write_json_atomic
 from toe_opt.tuning.model_study import CONDITIONS
-from toe_opt.tuning.study_cache import StudyCache, cache_dir
-from toe_opt.tuning.study_optimum import gait_row, study_optimum
+from toe_opt.tuning.study_optimum import gait_row
 from toe_opt.tuning.study_sequence import StudySequence
 
 
@@ -55,19 +52,11 @@ def row(cap: float | None, sol: StepSolution, base_cost: float | None) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    ap.add_argument('--height', type=float, default=1.83)
-    ap.add_argument('--mass', type=float, default=80.0)
-    ap.add_argument('--study', required=True, metavar='DIR')
-    ap.add_argument('--condition', default='0.98', choices=[c for c in CONDITIONS if c != 'inf'])
-    ap.add_argument('--sequence', default='coincident')
-    ap.add_argument('--variant', default='speed-effort')
+    ap = probe_parser(__doc__.split('\n')[0])
     ap.add_argument('--caps', default='0.24,0.20,0.16,0.12', help='double support caps [s]')
-    ap.add_argument('--seed', metavar='FILE', help='the uncapped optimum (a solution file)')
     ap.add_argument('--start', choices=('optimum', 'reference'), default='optimum',
                     help='each cap from the last verified capped solve (first: the uncapped '
                     "optimum), or from the shipped passive reference (another basin's start)")
-    ap.add_argument('--max-iter', type=int, default=3000)
     ap.add_argument('--json', metavar='PATH')
     ap.add_argument('--figure', metavar='PNG')
     args = ap.parse_args(argv)
@@ -76,14 +65,9 @@ def main(argv=None) -> int:
         if not caps or any(not 0 < c < 1 for c in caps):
             raise ValueError('--caps: seconds in (0, 1)')
         i = CONDITIONS.index(args.condition)
-        params = Anthropometry.from_subject(args.height, args.mass, '9link')
-        options = SolveOptions(max_iter=args.max_iter)
-        folder = cache_dir()
-        cache = StudyCache(folder) if folder else None
         log = lambda s: print(s, flush=True)   # noqa: E731
         t0 = time.perf_counter()
-        start = study_optimum(args.study, params, args.variant, args.sequence,
-                              args.condition, options, log, cache, args.seed)
+        params, options, cache, start = probe_start(args, log)
         v, speed, seed, means = start.variant, start.speed_m_s, start.seed, start.means
         study_ds = study_double_support_s(means['stance_time_s'][i],
                                           means['stance_pct_gait_cycle'][i])

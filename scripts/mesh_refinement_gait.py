@@ -24,21 +24,17 @@ Units: s, m, m/s, rad/s²; cost per metre / m g.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
 import time
 from dataclasses import replace
 
-from toe_opt.collocation.options import SolveOptions
+from probe_args import probe_parser, probe_start
 from toe_opt.errors import ToeOptError
 from toe_opt.machine import cpu_name
-from toe_opt.model.anthropometry import Anthropometry
 from toe_opt.solutions.solution_cache import write_json_atomic
-from toe_opt.tuning.model_study import CONDITIONS
-from toe_opt.tuning.study_cache import StudyCache, cache_dir
-from toe_opt.tuning.study_optimum import gait_row, study_optimum
+from toe_opt.tuning.study_optimum import gait_row
 from toe_opt.tuning.study_sequence import StudySequence
 
 BASE_ACCEL = (300.0, 30.0)     # SolveOptions' joint [rad/s²] and hip point [m/s²] bounds
@@ -50,17 +46,9 @@ def refined(points, factor: int) -> list[int]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    ap.add_argument('--height', type=float, default=1.83)
-    ap.add_argument('--mass', type=float, default=80.0)
-    ap.add_argument('--study', required=True, metavar='DIR')
-    ap.add_argument('--condition', default='0.98', choices=[c for c in CONDITIONS if c != 'inf'])
-    ap.add_argument('--sequence', default='coincident')
-    ap.add_argument('--variant', default='speed-effort')
+    ap = probe_parser(__doc__.split('\n')[0])
     ap.add_argument('--refine', default='2', help='interval multipliers of the finer meshes')
     ap.add_argument('--accels', default='300,1000', help='joint acceleration bounds [rad/s^2]')
-    ap.add_argument('--seed', metavar='FILE', help='the optimum to start from (a solution file)')
-    ap.add_argument('--max-iter', type=int, default=3000)
     ap.add_argument('--json', metavar='PATH')
     args = ap.parse_args(argv)
     try:
@@ -72,14 +60,9 @@ def main(argv=None) -> int:
             raise ValueError('--accels: positive rad/s^2')
         if args.max_iter < 1:
             raise ValueError('--max-iter: at least 1')
-        params = Anthropometry.from_subject(args.height, args.mass, '9link')
-        options = SolveOptions(max_iter=args.max_iter)
-        folder = cache_dir()
-        cache = StudyCache(folder) if folder else None
         log = lambda s: print(s, flush=True)   # noqa: E731
         t0 = time.perf_counter()
-        start = study_optimum(args.study, params, args.variant, args.sequence,
-                              args.condition, options, log, cache, args.seed)
+        params, options, cache, start = probe_start(args, log)
         seed = start.seed
         base_points = seed.options.get('domain_points') or ()
         if not base_points:

@@ -821,32 +821,34 @@ def test_the_speed_ramp_ends_at_the_measured_speed_itself():
     assert '1.1188]' in lines[0]
 
 
-def test_the_double_support_probe_refuses_bad_arguments_in_one_line(tmp_path):
-    script = os.path.join(REPO, 'scripts', 'double_support_cost.py')
-    for args, msg in ((['--caps', '0.2,1.5'], '--caps: seconds in (0, 1)'),
-                      (['--variant', 'paper'], '--variant paper: not speed-matched'),
-                      (['--sequence', 'moonwalk'], "--sequence: unknown 'moonwalk'"),
-                      (['--seed', str(tmp_path / 'none.json')], 'cannot read solution')):
+def _refused_in_one_line(name: str, cases) -> None:
+    """``scripts/NAME.py --study STUDY ARGS`` exits 2 with one line ``NAME: error: ...MSG``
+    for each (ARGS, MSG) of ``cases``."""
+    script = os.path.join(REPO, 'scripts', name + '.py')
+    for args, msg in cases:
         r = subprocess.run([sys.executable, script, '--study', STUDY, *args],
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 2, r.stderr
-        assert r.stderr.startswith('double_support_cost: error: ') and msg in r.stderr
+        assert r.stderr.startswith(f'{name}: error: ') and msg in r.stderr
         assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_the_double_support_probe_refuses_bad_arguments_in_one_line(tmp_path):
+    _refused_in_one_line('double_support_cost', (
+        (['--caps', '0.2,1.5'], '--caps: seconds in (0, 1)'),
+        (['--variant', 'paper'], '--variant paper: not speed-matched'),
+        (['--sequence', 'moonwalk'], "--sequence: unknown 'moonwalk'"),
+        (['--seed', str(tmp_path / 'none.json')], 'cannot read solution')))
 
 
 def test_the_mesh_refinement_probe_refuses_bad_arguments_in_one_line(tmp_path):
-    script = os.path.join(REPO, 'scripts', 'mesh_refinement_gait.py')
-    for args, msg in ((['--refine', '0'], '--refine: whole multipliers >= 1'),
-                      (['--accels', '300,-5'], '--accels: positive rad/s^2'),
-                      (['--max-iter', '0'], '--max-iter: at least 1'),
-                      (['--variant', 'paper'], '--variant paper: not speed-matched'),
-                      (['--sequence', 'moonwalk'], "--sequence: unknown 'moonwalk'"),
-                      (['--seed', str(tmp_path / 'none.json')], 'cannot read solution')):
-        r = subprocess.run([sys.executable, script, '--study', STUDY, *args],
-                           capture_output=True, text=True, timeout=120)
-        assert r.returncode == 2, r.stderr
-        assert r.stderr.startswith('mesh_refinement_gait: error: ') and msg in r.stderr
-        assert len(r.stderr.strip().splitlines()) == 1
+    _refused_in_one_line('mesh_refinement_gait', (
+        (['--refine', '0'], '--refine: whole multipliers >= 1'),
+        (['--accels', '300,-5'], '--accels: positive rad/s^2'),
+        (['--max-iter', '0'], '--max-iter: at least 1'),
+        (['--variant', 'paper'], '--variant paper: not speed-matched'),
+        (['--sequence', 'moonwalk'], "--sequence: unknown 'moonwalk'"),
+        (['--seed', str(tmp_path / 'none.json')], 'cannot read solution')))
 
 
 def test_a_refined_mesh_multiplies_each_domains_intervals():

@@ -1,0 +1,37 @@
+"""The arguments the model-study probes share (double_support_cost, mesh_refinement_gait):
+the body [m, kg], the study's data folder, the condition [Nm/deg], the contact sequence and
+the speed-matched variant of the optimum they start from, a seed file and the iteration cap."""
+from __future__ import annotations
+
+import argparse
+
+from toe_opt.tuning.model_study import CONDITIONS
+
+
+def probe_parser(description: str) -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument('--height', type=float, default=1.83)
+    ap.add_argument('--mass', type=float, default=80.0)
+    ap.add_argument('--study', required=True, metavar='DIR')
+    ap.add_argument('--condition', default='0.98', choices=[c for c in CONDITIONS if c != 'inf'])
+    ap.add_argument('--sequence', default='coincident')
+    ap.add_argument('--variant', default='speed-effort')
+    ap.add_argument('--seed', metavar='FILE', help='the optimum to start from (a solution file)')
+    ap.add_argument('--max-iter', type=int, default=3000)
+    return ap
+
+
+def probe_start(args, log):
+    """(body, solve options, study cache or None, the StudyOptimum to start from) of parsed
+    probe arguments; ValueError / OSError / ToeOptError as study_optimum raises them."""
+    from toe_opt.collocation.options import SolveOptions
+    from toe_opt.model.anthropometry import Anthropometry
+    from toe_opt.tuning.study_cache import StudyCache, cache_dir
+    from toe_opt.tuning.study_optimum import study_optimum
+    params = Anthropometry.from_subject(args.height, args.mass, '9link')
+    options = SolveOptions(max_iter=args.max_iter)
+    folder = cache_dir()
+    cache = StudyCache(folder) if folder else None
+    start = study_optimum(args.study, params, args.variant, args.sequence, args.condition,
+                          options, log, cache, args.seed)
+    return params, options, cache, start
