@@ -112,10 +112,17 @@ class GuessMixin:
         pos[:2] = lr                                     # base x, z are lengths; rest angles
         a_lim = np.r_[[self.opt.max_base_accel_m_s2] * 2,
                       [self.opt.max_joint_accel_rad_s2] * (self.walker.nq - 2)][:, None]
+        # onto a finer mesh (no domain loses points): along the source's interpolant; onto a
+        # coarser one, by straight lines in normalised time (on the tests' 11 -> 7-point
+        # speed-matched start the interpolant took IPOPT 356 s instead of 93 iterations)
+        finer = not same_mesh and all(M >= q.shape[1] for M, q in zip(self.points, traj.q))
         for d, V in enumerate(self.vars):
             M = self.points[d]
-            if traj.q[d].shape[1] == M:
-                q, dq, ddq, (u, f) = traj.q[d], traj.dq[d], traj.ddq[d], (traj.u[d], traj.f[d])
+            if traj.q[d].shape[1] == M or not finer:
+                s_old, s_new = np.linspace(0, 1, traj.q[d].shape[1]), np.linspace(0, 1, M)
+                q, dq, ddq, u, f = (np.array([np.interp(s_new, s_old, row) for row in a])
+                                    for a in (traj.q[d], traj.dq[d], traj.ddq[d], traj.u[d],
+                                              traj.f[d]))
                 ddq = ddq * (pos / lr)[:, None]
             else:
                 # another mesh: along the source's own interpolant, within the mesh's
@@ -131,7 +138,7 @@ class GuessMixin:
             self.opti.set_initial(V['u_s'], u / (0.1 * src_mg))
             self.opti.set_initial(V['f_s'], f / src_mg)
             self.opti.set_initial(V['T'], traj.durations[d] * tr)
-        if not same_mesh and traj.impulses is not None \
+        if finer and traj.impulses is not None \
                 and len(traj.impulses) == len(self.impulses):
             # impacts do not depend on the mesh: each impulse [N s] per kg, in this body's
             # time scale (a velocity jump scales with sqrt(height))
