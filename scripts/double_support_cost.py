@@ -28,12 +28,10 @@ import sys
 import time
 from dataclasses import replace
 
-from probe_args import probe_parser, probe_start
+from probe_args import finish, probe_document, probe_parser, probe_start
 from toe_opt.errors import ToeOptError
-from toe_opt.machine import cpu_name
 from toe_opt.solutions.reference import load_reference
 from toe_opt.solutions.solution import StepSolution
-from toe_opt.solutions.solution_cache import write_json_atomic
 from toe_opt.tuning.model_study import CONDITIONS
 from toe_opt.tuning.study_optimum import gait_row
 from toe_opt.tuning.study_sequence import StudySequence
@@ -95,13 +93,8 @@ def main(argv=None) -> int:
     except (ValueError, OSError, ToeOptError) as exc:
         print(f'double_support_cost: error: {exc}', file=sys.stderr)
         return 2
-    doc = {'height_m': args.height, 'mass_kg': args.mass, 'condition': args.condition,
-           'start': args.start,
-           'sequence': args.sequence, 'variant': args.variant, 'speed_m_s': speed,
-           'study_double_support_s': study_ds, 'rows': rows,
-           'machine': f'{os.cpu_count()} x {cpu_name()}',
-           'command': 'python scripts/double_support_cost.py ' + ' '.join(argv or sys.argv[1:]),
-           'wall_time_s': time.perf_counter() - t0}
+    doc = probe_document(args, argv, 'double_support_cost.py', speed, t0, start=args.start,
+                         study_double_support_s=study_ds, rows=rows)
     print(json.dumps({k: doc[k] for k in ('speed_m_s', 'study_double_support_s')}))
     print(f'{"cap s":>6} {"DS s":>6} {"cost":>8} {"rise":>7} {"stance s":>8} {"step m":>7} '
           f'verified  bounds')
@@ -112,10 +105,7 @@ def main(argv=None) -> int:
               f'{r["stance_time_s"]:8.3f} {r["step_length_m"]:7.3f} '
               f'{"yes" if r["verified"] and r["converged"] else "no":>8}  '
               f'{", ".join(r["active_bounds"]) or "-"}')
-    print(f'wall time {doc["wall_time_s"]:.0f} s ({doc["machine"]})')
-    if args.json:
-        write_json_atomic(args.json, doc)
-        print(f'wrote {args.json}')
+    finish(doc, args.json)
     if args.figure:
         _figure(doc, args.figure)
         print(f'wrote {args.figure}')

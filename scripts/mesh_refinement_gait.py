@@ -25,15 +25,12 @@ Units: s, m, m/s, rad/s²; cost per metre / m g.
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 from dataclasses import replace
 
-from probe_args import probe_parser, probe_start
+from probe_args import finish, probe_document, probe_parser, probe_start
 from toe_opt.errors import ToeOptError
-from toe_opt.machine import cpu_name
-from toe_opt.solutions.solution_cache import write_json_atomic
 from toe_opt.tuning.study_optimum import gait_row
 from toe_opt.tuning.study_sequence import StudySequence
 
@@ -67,14 +64,15 @@ def main(argv=None) -> int:
         base_points = seed.options.get('domain_points') or ()
         if not base_points:
             raise ValueError('the seed has no per-domain points to refine')
-        rows = [{'refine': 1, 'joint_accel_rad_s2': BASE_ACCEL[0], 'seed': True,
+        seed_accel = float(seed.options.get('max_joint_accel_rad_s2', BASE_ACCEL[0]))
+        rows = [{'refine': 1, 'joint_accel_rad_s2': seed_accel, 'seed': True,
                  **gait_row(seed)}]
         log(f'seed: points {list(base_points)}, cost {rows[0]["cost"]:.4f}, double support '
             f'{rows[0]["double_support_s"]:.3f} s')
         for a in accels:
             start_from = seed            # each bound's mesh chain starts from the seed
             for f in [1] + [f for f in factors if f != 1]:
-                if f == 1 and a == BASE_ACCEL[0]:
+                if f == 1 and a == seed_accel:
                     continue                                    # the seed itself
                 opts = replace(options, max_joint_accel_rad_s2=a,
                                max_base_accel_m_s2=BASE_ACCEL[1] * a / BASE_ACCEL[0])
@@ -94,11 +92,7 @@ def main(argv=None) -> int:
     except (ValueError, OSError, ToeOptError) as exc:
         print(f'mesh_refinement_gait: error: {exc}', file=sys.stderr)
         return 2
-    doc = {'height_m': args.height, 'mass_kg': args.mass, 'condition': args.condition,
-           'sequence': args.sequence, 'variant': args.variant, 'speed_m_s': start.speed_m_s,
-           'rows': rows, 'machine': f'{os.cpu_count()} x {cpu_name()}',
-           'command': 'python scripts/mesh_refinement_gait.py ' + ' '.join(argv or sys.argv[1:]),
-           'wall_time_s': time.perf_counter() - t0}
+    doc = probe_document(args, argv, 'mesh_refinement_gait.py', start.speed_m_s, t0, rows=rows)
     print(json.dumps({'speed_m_s': start.speed_m_s}))
     print(f'{"points":>16} {"accel":>6} {"DS s":>6} {"cost":>8} {"stance s":>8} {"step m":>7} '
           f'{"it":>5} counted  bounds')
@@ -108,10 +102,7 @@ def main(argv=None) -> int:
               f'{r["step_length_m"]:7.3f} {r["iterations"]:5d} '
               f'{"yes" if r["verified"] and r["converged"] else "no":>7}  '
               f'{", ".join(r["active_bounds"]) or "-"}')
-    print(f'wall time {doc["wall_time_s"]:.0f} s ({doc["machine"]})')
-    if args.json:
-        write_json_atomic(args.json, doc)
-        print(f'wrote {args.json}')
+    finish(doc, args.json)
     return 0
 
 

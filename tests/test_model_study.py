@@ -740,8 +740,9 @@ def test_a_double_support_cap_holds_and_is_reported_as_an_active_bound():
     """max_double_support_s (the probe of scripts/double_support_cost.py): the domains with
     both feet down last no longer than the cap, the optimum says it sits on it, and it costs
     no less than the free one. The capped solve starts from the free optimum, as the probe's
-    do: from the reference resampled onto this mesh it found another basin below the cap
-    (5.117 with 0.199 s, against the free 5.365 with 0.318 s)."""
+    do: from the reference it may find another basin below the cap (resampled onto this
+    mesh along the source's interpolant, a start since kept for finer meshes only, it found
+    5.117 with 0.199 s, against the free 5.365 with 0.318 s)."""
     from dataclasses import replace
     p = Anthropometry.from_subject(1.83, 80, '9link')
     base = SolveOptions(nodes_per_domain=5, toe='passive', max_iter=300, speed_matched=True,

@@ -10,8 +10,10 @@ from typing import Callable
 from ..collocation.options import SolveOptions
 from ..model.anthropometry import Anthropometry
 from ..model.gait_domains import sequences_for
+from ..model.walker import Walker
+from ..solutions.gait_metrics import gait_metrics
 from ..solutions.solution import StepSolution
-from .model_study import CONDITIONS, run_variant
+from .model_study import CONDITIONS, active_bounds, run_variant
 from .study_cache import StudyCache
 from .variants import Variant, variant_named
 
@@ -57,9 +59,6 @@ def study_optimum(study_dir: str, params: Anthropometry, variant: str, sequence:
 def gait_row(sol: StepSolution) -> dict:
     """What a probe reports of one solve: cost, status, active bounds, the gait's timing and
     size [s, m, m/s], domain durations [s]."""
-    from ..model.walker import Walker
-    from ..solutions.gait_metrics import gait_metrics
-    from .model_study import active_bounds
     walker = Walker(sol.params)
     m = gait_metrics(sol, walker)
     return {'double_support_s': sol.double_support_s, 'cost': float(sol.stats['cost']),
