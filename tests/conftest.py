@@ -25,6 +25,9 @@ SHARED = os.path.join(os.path.dirname(REPO_ROOT), 'shared')
 # one solver build per test session: every test and every executable it starts shares the
 # derivative cache of this checkout (toe_opt.collocation.solver_cache)
 os.environ.setdefault('TOETUNE_SOLVER_CACHE', os.path.join(REPO_ROOT, '.cache', 'solvers'))
+# no background C compiles of the derivatives (a fresh checkout's cache would start one per
+# NLP structure beside the tests); test_compiled_derivatives turns them on for itself
+os.environ['TOETUNE_COMPILE'] = 'off'
 # the model study solves in every test unless a test gives it a cache of its own
 os.environ['TOETUNE_STUDY_CACHE'] = 'off'
 

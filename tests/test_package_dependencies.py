@@ -137,7 +137,8 @@ def test_toe_opt_layers_import_downwards():
 
 # imported by the transcription but not defining its f, g or derivatives (start values,
 # IPOPT's options and run, the heap, progress lines, files, event-name parsing, cache folders)
-_NOT_DEFINING = {'atomic_file', 'collocation/guesses', 'collocation/heap',
+_NOT_DEFINING = {'atomic_file', 'collocation/compiled_derivatives', 'collocation/guesses',
+                 'collocation/heap',
                  'collocation/ipopt_solver', 'collocation/progress', 'collocation/step_solve',
                  'event_codes', 'cache_folders'}
 

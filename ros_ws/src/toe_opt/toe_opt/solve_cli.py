@@ -19,6 +19,7 @@ from .tuning.speed_ramp import solve_along_ramp
 from .model.toe_models import TOE_MODELS
 from .solutions.solution import StepSolution
 from .model.stiffness import DEG
+from .collocation.ipopt_solver import derivatives_note
 from .collocation.transcription import SolveOptions, StepProblem
 from .verification.checks import Verification
 
@@ -81,7 +82,7 @@ def main(argv=None) -> int:
     print(f'{args.model} ({args.toe} toe, {gait}): initial guess {guess}; building the '
           f'IPOPT solver ...', flush=True)
     ready = pb.prepare(log=lambda s: print(s, flush=True))
-    print(f'  solver ready in {ready:.1f} s (derivatives: {pb.derivatives_from})', flush=True)
+    print(f'  solver ready in {ready:.1f} s (derivatives: {derivatives_note(pb)})', flush=True)
 
     def progress(it, cost, inf):
         if not args.quiet:

@@ -8,10 +8,12 @@ options) share them.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import asdict
 
 import casadi as ca
 
+from .compiled_derivatives import load as load_compiled, start_build
 from .heap import keep_freed_memory
 from .nlp_derivatives import NlpDerivatives
 from .progress import IterationCallback
@@ -19,6 +21,10 @@ from .solver_cache import SolverCache, entry_key
 
 # (structure key, warm) -> (nlpsol Function, IterationCallback); ('derivatives', key) -> dict
 _SOLVERS: dict = {}
+# structure key -> where its derivatives' C stands: {'code': 'compiled' | 'compiling' |
+# 'failed' | 'off', 'dir', 'entry', 'checked' (time.monotonic of the last look)}
+_CODE: dict = {}
+LOOK_EVERY_S = 2.0                 # how often a solve looks for a library being compiled
 
 
 def structure_key(pb) -> tuple:
@@ -59,9 +65,11 @@ def derivative_functions(pb, log=None) -> dict:
     """nlp (x, p) -> (f, g), grad_f, jac_g, hess_lag of ``pb``'s structure: from this
     process, else the disk cache (checked against ``pb``'s NLP), else built and stored.
     Sets ``pb.derivatives_from`` ('process', 'disk cache' or 'built')."""
-    key = ('derivatives', structure_key(pb))
+    skey = structure_key(pb)
+    key = ('derivatives', skey)
     if key in _SOLVERS:
         pb.derivatives_from = 'process'
+        pb.derivatives_code = _CODE.get(skey, {}).get('code', 'off')
         return _SOLVERS[key]
     ti = pb.opti
     fresh = ca.Function('fg', [ti.x, ti.p], [ti.f, ti.g])
@@ -71,15 +79,53 @@ def derivative_functions(pb, log=None) -> dict:
     if fns is None:
         fns = NlpDerivatives(ti.x, ti.p, ti.f, ti.g, pb.blocks, log).functions()
         cache.store(entry, fns)
-    _SOLVERS[key] = fns
-    return fns
+    comp = load_compiled(cache.directory, entry, fns, pb._parameters())
+    code = 'compiled' if comp else start_build(cache.directory, entry)
+    _CODE[skey] = {'code': code, 'dir': cache.directory, 'entry': entry,
+                   'checked': time.monotonic()}
+    pb.derivatives_code = code
+    _SOLVERS[key] = comp or fns
+    return _SOLVERS[key]
+
+
+def _compiled_arrived(pb, skey) -> bool:
+    """Have this structure's compiled derivatives appeared since its solvers were built?
+    (Then they replace the interpreted ones; looked for at most every LOOK_EVERY_S.)"""
+    state = _CODE.get(skey)
+    if state is None or state['code'] != 'compiling' or \
+            time.monotonic() - state['checked'] < LOOK_EVERY_S:
+        return False
+    state['checked'] = time.monotonic()
+    fns = _SOLVERS[('derivatives', skey)]
+    comp = load_compiled(state['dir'], state['entry'], fns, pb._parameters())
+    if comp is None:
+        # still compiling, or the compiler process ended without a library (failed or
+        # killed): start_build says which, and starts it again after a kill
+        state['code'] = start_build(state['dir'], state['entry'])
+        return False
+    _SOLVERS[('derivatives', skey)] = comp
+    state['code'] = 'compiled'
+    return True
+
+
+def derivatives_note(pb) -> str:
+    """Where ``pb``'s derivatives came from and how they run, for a log line."""
+    code = getattr(pb, 'derivatives_code', 'off')
+    how = {'compiled': 'compiled C', 'compiling': 'interpreted, C compiling in the background',
+           'failed': 'interpreted (the C compile failed: see the cache folder)'}
+    return f'{pb.derivatives_from}, {how.get(code, "interpreted")}'
 
 
 def solver_for(pb, warm: bool, log=None):
     """(nlpsol Function, IterationCallback) for ``pb``'s structure, cold or warm start;
     ``log(str)`` gets progress lines while derivatives are built."""
-    key = (structure_key(pb), warm)
+    skey = structure_key(pb)
+    key = (skey, warm)
+    if pb.opt.derivatives == 'blocks' and _compiled_arrived(pb, skey):
+        for kind in (False, True, 'primal'):       # rebuilt on the compiled derivatives
+            _SOLVERS.pop((skey, kind), None)
     if key in _SOLVERS:
+        pb.derivatives_code = _CODE.get(skey, {}).get('code', 'off')
         return _SOLVERS[key]
     keep_freed_memory()                  # MUMPS re-allocates its workspace every iteration
     ti = pb.opti

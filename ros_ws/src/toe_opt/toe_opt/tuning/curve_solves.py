@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 from typing import Callable
 
+from ..collocation.ipopt_solver import derivatives_note
 from ..collocation.transcription import SolveOptions, StepProblem
 from ..model.anthropometry import Anthropometry
 from ..model.stiffness import DEG
@@ -28,7 +29,7 @@ class Runner:
         self.pb = StepProblem(params, options)
         self.params, self.log = params, log
         t = self.pb.prepare(False, log)
-        log(f'  solver ready in {t:.1f} s (derivatives: {self.pb.derivatives_from})')
+        log(f'  solver ready in {t:.1f} s (derivatives: {derivatives_note(self.pb)})')
         self.ref = load_reference(params.model, 'passive') or load_reference(params.model)
         self.options = options
         self._rigid: StepProblem | None = None
