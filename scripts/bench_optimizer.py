@@ -10,10 +10,14 @@ derivatives with the disk cache) it prints
 - one 9-link solve for 1.70 m / 65 kg from the built-in guess: iterations, seconds, seconds
   per IPOPT iteration, cost and the verification verdict;
 - the nominal 1.83 m / 80 kg re-solve and a 7-link solve for 1.70 m / 65 kg;
+- for ``blocks``, the same 9-link and 7-link solves with the derivatives as compiled C
+  (:mod:`toe_opt.collocation.compiled_derivatives`): the first process starts the
+  background compile and solves interpreted, the next one loads the libraries;
 
 then compares the two paths' costs (same local optimum: within 1e-4 relative) and verdicts.
 ``--spring-curve`` also times the 12-point, 3-start J(k) curve (blocks path) in one and in two
-solver processes (``--curve-workers``) and compares every point with the curve in
+solver processes (``--curve-workers``), interpreted and compiled (``--curve-code``; the
+compiled run first compiles its two structures in the user's solver cache), and compares every point with the curve in
 tests/fixtures/spring_curve_nominal.json (made before the change).
 ``--subjects`` times the 20-subject curve (``spring_curve --subjects``: each study subject's
 J(k) at the five tested springs and k*) with 1 and with 2 solver processes
@@ -57,14 +61,17 @@ def child(path: str, model: str, height: float, mass: float) -> None:
     traj, st = pb.solve()
     sol = StepSolution.from_problem(pb, traj, st)
     print(json.dumps({'import_s': t_import, 'graph_s': t_graph, 'solver_s': t_solver,
-                      'derivatives_from': pb.derivatives_from, 'status': st['status'],
+                      'derivatives_from': pb.derivatives_from,
+                      'code': getattr(pb, 'derivatives_code', 'off'), 'status': st['status'],
                       'iterations': st['iterations'], 'solve_s': st['solve_time_s'],
                       'cost': st['cost'], 'verified': bool(sol.verified),
                       'nx': pb.opti.nx, 'ng': pb.opti.ng}))
 
 
-def run_child(path: str, model: str, height: float, mass: float, cache: str) -> dict:
-    env = dict(os.environ, TOETUNE_SOLVER_CACHE=cache)
+def run_child(path: str, model: str, height: float, mass: float, cache: str,
+              compile_c: bool = False) -> dict:
+    env = dict(os.environ, TOETUNE_SOLVER_CACHE=cache,
+               TOETUNE_COMPILE='on' if compile_c else 'off')
     out = subprocess.run([sys.executable, __file__, '--child', path, model, str(height),
                           str(mass)], capture_output=True, text=True, env=env)
     if out.returncode != 0:
@@ -75,14 +82,48 @@ def run_child(path: str, model: str, height: float, mass: float, cache: str) -> 
 def show(label: str, r: dict) -> None:
     per_it = r['solve_s'] / max(r['iterations'], 1)
     print(f'  {label:<34} set-up {r["graph_s"]:5.1f} s graph + {r["solver_s"]:5.1f} s solver '
-          f'({r["derivatives_from"]:<10}) | {r["iterations"]:4d} it {r["solve_s"]:6.2f} s '
+          f'({r["derivatives_from"]:<10}, {r.get("code", "off"):<9}) | {r["iterations"]:4d} it {r["solve_s"]:6.2f} s '
           f'({per_it * 1e3:4.0f} ms/it)  cost {r["cost"]:.6f}  verified {r["verified"]}',
           flush=True)
 
 
-def spring_curve_check(workers: int) -> None:
+def wait_for_compiles(cache: str | None = None, timeout_s: float = 900.0) -> None:
+    """Until no background compile of the derivatives runs in ``cache`` (default: the
+    user's solver cache); prints the compile times found in the manifests."""
+    import glob
+    from toe_opt.collocation.solver_cache import cache_dir
+    folder = cache or cache_dir()
+    t0 = time.monotonic()
+    while glob.glob(os.path.join(folder, '*.lock')) and time.monotonic() - t0 < timeout_s:
+        time.sleep(1.0)
+    for m in sorted(glob.glob(os.path.join(folder, 'step-*-c-*', 'manifest.json')),
+                    key=os.path.getmtime)[-2:]:
+        with open(m) as f:
+            print(f'  compiled C of {os.path.basename(os.path.dirname(m))[5:17]}...: '
+                  f'{json.load(f)["seconds"]} s in the background', flush=True)
+
+
+def curve_problems_compiled() -> None:
+    """Compile the spring curve's two NLP structures (9-link passive toe, 7-link) in the
+    user's solver cache, if not yet, and wait for them."""
+    from toe_opt.collocation.transcription import SolveOptions, StepProblem
+    from toe_opt.model.anthropometry import Anthropometry
+    from toe_opt.tuning.spring_curve import MAX_ITER
+    for model, toe in (('9link', 'passive'), ('7link', 'actuated')):
+        StepProblem(Anthropometry.from_subject(1.83, 80.0, model),
+                    SolveOptions(max_iter=MAX_ITER, toe=toe)).derivative_functions()
+    wait_for_compiles()
+
+
+def spring_curve_check(workers: int, code: str = 'interpreted') -> None:
+    from toe_opt.collocation import ipopt_solver
     from toe_opt.model.anthropometry import Anthropometry
     from toe_opt.tuning.spring_curve import DEFAULT_GRID_NM_PER_DEG, compute_curve, curve_json
+    os.environ['TOETUNE_COMPILE'] = 'on' if code == 'compiled' else 'off'
+    ipopt_solver._SOLVERS.clear()            # every run builds (or loads) its own solvers
+    ipopt_solver._CODE.clear()
+    if code == 'compiled':
+        curve_problems_compiled()
     t0 = time.perf_counter()
     curve = compute_curve(Anthropometry.from_subject(1.83, 80.0, '9link'),
                           DEFAULT_GRID_NM_PER_DEG, 3, log=lambda s: None, workers=workers)
@@ -90,7 +131,8 @@ def spring_curve_check(workers: int) -> None:
     doc = curve_json(curve)
     with open(os.path.join(REPO, 'tests', 'fixtures', 'spring_curve_nominal.json')) as f:
         before = {str(p['k_nm_per_deg']): p for p in json.load(f)['points']}
-    print(f'\nspring curve, 12 points x 3 starts (blocks), {workers} solver process(es): wall '
+    print(f'\nspring curve, 12 points x 3 starts (blocks, {code}), {workers} solver '
+          f'process(es): wall '
           f'{wall:.0f} s (target <= 90 s); free k* {doc["optimum"]["k_nm_per_deg"]:.4f} '
           f'Nm/deg, cost {doc["optimum"]["cost"]:.6f}, verified {doc["optimum"]["verified"]}')
     print(f'  {"k [Nm/deg]":<11}{"before: cost":>14}{"verified":>10}{"after: cost":>14}'
@@ -194,6 +236,10 @@ def main() -> int:
     ap.add_argument('--spring-curve', action='store_true')
     ap.add_argument('--curve-workers', nargs='+', type=int, default=[1, 2],
                     help='solver processes of the spring-curve runs (the CLI uses 2 on 2 cores)')
+    ap.add_argument('--curve-code', nargs='+', default=['interpreted', 'compiled'],
+                    choices=['interpreted', 'compiled'],
+                    help='derivatives of the spring-curve runs: CasADi\'s interpreter or the '
+                         'compiled C (collocation/compiled_derivatives)')
     ap.add_argument('--subjects', nargs='?', const=SUBJECTS_XLSX, metavar='XLSX',
                     help='also time the 20-subject curve (default: the study\'s preference file)')
     ap.add_argument('--subject-workers', nargs='+', type=int, default=[1, 2])
@@ -230,18 +276,31 @@ def main() -> int:
                 r = run_child(path, model, h, m, cache)
                 results[(path, label.split(',')[0])] = r
                 show(label if path == 'blocks' else label.replace(', cold cache', ''), r)
+            if path == 'blocks':
+                # the same warm cache, C compiled in the background by the first process
+                for i, (label, model, h, m) in enumerate([rows[1], rows[1], rows[4], rows[4]]):
+                    r = run_child(path, model, h, m, cache, compile_c=True)
+                    results[('compiled', label.split(',')[0])] = r
+                    show(label.replace('warm cache', 'C' if i % 2 else 'C starting'), r)
+                    if i % 2 == 0:
+                        wait_for_compiles(cache)
     if len(args.paths) == 2 and not args.skip_solves:
         print('\nsame local optimum (cost within 1e-4 relative) and verdict, before vs after:')
         for key in sorted({k[1] for k in results}):
             a, b = results.get(('casadi', key)), results.get(('blocks', key))
+            c = results.get(('compiled', key))
+            if c and b:
+                print(f'  {key:<16} interpreted vs compiled C: cost {b["cost"]!r} vs '
+                      f'{c["cost"]!r}, {b["iterations"]} vs {c["iterations"]} iterations')
             if a and b:
                 rel = abs(a['cost'] - b['cost']) / abs(a['cost'])
                 print(f'  {key:<16} cost {a["cost"]:.6f} vs {b["cost"]:.6f} '
                       f'(rel {rel:.1e}: {"same" if rel <= 1e-4 else "DIFFERENT"}), '
                       f'verified {a["verified"]} vs {b["verified"]}')
     if args.spring_curve:
-        for n in args.curve_workers:
-            spring_curve_check(n)
+        for code in args.curve_code:
+            for n in args.curve_workers:
+                spring_curve_check(n, code)
     if args.subjects:
         subject_curve_check(args.subjects, args.subject_workers, args.subjects_before,
                             args.subjects_save, args.subject_starts)
