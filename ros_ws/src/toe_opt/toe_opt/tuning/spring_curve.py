@@ -90,9 +90,12 @@ def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG
     for kind in START_KINDS[2:starts]:
         ks_kind = [k for k in finite if not (kind == 'reference' and k in chain_starts)]
         # in a pool one piece per spring: a process that finishes its chain early takes
-        # them one by one, so both chains' ends are not waited for by idle processes
+        # them one by one, so both chains' ends are not waited for by idle processes. The
+        # stiffest first: the shipped passive reference is a soft spring's optimum, so they
+        # take the most iterations from it (72-85 at 1.4-3 Nm/deg, 11-48 below) and the
+        # short ones fill the end (longest piece first)
         tasks += [('starts', kind, part) for part in
-                  ([[k] for k in ks_kind] if workers > 1 else [ks_kind]) if part]
+                  ([[k] for k in ks_kind[::-1]] if workers > 1 else [ks_kind]) if part]
     if math.inf in points:
         tasks.append(('locked', ('reference', 'interpolation')[:1 if starts < 4 else 2]))
     pool = None
