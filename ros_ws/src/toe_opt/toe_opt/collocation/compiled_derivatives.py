@@ -1,13 +1,13 @@
 """The step NLP's derivative Functions as compiled C, built in the background.
 
 IPOPT evaluates ``grad_f``, ``jac_g`` and ``hess_lag`` (:mod:`.nlp_derivatives`) at every
-iteration; interpreted by CasADi's virtual machine they are about a fifth of an iteration on
-the 9-link walker. The first process that meets an NLP structure whose derivatives are in the
+iteration; interpreted by CasADi's virtual machine they took about a quarter of an iteration
+on the 9-link walker (2.0 of 7.3 s of a spring-curve solve). The first process that meets an NLP structure whose derivatives are in the
 disk cache (:mod:`.solver_cache`) but not yet compiled starts a detached compiler process
-(``python -m toe_opt.collocation.compiled_derivatives <cache folder> <entry>``): it generates
+(:mod:`.derivative_compiler`): it generates
 C for the three Functions from the cached entry, compiles each with the system C compiler
-(``$CC``, else ``cc`` or ``gcc``; ``-O0``: about as fast as ``-O1`` inside IPOPT here at a
-fifth of the compile time) and renames the finished folder into place,
+(``$CC``, else ``cc`` or ``gcc``; ``-O0``: inside IPOPT 4-7 % slower per iteration than
+``-O1`` here, at a fifth of the compile time) and renames the finished folder into place,
 ``step-<entry>-c-<compiler key>/`` with a manifest of the libraries' SHA-256 (a folder
 rename: another process sees all of it or none). Until then the process keeps solving with
 the interpreted Functions and switches at its next solve once the libraries exist (the same
@@ -76,7 +76,7 @@ def library_dir(directory: str, entry: str, cc: list[str]) -> str:
     return os.path.join(directory, f'step-{entry}-c-{compiler_key(cc)}')
 
 
-def _sha256(path: str) -> str:
+def sha256_of(path: str) -> str:
     h = hashlib.sha256()
     with open(path, 'rb') as f:
         for block in iter(lambda: f.read(1 << 20), b''):
@@ -121,7 +121,7 @@ def load(directory: str | None, entry: str, fns: dict, p_nominal) -> dict | None
         out = dict(fns)
         for name in COMPILED:
             path = os.path.join(lib, f'{name}.so')
-            if _sha256(path) != manifest['sha256'][name]:
+            if sha256_of(path) != manifest['sha256'][name]:
                 raise ValueError(f'{name}.so does not match its manifest')
             ext = ca.external(name, path)
             if not _agree(ext, fns[name], p_nominal):
@@ -184,83 +184,10 @@ def start_build(directory: str | None, entry: str) -> str:
         [package_parent] + [p for p in [os.environ.get('PYTHONPATH')] if p]))
     with open(lib + '.log', 'wb') as log:
         proc = subprocess.Popen(
-            [sys.executable, '-m', 'toe_opt.collocation.compiled_derivatives', directory, entry],
+            [sys.executable, '-m', 'toe_opt.collocation.derivative_compiler', directory, entry],
             stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT, env=env,
             start_new_session=True)
     os.ftruncate(fd, 0)
     os.pwrite(fd, str(proc.pid).encode(), 0)
     os.close(fd)
     return 'compiling'
-
-
-def build(directory: str, entry: str) -> float:
-    """Generate and compile the libraries of ``entry`` (the compiler process's job);
-    returns the seconds it took. Raises on any failure (the caller notes it)."""
-    from .solver_cache import NAMES, SolverCache
-    t0 = time.perf_counter()
-    cc = compiler()
-    if cc is None:
-        raise RuntimeError('no C compiler (or TOETUNE_COMPILE=off)')
-    path = SolverCache(directory).path(entry)
-    with open(path, 'rb') as f:
-        fns = dict(zip(NAMES, ca.StringDeserializer(f.read().decode('ascii')).unpack()))
-    lib = library_dir(directory, entry, cc)
-    tmp = f'{lib}.tmp-{os.getpid()}'
-    shutil.rmtree(tmp, ignore_errors=True)
-    os.makedirs(tmp)
-    try:
-        sums = {}
-        for name in COMPILED:
-            gen = ca.CodeGenerator(f'{name}.c', {'with_header': False})
-            gen.add(fns[name])
-            gen.generate(tmp + os.sep)
-            src, so = os.path.join(tmp, f'{name}.c'), os.path.join(tmp, f'{name}.so')
-            r = subprocess.run([*cc, *FLAGS, src, '-o', so, '-lm'], capture_output=True,
-                               text=True)
-            if r.returncode != 0:
-                raise RuntimeError(f'{" ".join(cc)} failed on {name}.c: '
-                                   f'{(r.stderr or r.stdout).strip()[-400:]}')
-            os.unlink(src)
-            sums[name] = _sha256(so)
-        seconds = time.perf_counter() - t0
-        with open(os.path.join(tmp, 'manifest.json'), 'w') as f:
-            json.dump({'format': FORMAT, 'compiler': cc, 'flags': list(FLAGS),
-                       'casadi': ca.__version__, 'seconds': round(seconds, 1),
-                       'sha256': sums}, f, indent=1)
-            f.flush()
-            os.fsync(f.fileno())
-        os.rename(tmp, lib)
-        return seconds
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-
-
-def main(argv=None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if len(args) != 2:
-        print('usage: python -m toe_opt.collocation.compiled_derivatives CACHE_DIR ENTRY',
-              file=sys.stderr)
-        return 2
-    directory, entry = args
-    cc = compiler()
-    lib = library_dir(directory, entry, cc) if cc else None
-    try:
-        seconds = build(directory, entry)
-        print(f'compiled derivatives of {entry} in {seconds:.1f} s', flush=True)
-        return 0
-    except Exception as e:                 # noqa: BLE001 - noted, not retried
-        if lib is not None:
-            with contextlib.suppress(OSError):
-                with open(lib + '.failed', 'w') as f:
-                    f.write(f'{type(e).__name__}: {e}\n')
-        print(f'error: compiling derivatives of {entry}: {e}', file=sys.stderr)
-        return 1
-    finally:
-        if lib is not None:
-            with contextlib.suppress(OSError):
-                os.unlink(lib + '.lock')
-
-
-if __name__ == '__main__':
-    sys.exit(main())
