@@ -114,3 +114,18 @@ def test_off_starts_nothing(tmp_path, monkeypatch):
     pb.prepare(False)
     assert pb.derivatives_code == 'off'
     assert [f for f in os.listdir(tmp_path) if not f.endswith('.casadi')] == []
+
+
+def test_a_compiler_that_finishes_second_keeps_the_first_library(fresh, monkeypatch):
+    """Two compiler processes (a lock taken over from a stalled one): the later one's rename
+    finds the folder in place, discards its own copy and does not note a failure."""
+    from toe_opt.collocation import derivative_compiler
+    pb = StepProblem(PARAMS, SolveOptions(**OPTS))
+    pb.prepare(False)
+    lib = _wait_for_library(pb)
+    st = ipopt_solver._CODE[ipopt_solver.structure_key(pb)]
+    before = open(os.path.join(lib, 'manifest.json')).read()
+    assert derivative_compiler.main([st['dir'], st['entry']]) == 0
+    assert open(os.path.join(lib, 'manifest.json')).read() == before
+    assert not os.path.exists(lib + '.failed')
+    assert [f for f in os.listdir(st['dir']) if '.tmp-' in f] == []

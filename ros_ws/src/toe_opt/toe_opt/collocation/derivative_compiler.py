@@ -57,7 +57,12 @@ def build(directory: str, entry: str) -> float:
                        'sha256': sums}, f, indent=1)
             f.flush()
             os.fsync(f.fileno())
-        os.rename(tmp, lib)
+        try:
+            os.rename(tmp, lib)
+        except OSError:
+            if not os.path.isdir(lib):
+                raise
+            shutil.rmtree(tmp, ignore_errors=True)   # another compiler finished first
         return seconds
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
