@@ -87,9 +87,14 @@ def show(label: str, r: dict) -> None:
           flush=True)
 
 
+_SHOWN: set = set()                  # manifests already reported
+_STARTED = time.time()
+
+
 def wait_for_compiles(cache: str | None = None, timeout_s: float = 900.0) -> None:
     """Until no background compile of the derivatives runs in ``cache`` (default: the
-    user's solver cache); prints the compile times found in the manifests."""
+    user's solver cache); prints the compile times of the libraries made since this
+    benchmark started."""
     import glob
     from toe_opt.collocation.solver_cache import cache_dir
     folder = cache or cache_dir()
@@ -97,7 +102,10 @@ def wait_for_compiles(cache: str | None = None, timeout_s: float = 900.0) -> Non
     while glob.glob(os.path.join(folder, '*.lock')) and time.monotonic() - t0 < timeout_s:
         time.sleep(1.0)
     for m in sorted(glob.glob(os.path.join(folder, 'step-*-c-*', 'manifest.json')),
-                    key=os.path.getmtime)[-2:]:
+                    key=os.path.getmtime):
+        if m in _SHOWN or os.path.getmtime(m) < _STARTED:
+            continue
+        _SHOWN.add(m)
         with open(m) as f:
             print(f'  compiled C of {os.path.basename(os.path.dirname(m))[5:17]}...: '
                   f'{json.load(f)["seconds"]} s in the background', flush=True)
