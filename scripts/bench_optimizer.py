@@ -26,6 +26,9 @@ J(k) at the five tested springs and k*) with 1 and with 2 solver processes
 curve, the code before) and compares every point's cost and verdict across the runs and with
 ``--subjects-before`` (default tests/fixtures/subject_springs_full.json, the ``full`` run of
 commit dd8f5d2; ``--subjects-save`` writes a new one).
+``--side-by-side N`` runs the spring curve's reference starts interpreted and compiled in two
+processes at once, N times: run one after the other, this VM's drift between runs (the same
+solves 142-168 s apart on one night) is larger than the difference.
 The CPU model and core count are printed first. Run with the workspace sourced.
 """
 from __future__ import annotations
@@ -66,6 +69,52 @@ def child(path: str, model: str, height: float, mass: float) -> None:
                       'iterations': st['iterations'], 'solve_s': st['solve_time_s'],
                       'cost': st['cost'], 'verified': bool(sol.verified),
                       'nx': pb.opti.nx, 'ng': pb.opti.ng}))
+
+
+SIDE_BY_SIDE_K = (3.0, 0.98, 1.4, 2.0)      # Nm/deg: spring-curve reference starts, twice
+
+
+def pair_child(code: str) -> None:
+    """In a new process: the spring curve's reference starts at SIDE_BY_SIDE_K, twice, with
+    the derivatives interpreted or compiled (the user's solver cache); one JSON line."""
+    os.environ['TOETUNE_COMPILE'] = 'on' if code == 'compiled' else 'off'
+    from toe_opt.model.anthropometry import Anthropometry
+    from toe_opt.model.stiffness import DEG
+    from toe_opt.tuning.curve_solves import Runner
+    from toe_opt.tuning.spring_curve import MAX_ITER
+    from toe_opt.collocation.transcription import SolveOptions
+    run = Runner(Anthropometry.from_subject(1.83, 80.0, '9link'),
+                 SolveOptions(max_iter=MAX_ITER, toe='passive'), lambda s: None)
+    rows = []
+    for k in SIDE_BY_SIDE_K * 2:
+        st, _ = run.solve(k / DEG, 'reference', run.ref)
+        rows.append((st.iterations, st.solve_time_s, st.cost, st.verified))
+    print(json.dumps({'code': run.pb.derivatives_code, 'rows': rows}))
+
+
+def side_by_side(rounds: int) -> None:
+    """Interpreted and compiled derivatives in two processes at once (each on its own core:
+    the same machine state for both, which runs one after the other on a shared VM lack)."""
+    curve_problems_compiled()
+    print(f'\nside by side, {rounds} round(s): the spring curve\'s reference starts at '
+          f'{", ".join(map(str, SIDE_BY_SIDE_K))} Nm/deg, twice, in two processes at once',
+          flush=True)
+    for r in range(rounds):
+        procs = {code: subprocess.Popen([sys.executable, __file__, '--pair-child', code],
+                                        stdout=subprocess.PIPE, text=True)
+                 for code in ('interpreted', 'compiled')}
+        out = {code: json.loads(p.communicate()[0].strip().splitlines()[-1])
+               for code, p in procs.items()}
+        for code, d in out.items():
+            it = sum(row[0] for row in d['rows'])
+            sec = sum(row[1] for row in d['rows'])
+            print(f'  round {r + 1} {code:<12} ({d["code"]:<8}) {it} iterations {sec:6.1f} s '
+                  f'{sec / it * 1e3:5.1f} ms/it; all verified {all(row[3] for row in d["rows"])}',
+                  flush=True)
+        same = [a[:1] + a[2:] == b[:1] + b[2:] for a, b in zip(out['interpreted']['rows'],
+                                                                out['compiled']['rows'])]
+        print(f'  round {r + 1}: the same iterations, costs and verdicts (bitwise): {all(same)}',
+              flush=True)
 
 
 def run_child(path: str, model: str, height: float, mass: float, cache: str,
@@ -259,8 +308,15 @@ def main() -> int:
                     help='write the first subject run\'s sweep JSON here (a new "before")')
     ap.add_argument('--skip-solves', action='store_true',
                     help='skip the set-up and single-solve rows')
+    ap.add_argument('--side-by-side', type=int, default=0, metavar='ROUNDS',
+                    help='also run interpreted and compiled derivatives in two processes at '
+                         'once, ROUNDS times (the comparison that survives the VM\'s drift)')
     ap.add_argument('--child', nargs=4, help=argparse.SUPPRESS)
+    ap.add_argument('--pair-child', help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.pair_child:
+        pair_child(args.pair_child)
+        return 0
     if args.child:
         path, model, h, m = args.child
         child(path, model, float(h), float(m))
@@ -305,6 +361,8 @@ def main() -> int:
                 print(f'  {key:<16} cost {a["cost"]:.6f} vs {b["cost"]:.6f} '
                       f'(rel {rel:.1e}: {"same" if rel <= 1e-4 else "DIFFERENT"}), '
                       f'verified {a["verified"]} vs {b["verified"]}')
+    if args.side_by_side:
+        side_by_side(args.side_by_side)
     if args.spring_curve:
         for code in args.curve_code:
             for n in args.curve_workers:
