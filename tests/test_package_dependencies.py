@@ -137,10 +137,10 @@ def test_toe_opt_layers_import_downwards():
 
 # imported by the transcription but not defining its f, g or derivatives (start values,
 # IPOPT's options and run, the heap, progress lines, files, event-name parsing, cache folders)
-_NOT_DEFINING = {'atomic_file', 'collocation/compiled_derivatives', 'collocation/guesses',
-                 'collocation/heap',
-                 'collocation/ipopt_solver', 'collocation/progress', 'collocation/step_solve',
-                 'event_codes', 'cache_folders'}
+_NOT_DEFINING = {'atomic_file', 'collocation/cache_budget', 'collocation/compiled_derivatives',
+                 'collocation/guesses', 'collocation/heap', 'collocation/ipopt_solver',
+                 'collocation/progress', 'collocation/step_solve', 'event_codes',
+                 'cache_folders'}
 
 
 def _toe_opt_import_graph() -> dict[str, set[str]]:

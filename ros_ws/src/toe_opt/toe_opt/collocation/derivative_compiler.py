@@ -18,6 +18,7 @@ import time
 
 import casadi as ca
 
+from .cache_budget import enforce as enforce_budget
 from .compiled_derivatives import COMPILED, FLAGS, FORMAT, sha256_of, compiler, library_dir
 from .solver_cache import NAMES, SolverCache
 
@@ -81,6 +82,7 @@ def main(argv=None) -> int:
     try:
         seconds = build(directory, entry)
         print(f'compiled derivatives of {entry} in {seconds:.1f} s', flush=True)
+        enforce_budget(directory, entry)
         return 0
     except Exception as e:                 # noqa: BLE001 - noted, not retried
         if lib is not None:

@@ -13,6 +13,7 @@ from dataclasses import asdict
 
 import casadi as ca
 
+from .cache_budget import enforce as enforce_budget, touch
 from .compiled_derivatives import load as load_compiled, start_build
 from .heap import keep_freed_memory
 from .nlp_derivatives import NlpDerivatives
@@ -79,6 +80,9 @@ def derivative_functions(pb, log=None) -> dict:
     if fns is None:
         fns = NlpDerivatives(ti.x, ti.p, ti.f, ti.g, pb.blocks, log).functions()
         cache.store(entry, fns)
+        enforce_budget(cache.directory, entry)      # the cache grew: oldest entries go
+    else:
+        touch(cache.path(entry))                    # last use, for the budget
     comp = load_compiled(cache.directory, entry, fns, pb._parameters())
     code = 'compiled' if comp else start_build(cache.directory, entry)
     _CODE[skey] = {'code': code, 'dir': cache.directory, 'entry': entry,
