@@ -118,12 +118,20 @@ def test_off_starts_nothing(tmp_path, monkeypatch):
 
 def test_a_compiler_that_finishes_second_keeps_the_first_library(fresh, monkeypatch):
     """Two compiler processes (a lock taken over from a stalled one): the later one's rename
-    finds the folder in place, discards its own copy and does not note a failure."""
+    finds the folder in place, discards its own copy and does not note a failure. (A stand-in
+    compiler that only writes its output: no library here is ever loaded.)"""
     from toe_opt.collocation import derivative_compiler
+    fake = fresh / 'fakecc.sh'
+    fake.write_text('out=""\nwhile [ $# -gt 0 ]; do [ "$1" = "-o" ] && out="$2"; shift; done\n'
+                    '[ -n "$out" ] && echo fake > "$out"\nexit 0\n')
+    monkeypatch.setenv('CC', f'sh {fake}')
+    monkeypatch.setenv('TOETUNE_COMPILE', 'off')          # the entry only, no compile yet
     pb = StepProblem(PARAMS, SolveOptions(**OPTS))
     pb.prepare(False)
-    lib = _wait_for_library(pb)
+    monkeypatch.setenv('TOETUNE_COMPILE', 'on')
     st = ipopt_solver._CODE[ipopt_solver.structure_key(pb)]
+    lib = cd.library_dir(st['dir'], st['entry'], cd.compiler())
+    assert derivative_compiler.main([st['dir'], st['entry']]) == 0
     before = open(os.path.join(lib, 'manifest.json')).read()
     assert derivative_compiler.main([st['dir'], st['entry']]) == 0
     assert open(os.path.join(lib, 'manifest.json')).read() == before
