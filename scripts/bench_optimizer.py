@@ -17,8 +17,9 @@ derivatives with the disk cache) it prints
 then compares the two paths' costs (same local optimum: within 1e-4 relative) and verdicts.
 ``--spring-curve`` also times the 12-point, 3-start J(k) curve (blocks path) in one and in two
 solver processes (``--curve-workers``), interpreted and compiled (``--curve-code``; the
-compiled run first compiles its two structures in the user's solver cache), and compares every point with the curve in
-tests/fixtures/spring_curve_nominal.json (made before the change).
+compiled run first compiles its two structures in the user's solver cache), and compares
+every point with the curve in tests/fixtures/spring_curve_nominal.json (made before the
+change).
 ``--subjects`` times the 20-subject curve (``spring_curve --subjects``: each study subject's
 J(k) at the five tested springs and k*) with 1 and with 2 solver processes
 (``--subject-workers``) for each ``--subject-starts`` (``neighbour``: the pivot subject's
@@ -74,10 +75,15 @@ def child(path: str, model: str, height: float, mass: float) -> None:
 SIDE_BY_SIDE_K = (3.0, 0.98, 1.4, 2.0)      # Nm/deg: spring-curve reference starts, twice
 
 
+def compile_setting(code: str) -> str:
+    """TOETUNE_COMPILE for the derivatives ``code`` ('compiled' or 'interpreted')."""
+    return 'on' if code == 'compiled' else 'off'
+
+
 def pair_child(code: str) -> None:
     """In a new process: the spring curve's reference starts at SIDE_BY_SIDE_K, twice, with
     the derivatives interpreted or compiled (the user's solver cache); one JSON line."""
-    os.environ['TOETUNE_COMPILE'] = 'on' if code == 'compiled' else 'off'
+    os.environ['TOETUNE_COMPILE'] = compile_setting(code)
     from toe_opt.model.anthropometry import Anthropometry
     from toe_opt.model.stiffness import DEG
     from toe_opt.tuning.curve_solves import Runner
@@ -120,7 +126,7 @@ def side_by_side(rounds: int) -> None:
 def run_child(path: str, model: str, height: float, mass: float, cache: str,
               compile_c: bool = False) -> dict:
     env = dict(os.environ, TOETUNE_SOLVER_CACHE=cache,
-               TOETUNE_COMPILE='on' if compile_c else 'off')
+               TOETUNE_COMPILE=compile_setting('compiled' if compile_c else 'interpreted'))
     out = subprocess.run([sys.executable, __file__, '--child', path, model, str(height),
                           str(mass)], capture_output=True, text=True, env=env)
     if out.returncode != 0:
@@ -131,7 +137,8 @@ def run_child(path: str, model: str, height: float, mass: float, cache: str,
 def show(label: str, r: dict) -> None:
     per_it = r['solve_s'] / max(r['iterations'], 1)
     print(f'  {label:<34} set-up {r["graph_s"]:5.1f} s graph + {r["solver_s"]:5.1f} s solver '
-          f'({r["derivatives_from"]:<10}, {r.get("code", "off"):<9}) | {r["iterations"]:4d} it {r["solve_s"]:6.2f} s '
+          f'({r["derivatives_from"]:<10}, {r.get("code", "off"):<9}) | '
+          f'{r["iterations"]:4d} it {r["solve_s"]:6.2f} s '
           f'({per_it * 1e3:4.0f} ms/it)  cost {r["cost"]:.6f}  verified {r["verified"]}',
           flush=True)
 
@@ -176,9 +183,8 @@ def spring_curve_check(workers: int, code: str = 'interpreted') -> None:
     from toe_opt.collocation import ipopt_solver
     from toe_opt.model.anthropometry import Anthropometry
     from toe_opt.tuning.spring_curve import DEFAULT_GRID_NM_PER_DEG, compute_curve, curve_json
-    os.environ['TOETUNE_COMPILE'] = 'on' if code == 'compiled' else 'off'
-    ipopt_solver._SOLVERS.clear()            # every run builds (or loads) its own solvers
-    ipopt_solver._CODE.clear()
+    os.environ['TOETUNE_COMPILE'] = compile_setting(code)
+    ipopt_solver.forget_solvers()            # every run builds (or loads) its own solvers
     if code == 'compiled':
         curve_problems_compiled()
     t0 = time.perf_counter()

@@ -11,6 +11,7 @@ has a deleted entry loaded keeps working: Linux frees the files when it lets the
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import shutil
@@ -31,10 +32,8 @@ def max_bytes() -> int:
 def touch(path: str | None) -> None:
     """Mark an entry file as used now."""
     if path:
-        try:
+        with contextlib.suppress(OSError):
             os.utime(path)
-        except OSError:
-            pass
 
 
 def _size(path: str) -> int:
@@ -74,10 +73,8 @@ def enforce(directory: str | None, keep: str, limit: int | None = None) -> list[
             if os.path.isdir(p):
                 shutil.rmtree(p, ignore_errors=True)
             else:
-                try:
+                with contextlib.suppress(OSError):
                     os.unlink(p)
-                except OSError:
-                    pass
         total -= sizes[key]
         gone.append(key)
     return gone

@@ -2,10 +2,10 @@
 
 IPOPT evaluates ``grad_f``, ``jac_g`` and ``hess_lag`` (:mod:`.nlp_derivatives`) at every
 iteration; interpreted by CasADi's virtual machine they took about a quarter of an iteration
-on the 9-link walker (2.0 of 7.3 s of a spring-curve solve). The first process that meets an NLP structure whose derivatives are in the
-disk cache (:mod:`.solver_cache`) but not yet compiled starts a detached compiler process
-(:mod:`.derivative_compiler`): it generates
-C for the three Functions from the cached entry, compiles each with the system C compiler
+on the 9-link walker (2.0 of 7.3 s of a spring-curve solve). The first process that meets an
+NLP structure whose derivatives are in the disk cache (:mod:`.solver_cache`) but not yet
+compiled starts a detached compiler process (:mod:`.derivative_compiler`): it generates C
+for the three Functions from the cached entry, compiles each with the system C compiler
 (``$CC``, else ``cc`` or ``gcc``; ``-O0``: inside IPOPT 4-7 % slower per iteration than
 ``-O1`` here, at a fifth of the compile time) and renames the finished folder into place,
 ``step-<entry>-c-<compiler key>/`` with a manifest of the libraries' SHA-256 (a folder

@@ -70,7 +70,7 @@ def derivative_functions(pb, log=None) -> dict:
     key = ('derivatives', skey)
     if key in _SOLVERS:
         pb.derivatives_from = 'process'
-        pb.derivatives_code = _CODE.get(skey, {}).get('code', 'off')
+        _note_code(pb, skey)
         return _SOLVERS[key]
     ti = pb.opti
     fresh = ca.Function('fg', [ti.x, ti.p], [ti.f, ti.g])
@@ -90,6 +90,18 @@ def derivative_functions(pb, log=None) -> dict:
     pb.derivatives_code = code
     _SOLVERS[key] = comp or fns
     return _SOLVERS[key]
+
+
+def _note_code(pb, skey) -> None:
+    """``pb.derivatives_code``: how this process runs the structure's derivatives."""
+    pb.derivatives_code = _CODE.get(skey, {}).get('code', 'off')
+
+
+def forget_solvers() -> None:
+    """Drop this process's solvers and derivatives (the next set-up loads or builds them
+    again, as a new process would; for benchmarks)."""
+    _SOLVERS.clear()
+    _CODE.clear()
 
 
 def _compiled_arrived(pb, skey) -> bool:
@@ -129,7 +141,7 @@ def solver_for(pb, warm: bool, log=None):
         for kind in (False, True, 'primal'):       # rebuilt on the compiled derivatives
             _SOLVERS.pop((skey, kind), None)
     if key in _SOLVERS:
-        pb.derivatives_code = _CODE.get(skey, {}).get('code', 'off')
+        _note_code(pb, skey)
         return _SOLVERS[key]
     keep_freed_memory()                  # MUMPS re-allocates its workspace every iteration
     ti = pb.opti
