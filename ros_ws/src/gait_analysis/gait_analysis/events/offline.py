@@ -23,7 +23,7 @@ from .config import SIDE_PREFIX, DetectionConfig, parse_plate_sides
 from .height_fits import heel_strike_level, lift_off, touch_down
 from .plates import plate_contacts, plate_events
 from .signals import lowpass, percentile
-from .stance_phases import foot_flat, heel_rise
+from .stance_phases import foot_flat, heel_rise, plateau_width, window_ranges
 from .thresholds import learn_thresholds
 from .zeni import zeni_events
 
@@ -56,6 +56,10 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
     vz_all = np.gradient(zh_all, t_all)
     learnt = learn_thresholds(t_all, heel[:, 2], toe[:, 2], stances, fs, cfg)
     lo, hi, impact = learnt.low_m, learnt.high_m, learnt.impact_speed_m_s
+    # plateau window ranges of each height signal, once per foot (the stances slice them)
+    width = plateau_width(fs)
+    rh_all, rt_all = window_ranges(zh_all, width), window_ranges(zt_all, width)
+    rm_all = window_ranges(zm_all, width) if zm_all is not None else None
     out = []
     win = int(round(0.2 * fs))
     last_base = None
@@ -86,16 +90,16 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
         # foot-flat: the whole forefoot (metatarsal head and toe) down on its plateau
         # (a stance under way when the recording began: searched from its first sample,
         # said only if the forefoot is seen arriving, not already down there)
-        ffs = [(r, name) for z, name in ((zm, p + cfg.mtp), (zt, p + cfg.toe))
+        ffs = [(r, name) for z, rz, name in ((zm, rm_all, p + cfg.mtp), (zt, rt_all, p + cfg.toe))
                if z is not None
-               and (r := foot_flat(t, z, i_hs, i_b, fs, lo, hi)) is not None]
+               and (r := foot_flat(t, z, i_hs, i_b, fs, lo, hi, ranges=rz[w0:w1])) is not None]
         ff, f_name = max(ffs, key=lambda x: x[0][0]) if ffs else (None, None)
         if ff is not None and (hs is not None or ff[0] > t[i_hs]):
             out.append(GaitEvent(ff[0], side, 'foot_flat', 'markers', ff[1], f_name))
         # heel rise from the heel's own plateau after foot-flat: not the loading-response
         # rebound, nor the heel marker rising as the foot rolls flat over the heel
         i_ff = int(np.searchsorted(t, ff[0])) if ff is not None else i_hs
-        ho = heel_rise(t, zh, max(i_hs + 2, i_ff), i_end, fs)
+        ho = heel_rise(t, zh, max(i_hs + 2, i_ff), i_end, fs, ranges=rh_all[w0:w1])
         if ho is not None:
             out.append(GaitEvent(ho[0], side, 'heel_off', 'markers', ho[1], p + cfg.heel))
         else:
@@ -174,7 +178,9 @@ def detect_events(markers: MarkerData | None, plates: list[PlateData],
         events += plate_events(plate, markers, cfg, warnings)
     if markers is not None:
         events += marker_events(markers, cfg, warnings)
-    events = [replace(e, source_id=names.get(e.source_id, e.source_id)) for e in events]
+    # internal marker names back to the recording's (a new record: cheaper than replace())
+    events = [GaitEvent(e.time_s, e.side, e.type, e.source, e.confidence, names[e.source_id])
+              if e.source_id in names else e for e in events]
     return sort_events(events), warnings
 
 

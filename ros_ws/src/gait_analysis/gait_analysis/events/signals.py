@@ -77,6 +77,21 @@ def median(x) -> float:
     return float((p[k - 1] + p[k]) / 2)
 
 
+def window_medians(x: np.ndarray, starts: np.ndarray, width: int) -> np.ndarray:
+    """:func:`median` of each window ``x[s:s + width]`` for s in ``starts``, in one call
+    (the same values to the bit)."""
+    w = np.asarray(x, float)[np.asarray(starts)[:, None] + np.arange(width)]
+    k = width // 2
+    if width % 2:
+        out = np.partition(w, k, axis=1)[:, k]
+    else:
+        p = np.partition(w, (k - 1, k), axis=1)
+        out = (p[:, k - 1] + p[:, k]) / 2
+    if np.isnan(w).any():
+        out[np.isnan(w).any(axis=1)] = np.nan
+    return out
+
+
 def run_start(mask: np.ndarray, j: int) -> int:
     """Smallest i <= j with mask[i:j] all true (the start of the run ending before j)."""
     false = np.flatnonzero(~mask[:j])

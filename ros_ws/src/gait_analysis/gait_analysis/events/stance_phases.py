@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .height_fits import transition
-from .signals import median
+from .signals import median, window_medians
 
 PLATEAU_S = 0.1          # width of the window a plateau is found in [s]
 RISE_FIT_M = 0.010       # the heel-rise fit ends once the heel is this far above its plateau
@@ -55,16 +55,32 @@ def _window_extreme(x: np.ndarray, width: int, op) -> np.ndarray:
     return op(m[:n], m[width - span:width - span + n])
 
 
-def _ranges(z: np.ndarray, i0: int, i1: int, width: int) -> np.ndarray:
-    """max - min of each ``width``-sample window starting at i0 ... i1 - width (NaN for a
-    window with a missing sample)."""
-    x = np.asarray(z[i0:i1], float)
+def plateau_width(fs: float) -> int:
+    """Samples in a ``PLATEAU_S`` window at ``fs`` [Hz] (at least 3)."""
+    return max(3, int(round(PLATEAU_S * fs)))
+
+
+def window_ranges(z: np.ndarray, width: int) -> np.ndarray:
+    """max - min of each ``width``-sample window of z, indexed by the window's first sample
+    (NaN for a window with a missing sample). A caller searching many stances of one
+    signal computes this once and passes slices of it as ``ranges`` (the same values)."""
+    x = np.asarray(z, float)
     return _window_extreme(x, width, np.maximum) - _window_extreme(x, width, np.minimum)
+
+
+def _ranges(z: np.ndarray, i0: int, i1: int, width: int,
+            ranges: np.ndarray | None = None) -> np.ndarray:
+    """Ranges of the windows starting at i0 ... i1 - width (from ``ranges``, the
+    :func:`window_ranges` of z, when given)."""
+    if ranges is not None:
+        return ranges[i0:i1 - width + 1]
+    return window_ranges(z[i0:i1], width)
 
 
 def heel_rise(t, zh, i_from: int, i_to: int, fs: float, rise_m: float = RISE_FIT_M,
               flat_m: float | None = None,
-              first_j: int = 0) -> tuple[float, float, Plateau] | None:
+              first_j: int = 0,
+              ranges: np.ndarray | None = None) -> tuple[float, float, Plateau] | None:
     """Heel-off in samples [i_from, i_to): (time, confidence, the heel's plateau), or None
     when the heel does not rise ``rise_m`` above a plateau there.
 
@@ -73,25 +89,25 @@ def heel_rise(t, zh, i_from: int, i_to: int, fs: float, rise_m: float = RISE_FIT
     a loading-response dip is a V, not flat); heel rise is decided at the first j where the
     heel is ``rise_m`` above it, and timed by the hinge fit from the plateau to j. A live
     detector that calls this on its past samples decides at the same frame, with the same
-    time (``first_j``: the samples before it were checked already)."""
-    width = max(3, int(round(PLATEAU_S * fs)))
+    time (``first_j``: the samples before it were checked already; ``ranges``: see
+    :func:`window_ranges`)."""
+    width = plateau_width(fs)
     flat_m = rise_m / 4 if flat_m is None else flat_m
     zh = np.asarray(zh, float)
     i_from, i_to = max(i_from, 0), min(i_to, len(zh))
     if i_to - i_from < width + 1:
         return None
-    r = _ranges(zh, i_from, i_to, width)
+    r = _ranges(zh, i_from, i_to, width, ranges)
     r = np.where(np.isfinite(r), r, np.inf)
     best = np.minimum.accumulate(r)                     # flattest window so far ...
-    improved = np.r_[True, r[1:] < best[:-1]]
+    improved = np.concatenate(([True], r[1:] < best[:-1]))
     arg = np.maximum.accumulate(np.where(improved, np.arange(len(r)), 0))   # ... and where
     js = np.arange(max(i_from + width, first_j), i_to)
     k = np.minimum(js - width - i_from, len(r) - 1)      # the windows ending before j
     js, k = js[k >= 0], k[k >= 0]
     a = arg[k]                                  # non-decreasing: few distinct plateaus
-    new = np.r_[True, a[1:] != a[:-1]]
-    level = np.array([median(zh[i_from + u:i_from + u + width]) for u in a[new]])[
-        np.cumsum(new) - 1]
+    new = np.concatenate(([True], a[1:] != a[:-1]))
+    level = window_medians(zh, i_from + a[new], width)[np.cumsum(new) - 1]
     hit = np.flatnonzero((best[k] <= flat_m) & (zh[js] - level >= rise_m))
     if not len(hit):
         return None
@@ -133,19 +149,20 @@ def hinge_onset(t: np.ndarray, z: np.ndarray) -> tuple[float, float] | None:
 
 
 def foot_flat(t, zf, i_from: int, i_to: int, fs: float, low: float, high: float,
-              flat_m: float = RISE_FIT_M / 4) -> tuple[float, float, Plateau] | None:
+              flat_m: float = RISE_FIT_M / 4,
+              ranges: np.ndarray | None = None) -> tuple[float, float, Plateau] | None:
     """Foot-flat in samples [i_from, i_to): the forefoot marker heights ``zf`` come down
     onto their plateau, the first ``PLATEAU_S`` window after i_from whose range is within
     ``flat_m`` (causal: decided at the end of that window). The time is the descent's
     arrival at the plateau level, extrapolated as a heel strike's is
     (:func:`height_fits.transition`; the window start when the forefoot was already down).
-    (time, confidence, plateau) or None."""
-    width = max(3, int(round(PLATEAU_S * fs)))
+    (time, confidence, plateau) or None. ``ranges``: see :func:`window_ranges`."""
+    width = plateau_width(fs)
     zf = np.asarray(zf, float)
     i_from, i_to = max(i_from, 0), min(i_to, len(zf))
     if i_to - i_from < width:
         return None
-    r = _ranges(zf, i_from, i_to, width)
+    r = _ranges(zf, i_from, i_to, width, ranges)
     ok = np.flatnonzero(np.isfinite(r) & (r <= flat_m))
     if not len(ok):
         return None

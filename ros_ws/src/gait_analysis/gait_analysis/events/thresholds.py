@@ -49,21 +49,22 @@ def learn_thresholds(t, heel_z, toe_z, stances, fs: float,
     lands with an impact; one that settles slowly lands softly)."""
     # the samples with a <= t <= b for some stance (t ascending): +1 / -1 at each stance's
     # first and one-past-last sample, summed
+    ab = np.array(stances, float).reshape(-1, 2)
+    i0 = np.searchsorted(t, np.where(np.isfinite(ab[:, 0]), ab[:, 0], t[0]), 'left')
+    i1 = np.searchsorted(t, np.where(np.isfinite(ab[:, 1]), ab[:, 1], t[-1]), 'right')
+    keep = i0 < i1
     mark = np.zeros(len(t) + 1, int)
-    for a, b in stances:
-        a = t[0] if not np.isfinite(a) else a
-        b = t[-1] if not np.isfinite(b) else b
-        i0, i1 = np.searchsorted(t, a, 'left'), np.searchsorted(t, b, 'right')
-        if i0 < i1:
-            mark[i0] += 1
-            mark[i1] -= 1
+    np.add.at(mark, i0[keep], 1)
+    np.add.at(mark, i1[keep], -1)
     inside = np.cumsum(mark[:-1]) > 0
     cuts = np.flatnonzero(np.diff(inside.astype(int))) + 1       # stance / swing runs
-    in_stance = [run[0] for run in np.split(inside, cuts)]
+    starts = np.concatenate(([0], cuts))
+    ends = np.concatenate((cuts, [len(t)]))
+    runs = [(s, e) for s, e in zip(starts.tolist(), ends.tolist())
+            if inside[s] and e - s > 6]                          # the stance runs
     sig = []
     for z in (heel_z, toe_z):
-        vals = [noise_sigma(r) for r, f in zip(np.split(z, cuts), in_stance)
-                if f and len(r) > 6]
+        vals = [noise_sigma(z[s:e]) for s, e in runs]
         vals = [v for v in vals if np.isfinite(v)]
         if vals:
             sig.append(float(np.median(vals)))
@@ -74,11 +75,11 @@ def learn_thresholds(t, heel_z, toe_z, stances, fs: float,
         impact = cfg.impact_speed_m_s
     else:
         v = np.gradient(lowpass(heel_z, fs, cfg.marker_cutoff_hz), t)
-        peaks = []
-        for (_, b0), (a1, _) in zip(stances, stances[1:]):        # each swing
-            sw = (t > b0) & (t < a1)
-            if sw.sum() >= 3:
-                peaks.append(-float(np.nanmin(v[sw])))
+        # each swing: b0 < t < a1 between one stance's end and the next one's start
+        b0, a1 = ab[:-1, 1], ab[1:, 0]
+        s0, s1 = np.searchsorted(t, b0, 'right'), np.searchsorted(t, a1, 'left')
+        sw = np.isfinite(b0) & np.isfinite(a1) & (s1 - s0 >= 3)
+        peaks = [-float(np.nanmin(v[a:b])) for a, b in zip(s0[sw].tolist(), s1[sw].tolist())]
         peak = float(np.median(peaks)) if peaks else -float(np.nanmin(v))
         impact = impact_speed_from(peak) if np.isfinite(peak) else 0.5
     return LearntThresholds(noise, low, high, impact)
