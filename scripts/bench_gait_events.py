@@ -58,12 +58,18 @@ def _tiled(minutes: float, n_markers: int):
     return markers, plates
 
 
-def offline(minutes: float, n_markers: int, storages: list[str], repeat: int = 1) -> None:
+def offline(minutes: float, n_markers: int, storages: list[str], repeat: int = 1,
+            workers: int = 1) -> None:
     from gait_analysis.io.bag_read import read_lab_bag
     from gait_analysis.io.bag_types import typestore
     from gait_analysis.io.bag_write import write_lab_bag
     from gait_analysis.events.offline import detect_events
+    from gait_analysis.events.forked import can_fork
+    from toe_opt.machine import cpu_name
     m, plates = _tiled(minutes, n_markers)
+    note = '' if workers < 2 or can_fork() else ' (no fork here: one)'
+    print(f'offline detection: {workers} worker(s){note}; {os.cpu_count()} x {cpu_name()}',
+          flush=True)
     typestore()                                  # built once per process (not per bag)
     d = tempfile.mkdtemp(prefix='toetune-bench-')
     try:
@@ -83,7 +89,7 @@ def offline(minutes: float, n_markers: int, storages: list[str], repeat: int = 1
                 lab = read_lab_bag(bag)
                 t_read = time.perf_counter() - t0
                 t0 = time.perf_counter()
-                events, _ = detect_events(lab.markers, lab.plates)
+                events, _ = detect_events(lab.markers, lab.plates, workers=workers)
                 t_detect = time.perf_counter() - t0
                 total = t_read + t_detect
                 del lab
@@ -235,10 +241,14 @@ def main() -> int:
                     help='bag storage (repeatable; default both)')
     ap.add_argument('--repeat', type=int, default=3,
                     help='read + detect each bag this many times (the first may be cold)')
+    ap.add_argument('--workers', type=int, choices=(1, 2), default=None,
+                    help="detection processes (default: detect_events' CLI default)")
     ap.add_argument('--live-samples', type=int, default=100,
                     help='live contact cycles of 200 ms (0: none)')
     args = ap.parse_args()
-    offline(args.minutes, args.markers, args.storage or ['mcap', 'sqlite3'], args.repeat)
+    from gait_analysis.events.forked import default_workers
+    offline(args.minutes, args.markers, args.storage or ['mcap', 'sqlite3'], args.repeat,
+            args.workers or default_workers())
     if args.live_samples:
         live(args.live_samples)
     return 0

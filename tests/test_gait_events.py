@@ -347,3 +347,90 @@ def test_stance_samples_are_marked_by_search_not_by_scanning():
     runs = [r for r, m in zip(np.split(z, cuts), np.split(inside, cuts)) if m[0] and len(r) > 6]
     assert lv.noise_m == pytest.approx(float(np.median([noise_sigma(r) for r in runs])),
                                        rel=1e-12)
+
+
+def test_window_medians_are_median_to_the_bit():
+    """signals.window_medians (plateau levels, one call per stance) equals median() of each
+    window: odd and even widths, NaN in a window -> NaN for that window only."""
+    from gait_analysis.events.signals import median, window_medians
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=200) * 1e-3 + 0.05
+    x[57] = np.nan
+    for width in (3, 4, 10, 11, 24):
+        starts = np.array([0, 5, 50, 56, 120, 200 - width])
+        got = window_medians(x, starts, width)
+        want = [median(x[s:s + width]) for s in starts]
+        assert [repr(float(v)) for v in got] == [repr(v) for v in want], width
+
+
+def _die_in_child(x):
+    import multiprocessing
+    if multiprocessing.parent_process() is not None:
+        os._exit(3)                              # the child dies without an answer
+    return x + 1
+
+
+def _raise_in_child(x):
+    import multiprocessing
+    if multiprocessing.parent_process() is not None:
+        raise MemoryError('child only')
+    return x * 2
+
+
+@pytest.fixture
+def forkable(monkeypatch):
+    """The pytest process runs a server thread of pytest-rerunfailures (a socket loop that
+    holds no lock a detection child needs): forking is allowed beside it here."""
+    from gait_analysis.events import forked
+    monkeypatch.setattr(forked, '_only_thread', lambda: True)
+    if not forked.can_fork():
+        pytest.skip('no fork on this platform or one core')
+
+
+def test_beside_runs_in_a_child_and_falls_back_to_the_caller(forkable):
+    """forked.Beside: the value from a forked child; a child that dies or raises is
+    answered by the same call in the caller (the serial answer, never a lost result)."""
+    from gait_analysis.events.forked import Beside
+    b = Beside(os.getpid)
+    assert b.result() != os.getpid() and b.ran_in_child
+    for fn, want in ((_die_in_child, 4), (_raise_in_child, 6)):
+        b = Beside(fn, 3)
+        assert b.result() == want and not b.ran_in_child
+
+
+def test_two_workers_give_the_serial_events(trial, forkable, monkeypatch):
+    """detect_events(workers=2) (the left foot in a forked child) returns the serial events
+    and warnings, in the same order, on the real trial and on a synthetic one."""
+    import gait_analysis.events.offline as offline
+    monkeypatch.setattr(offline, 'PARALLEL_MIN_FRAMES', 0)     # these trials are short
+    started = []
+
+    class Spy(offline.Beside):
+        def result(self):
+            value = super().result()
+            started.append(self.ran_in_child)
+            return value
+    monkeypatch.setattr(offline, 'Beside', Spy)
+    rec = _synthetic(steps=4)
+    for markers, plates in (trial, (rec.markers, rec.plates), (rec.markers, [])):
+        serial = detect_events(markers, plates)
+        assert detect_events(markers, plates, workers=2) == serial
+        assert any(e.source == 'markers' and e.side == 'left' for e in serial[0])
+    assert started == [True, True, True]
+
+
+def test_no_fork_beside_other_threads(trial):
+    """With another Python thread running (a node's executor), nothing is forked: the call
+    runs in the caller, with the same answer."""
+    import threading
+    from gait_analysis.events.forked import Beside, can_fork
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait, daemon=True)
+    other.start()
+    try:
+        assert not can_fork()
+        b = Beside(os.getpid)
+        assert b.result() == os.getpid() and not b.ran_in_child
+        assert detect_events(*trial, workers=2) == detect_events(*trial)
+    finally:
+        stop.set()

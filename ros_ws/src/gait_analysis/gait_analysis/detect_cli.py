@@ -16,6 +16,7 @@ from rosbags.rosbag2 import WriterError
 from .io.bag_read import read_lab_bag
 from .io.bag_types import DEFAULT_MOCAP_TOPIC, BagError
 from .io.bag_write import write_events_bag
+from .events.forked import default_workers
 from .events.offline import DetectionConfig, detect_events, parse_plate_sides
 from .io.lab_data import LabDataError
 from .gait_event import events_to_csv, events_to_json
@@ -63,6 +64,9 @@ def main(argv=None) -> int:
     ap.add_argument('--events-bag', help='write events here as a bag (toe_msgs/GaitEvent on '
                     '/gait_events/events)')
     add_config_args(ap)
+    ap.add_argument('--workers', type=int, choices=(1, 2), default=default_workers(),
+                    help='processes: 2 finds the left foot in a forked child beside the '
+                    'right on recordings of 2 min or more (default: 2 with two cores)')
     args = ap.parse_args(argv)
     try:
         cfg = config_from(args)
@@ -71,7 +75,7 @@ def main(argv=None) -> int:
     try:
         lab = read_lab_bag(args.bag, args.mocap_topic, args.plate_topics, progress=_progress)
         print('', file=sys.stderr)
-        events, warnings = detect_events(lab.markers, lab.plates, cfg)
+        events, warnings = detect_events(lab.markers, lab.plates, cfg, workers=args.workers)
     except (BagError, LabDataError, ValueError) as exc:
         print(f'\nerror: {args.bag}: {exc}', file=sys.stderr)
         return 2

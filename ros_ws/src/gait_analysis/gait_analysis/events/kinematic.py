@@ -1,0 +1,122 @@
+"""Marker events of one foot inside its stances: heel strike, foot-flat, heel-off,
+toe-joint-off and toe-off from the heel, toe and metatarsal-head heights (offline,
+zero-phase). ROS-free; times [s] in the recording's clock, heights [m], z up."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..gait_event import GaitEvent
+from ..io.lab_data import MarkerData
+from .config import SIDE_PREFIX, DetectionConfig
+from .height_fits import heel_strike_level, lift_off, touch_down
+from .signals import lowpass, percentile
+from .stance_phases import foot_flat, heel_rise, plateau_width, window_ranges
+from .thresholds import learn_thresholds
+
+
+def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, float]],
+                     cfg: DetectionConfig, warnings: list[str]) -> list[GaitEvent]:
+    """Heel strike, foot-flat, heel-off, toe-joint-off and toe-off of one foot from heel,
+    toe and (where there is one) metatarsal-head heights.
+
+    ``stances``: coarse (start, end) of each stance (force plate, or Zeni events). Contact
+    levels are the 10th percentile of each marker's height in the stance.
+    """
+    p = SIDE_PREFIX[side]
+    try:
+        heel, toe = markers.marker(p + cfg.heel), markers.marker(p + cfg.toe)
+    except ValueError as exc:
+        warnings.append(f'{side}: no kinematic events ({exc})')
+        return []
+    t_all, fs = markers.t, markers.rate_hz
+    fc = min(cfg.event_cutoff_hz, 0.4 * fs)
+    zh_all, zt_all = lowpass(heel[:, 2], fs, fc), lowpass(toe[:, 2], fs, fc)
+    try:
+        zm_all = lowpass(markers.marker(p + cfg.mtp)[:, 2], fs, fc) if cfg.mtp else None
+    except ValueError:
+        zm_all = None                           # no metatarsal-head marker on this foot
+    vz_all = np.gradient(zh_all, t_all)
+    learnt = learn_thresholds(t_all, heel[:, 2], toe[:, 2], stances, fs, cfg)
+    lo, hi, impact = learnt.low_m, learnt.high_m, learnt.impact_speed_m_s
+    # plateau window ranges of each height signal, once per foot (the stances slice them)
+    width = plateau_width(fs)
+    rh_all, rt_all = window_ranges(zh_all, width), window_ranges(zt_all, width)
+    rm_all = window_ranges(zm_all, width) if zm_all is not None else None
+    out = []
+    win = int(round(0.2 * fs))
+    last_base = None
+    for a, b in stances:
+        open_start = not np.isfinite(a)             # stance under way when recording began
+        i_a = 0 if open_start else int(np.searchsorted(t_all, a))
+        i_b = len(t_all) - 1 if not np.isfinite(b) else int(np.searchsorted(t_all, b))
+        if i_b - i_a < 3:
+            continue
+        # the samples this stance's searches can reach, indices relative to w0
+        w0 = max(i_a - win - 5, 0)
+        w1 = min(max(i_b, i_a + win) + 2 * win + 5, len(t_all))
+        t, zh, zt, vz = t_all[w0:w1], zh_all[w0:w1], zt_all[w0:w1], vz_all[w0:w1]
+        zm = zm_all[w0:w1] if zm_all is not None else None
+        i_a, i_b = i_a - w0, i_b - w0
+        base_h = percentile(zh[i_a:i_b], 10)
+        # touch-down onto the heel marker's lowest height around the strike when that lies
+        # clearly (more than the touch-down level) below its stance level: a marker on the
+        # back of the calcaneus sits lower while the foot is still pitched toes-up than in
+        # flat foot, and rises as the foot rotates flat
+        strike_level = heel_strike_level(zh[max(i_a - win, 0):i_a + win], base_h, lo)
+        hs = None if open_start else touch_down(t, zh - strike_level, i_a - win, i_a + win,
+                                                 lo, impact, vz)
+        if hs is not None:
+            out.append(GaitEvent(hs[0], side, 'heel_strike', 'markers', hs[1], p + cfg.heel))
+        i_hs = np.searchsorted(t, hs[0]) if hs is not None else i_a
+        i_end = min(i_b + win, len(zt))
+        # foot-flat: the whole forefoot (metatarsal head and toe) down on its plateau
+        # (a stance under way when the recording began: searched from its first sample,
+        # said only if the forefoot is seen arriving, not already down there)
+        ffs = [(r, name) for z, rz, name in ((zm, rm_all, p + cfg.mtp), (zt, rt_all, p + cfg.toe))
+               if z is not None
+               and (r := foot_flat(t, z, i_hs, i_b, fs, lo, hi, ranges=rz[w0:w1])) is not None]
+        ff, f_name = max(ffs, key=lambda x: x[0][0]) if ffs else (None, None)
+        if ff is not None and (hs is not None or ff[0] > t[i_hs]):
+            out.append(GaitEvent(ff[0], side, 'foot_flat', 'markers', ff[1], f_name))
+        # heel rise from the heel's own plateau after foot-flat: not the loading-response
+        # rebound, nor the heel marker rising as the foot rolls flat over the heel
+        i_ff = int(np.searchsorted(t, ff[0])) if ff is not None else i_hs
+        ho = heel_rise(t, zh, max(i_hs + 2, i_ff), i_end, fs, ranges=rh_all[w0:w1])
+        if ho is not None:
+            out.append(GaitEvent(ho[0], side, 'heel_off', 'markers', ho[1], p + cfg.heel))
+        else:
+            warnings.append(f'{side}: heel-off not found in stance {_span(a, b)}')
+        i_ho = np.searchsorted(t, ho[0]) if ho is not None else i_hs
+        if zm is not None and ho is not None:
+            tj = lift_off(t, zm, i_ho, i_end, lo, hi)
+            if tj is not None:
+                out.append(GaitEvent(tj[0], side, 'toe_joint_off', 'markers', tj[1],
+                                     p + cfg.mtp))
+            else:
+                warnings.append(f'{side}: toe-joint-off not found in stance {_span(a, b)}')
+        to = lift_off(t, zt, i_ho, i_end, lo, hi)
+        if to is not None:
+            out.append(GaitEvent(to[0], side, 'toe_off', 'markers', to[1], p + cfg.toe))
+        else:
+            warnings.append(f'{side}: toe-off not found in stance {_span(a, b)}')
+        last_base = base_h
+    # a landing after the last toe-off, too close to the recording's end for Zeni to see:
+    # the heel coming down to the last stance's contact level
+    if stances and np.isfinite(stances[-1][1]) and last_base is not None:
+        i0 = int(np.searchsorted(t_all, stances[-1][1] + cfg.min_contact_s))
+        if len(t_all) - i0 >= 3:
+            # this stance's own level is not seen; the heel may settle lower than in the
+            # last stance (the heights of one marker differ from stance to stance)
+            level = min(last_base, float(np.nanmin(zh_all[i0:])))
+            hs = touch_down(t_all, zh_all - level, i0, len(t_all), lo,
+                             impact, vz_all)
+            if hs is not None and hs[0] > stances[-1][1] + cfg.min_contact_s:
+                out.append(GaitEvent(hs[0], side, 'heel_strike', 'markers', 0.8 * hs[1],
+                                     p + cfg.heel))
+    return out
+
+
+def _span(a: float, b: float) -> str:
+    """'1.200-1.850 s', with the recording's start or end for an open stance."""
+    return (f'{a:.3f}' if np.isfinite(a) else 'start') + '-' + \
+        (f'{b:.3f} s' if np.isfinite(b) else 'end of recording')
