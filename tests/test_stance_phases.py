@@ -143,6 +143,51 @@ def test_hinge_finds_the_onset_and_heel_rise_ignores_a_v_dip():
     assert ho is not None and ho[0] == pytest.approx(0.313, abs=0.005), ho
 
 
+def _hinge_by_matrix(t, z):
+    """The hinge fit written out directly: every candidate's quadratic column, the line
+    projected out by least squares (the formulation hinge.py evaluates by suffix sums)."""
+    dt = np.median(np.diff(t))
+    cands = np.arange(t[1], t[-2] + 1e-12, dt / 10)
+    line = np.column_stack([np.ones_like(t), t - t.mean()])
+    best = (np.inf, None)
+    for c in cands:
+        q = np.maximum(t - c, 0.0) ** 2
+        a = np.column_stack([line, q])
+        coef, *_ = np.linalg.lstsq(a, z, rcond=None)
+        ss = float(np.sum((a @ coef - z) ** 2))
+        if coef[2] > 0 and ss < best[0]:
+            best = (ss, c)
+    return best[1], np.sqrt(best[0] / len(t))
+
+
+def test_batched_hinge_fits_are_each_segments_own():
+    """hinge_onsets: each segment's answer is the same bits alone or beside others (live
+    fits one, offline all stances at once), and the t0 a direct least-squares search over
+    the same candidates finds (rms to 1e-6 relative); segments too short or without a
+    rise give None."""
+    from gait_analysis.events.hinge import hinge_onsets
+    rng = np.random.default_rng(11)
+    segs, truth = [], []
+    for k in range(70):                          # more than one chunk of segments
+        fs = (60.0, 100.0, 120.0, 200.0)[k % 4]
+        n = int(rng.integers(6, 60))
+        t = 3.0 + k + np.arange(n) / fs
+        t0 = t[0] + rng.uniform(0.3, 0.7) * (t[-1] - t[0])
+        z = (0.04 + 0.002 * (t - t[0]) + rng.uniform(2, 8) * np.maximum(t - t0, 0) ** 2
+             + rng.normal(0, 2e-4, n))
+        segs.append((t, z))
+        truth.append(t0)
+    segs += [(np.arange(4) / 100.0, np.zeros(4)), (np.arange(20) / 100.0, -np.arange(20.0) ** 2)]
+    batch = hinge_onsets(segs)
+    assert batch == [hinge_onsets([s])[0] for s in segs]
+    assert batch == hinge_onsets(segs[::-1])[::-1]
+    assert batch[-2] is None and batch[-1] is None
+    for (t, z), got in zip(segs[:12], batch[:12]):
+        want = _hinge_by_matrix(t, z)
+        assert got[0] == pytest.approx(want[0], abs=1e-9)
+        assert got[1] == pytest.approx(want[1], rel=1e-6)
+
+
 def test_a_fast_lift_at_200_hz_is_timed_from_where_it_starts():
     # a filtered MTP height at 200 Hz (synthetic trial, seed 1200): it dips 1.8 mm below its
     # level and then rises 13 mm in 40 ms; the model's toe-joint-off is at 2.0067 s. The

@@ -9,8 +9,9 @@ from ..gait_event import GaitEvent
 from ..io.lab_data import MarkerData
 from .config import SIDE_PREFIX, DetectionConfig
 from .height_fits import heel_strike_level, lift_off, touch_down
+from .hinge import hinge_onsets
 from .signals import lowpass, percentile
-from .stance_phases import foot_flat, heel_rise, plateau_width, window_ranges
+from .stance_phases import foot_flat, plateau_width, rise_time, rise_window, window_ranges
 from .thresholds import learn_thresholds
 
 
@@ -45,6 +46,7 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
     out = []
     win = int(round(0.2 * fs))
     last_base = None
+    segments, todo = [], []          # heel-rise fits to make; the stances' later events
     for a, b in stances:
         open_start = not np.isfinite(a)             # stance under way when recording began
         i_a = 0 if open_start else int(np.searchsorted(t_all, a))
@@ -79,9 +81,18 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
         if ff is not None and (hs is not None or ff[0] > t[i_hs]):
             out.append(GaitEvent(ff[0], side, 'foot_flat', 'markers', ff[1], f_name))
         # heel rise from the heel's own plateau after foot-flat: not the loading-response
-        # rebound, nor the heel marker rising as the foot rolls flat over the heel
+        # rebound, nor the heel marker rising as the foot rolls flat over the heel (its
+        # window here, the onset fits of all stances at once below)
         i_ff = int(np.searchsorted(t, ff[0])) if ff is not None else i_hs
-        ho = heel_rise(t, zh, max(i_hs + 2, i_ff), i_end, fs, ranges=rh_all[w0:w1])
+        rw = rise_window(zh, max(i_hs + 2, i_ff), i_end, fs, ranges=rh_all[w0:w1])
+        if rw is not None:
+            segments.append((t[rw.plateau.start:rw.decided + 1],
+                             zh[rw.plateau.start:rw.decided + 1]))
+        todo.append((a, b, t, zt, zm, i_hs, i_end, rw, len(segments) - 1))
+        last_base = base_h
+    fits = hinge_onsets(segments)
+    for a, b, t, zt, zm, i_hs, i_end, rw, k in todo:
+        ho = rise_time(rw, fits[k]) if rw is not None else None
         if ho is not None:
             out.append(GaitEvent(ho[0], side, 'heel_off', 'markers', ho[1], p + cfg.heel))
         else:
@@ -99,7 +110,6 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
             out.append(GaitEvent(to[0], side, 'toe_off', 'markers', to[1], p + cfg.toe))
         else:
             warnings.append(f'{side}: toe-off not found in stance {_span(a, b)}')
-        last_base = base_h
     # a landing after the last toe-off, too close to the recording's end for Zeni to see:
     # the heel coming down to the last stance's contact level
     if stances and np.isfinite(stances[-1][1]) and last_base is not None:

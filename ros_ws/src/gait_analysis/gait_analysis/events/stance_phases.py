@@ -28,11 +28,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .height_fits import transition
+from .hinge import hinge_onset
 from .signals import median, window_medians
 
 PLATEAU_S = 0.1          # width of the window a plateau is found in [s]
 RISE_FIT_M = 0.010       # the heel-rise fit ends once the heel is this far above its plateau
-ONSET_STEPS = 10         # hinge times tried per frame
 
 
 @dataclass(frozen=True)
@@ -77,6 +77,13 @@ def _ranges(z: np.ndarray, i0: int, i1: int, width: int,
     return window_ranges(z[i0:i1], width)
 
 
+@dataclass(frozen=True)
+class RiseWindow:
+    """Where a heel rise was decided: the samples [plateau.start, decided] are fitted."""
+    plateau: Plateau
+    decided: int         # the sample at which the heel is ``rise_m`` above the plateau
+
+
 def heel_rise(t, zh, i_from: int, i_to: int, fs: float, rise_m: float = RISE_FIT_M,
               flat_m: float | None = None,
               first_j: int = 0,
@@ -90,7 +97,19 @@ def heel_rise(t, zh, i_from: int, i_to: int, fs: float, rise_m: float = RISE_FIT
     heel is ``rise_m`` above it, and timed by the hinge fit from the plateau to j. A live
     detector that calls this on its past samples decides at the same frame, with the same
     time (``first_j``: the samples before it were checked already; ``ranges``: see
-    :func:`window_ranges`)."""
+    :func:`window_ranges`). Offline, :func:`rise_window` of every stance and one
+    :func:`hinge.hinge_onsets` give the same answers."""
+    w = rise_window(zh, i_from, i_to, fs, rise_m, flat_m, first_j, ranges)
+    if w is None:
+        return None
+    s0, j = w.plateau.start, w.decided
+    return rise_time(w, hinge_onset(t[s0:j + 1], np.asarray(zh, float)[s0:j + 1]), rise_m)
+
+
+def rise_window(zh, i_from: int, i_to: int, fs: float, rise_m: float = RISE_FIT_M,
+                flat_m: float | None = None, first_j: int = 0,
+                ranges: np.ndarray | None = None) -> RiseWindow | None:
+    """The plateau and the deciding sample of :func:`heel_rise` (same arguments), or None."""
     width = plateau_width(fs)
     flat_m = rise_m / 4 if flat_m is None else flat_m
     zh = np.asarray(zh, float)
@@ -113,39 +132,17 @@ def heel_rise(t, zh, i_from: int, i_to: int, fs: float, rise_m: float = RISE_FIT
         return None
     j, b = int(js[hit[0]]), int(arg[k[hit[0]]])
     s0 = i_from + b
-    fit = hinge_onset(t[s0:j + 1], zh[s0:j + 1])
+    return RiseWindow(Plateau(s0, s0 + width, float(level[hit[0]]), float(r[b])), j)
+
+
+def rise_time(w: RiseWindow, fit: tuple[float, float] | None,
+              rise_m: float = RISE_FIT_M) -> tuple[float, float, Plateau] | None:
+    """:func:`heel_rise`'s answer from its window and the hinge fit over it."""
     if fit is None:
         return None
     t0, rms = fit
     conf = 1.0 if rms < 0.1 * rise_m else 0.8 if rms < 0.3 * rise_m else 0.5
-    return t0, conf, Plateau(s0, s0 + width, float(level[hit[0]]), float(r[b]))
-
-
-def hinge_onset(t: np.ndarray, z: np.ndarray) -> tuple[float, float] | None:
-    """(t0, rms residual [m]) of the best fit ``a + b t + c max(t - t0, 0)**2`` (c > 0) to
-    the samples (t, z), t0 tried every 1/ONSET_STEPS frame; None with fewer than five
-    samples or no rising fit. (Least squares in closed form for all t0 at once: the line
-    projected out, the quadratic's coefficient is (q.z)/(q.q) of the remainders.)"""
-    t, z = np.asarray(t, float), np.asarray(z, float)
-    ok = np.isfinite(z)
-    t, z = t[ok], z[ok]
-    if len(t) < 5:
-        return None
-    dt = median(np.diff(t))
-    cands = np.arange(t[1], t[-2] + 1e-12, dt / ONSET_STEPS)
-    # an orthonormal basis of the line (constant, centred time)
-    x = t - t.mean()
-    line = np.column_stack([np.full(len(t), 1.0 / np.sqrt(len(t))), x / np.sqrt(x @ x)])
-    zr = z - line @ (line.T @ z)
-    q = np.maximum(t[None, :] - cands[:, None], 0.0) ** 2          # (candidates, samples)
-    qr = q - (q @ line) @ line.T
-    qq, qz = np.einsum('ij,ij->i', qr, qr), qr @ zr
-    ok = (qq > 1e-12 * np.max(qq, initial=0.0)) & (qz > 0)         # c = qz / qq > 0
-    if not ok.any():
-        return None
-    ss = np.where(ok, zr @ zr - np.where(ok, qz ** 2 / np.where(ok, qq, 1.0), 0.0), np.inf)
-    i = int(np.argmin(ss))
-    return float(cands[i]), float(np.sqrt(max(ss[i], 0.0) / len(t)))
+    return t0, conf, w.plateau
 
 
 def foot_flat(t, zf, i_from: int, i_to: int, fs: float, low: float, high: float,
