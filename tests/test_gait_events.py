@@ -434,3 +434,17 @@ def test_no_fork_beside_other_threads(trial):
         assert detect_events(*trial, workers=2) == detect_events(*trial)
     finally:
         stop.set()
+
+
+def test_noise_sigmas_are_noise_sigma_to_the_bit():
+    """signals.noise_sigmas (the learnt levels' per-stance noise, in one call) equals
+    noise_sigma of each run: runs with a missing sample, too short, odd and even lengths."""
+    from gait_analysis.events.signals import noise_sigma, noise_sigmas
+    rng = np.random.default_rng(5)
+    z = 0.05 + 1e-3 * np.sin(np.arange(600) / 9.0) + rng.normal(0, 3e-4, 600)
+    z[130] = np.nan
+    runs = [(0, 40), (40, 81), (120, 160), (200, 205), (300, 307), (400, 599), (590, 600)]
+    got = noise_sigmas(z, runs)
+    want = [noise_sigma(z[a:b]) for a, b in runs]
+    assert [repr(float(v)) for v in got] == [repr(float(v)) for v in want]
+    assert np.isfinite(got[2]) and np.isnan(got[3])         # a gap is skipped, not fatal

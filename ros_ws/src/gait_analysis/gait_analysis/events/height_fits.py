@@ -19,13 +19,19 @@ def quad_root(tt: np.ndarray, hh: np.ndarray, t_ref: float) -> float | None:
         return None
     x = [v - t_ref for v in tt.tolist()]
     scale = max(max(abs(v) for v in x), 1e-9)                 # well-conditioned in u
-    u = [v / scale for v in x]
-    h = hh.tolist()
-    u2 = [v * v for v in u]
-    s0, s1, s2 = float(len(u)), sum(u), sum(u2)
-    s3, s4 = sum(a * b for a, b in zip(u2, u)), sum(v * v for v in u2)
-    r2, r1, r0 = (sum(a * b for a, b in zip(u2, h)), sum(a * b for a, b in zip(u, h)),
-                  sum(h))
+    # the sums of the normal equations, each added up in sample order
+    s1 = s2 = s3 = s4 = r2 = r1 = r0 = 0.0
+    for v, hv in zip(x, hh.tolist()):
+        u = v / scale
+        u2 = u * u
+        s1 += u
+        s2 += u2
+        s3 += u2 * u
+        s4 += u2 * u2
+        r2 += u2 * hv
+        r1 += u * hv
+        r0 += hv
+    s0 = float(len(x))
     # normal equations [s4 s3 s2; s3 s2 s1; s2 s1 s0] [a b c]' = [r2 r1 r0]' (Cramer)
     det = s4 * (s2 * s0 - s1 * s1) - s3 * (s3 * s0 - s1 * s2) + s2 * (s3 * s1 - s2 * s2)
     if abs(det) < 1e-12 * s0 ** 3:

@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .signals import row_medians
+
 ONSET_STEPS = 10         # hinge times tried per frame
 
 
@@ -25,16 +27,6 @@ def _running(a: np.ndarray) -> np.ndarray:
     end: zeros padded after a row add nothing), with a zero column appended."""
     r = np.cumsum(a[..., ::-1], axis=-1)[..., ::-1]
     return np.concatenate([r, np.zeros(r.shape[:-1] + (1,))], axis=-1)
-
-
-def _median_rows(d: np.ndarray, m: np.ndarray) -> np.ndarray:
-    """Median of the first m[s] values of each row of d (the rest are +inf)."""
-    d = np.sort(d, axis=1)
-    rows = np.arange(len(d))
-    k = m // 2
-    hi = d[rows, k]
-    lo = d[rows, np.maximum(k - 1, 0)]
-    return np.where(m % 2 == 1, hi, (lo + hi) / 2)
 
 
 CHUNK = 64               # segments per set of array operations (arrays that stay in cache)
@@ -69,7 +61,7 @@ def _fit_rows(rows: list, out: list) -> None:
     sel = np.arange(len(rows))
     # the candidates: np.arange(t[1], t[-2] + 1e-12, dt / ONSET_STEPS) of each row
     d = np.where(mask[:, 1:], np.diff(tt, axis=1), np.inf)
-    step = _median_rows(d, n - 1) / ONSET_STEPS
+    step = row_medians(d, n - 1) / ONSET_STEPS
     start, stop = tt[:, 1], tt[sel, n - 2] + 1e-12
     count = np.ceil((stop - start) / step).astype(int)
     delta = (start + step) - start

@@ -98,6 +98,40 @@ def run_start(mask: np.ndarray, j: int) -> int:
     return int(false[-1]) + 1 if len(false) else 0
 
 
+def row_medians(d: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """:func:`median` of the first m[r] values of each row of d (the rest +inf), m >= 1."""
+    d = np.sort(d, axis=1)
+    rows = np.arange(len(d))
+    k = m // 2
+    hi = d[rows, k]
+    return np.where(m % 2 == 1, hi, (d[rows, np.maximum(k - 1, 0)] + hi) / 2)
+
+
+def noise_sigmas(z: np.ndarray, runs: list[tuple[int, int]]) -> list[float]:
+    """:func:`noise_sigma` of each run ``z[a:b]``, the runs without a missing sample in one
+    set of array operations (the same values to the bit)."""
+    out = [float('nan')] * len(runs)
+    whole = [i for i, (a, b) in enumerate(runs) if b - a >= 7]
+    missing = ~np.isfinite(z)
+    if missing.any():
+        holed = {i for i in whole if missing[runs[i][0]:runs[i][1]].any()}
+        for i in holed:
+            out[i] = noise_sigma(z[runs[i][0]:runs[i][1]])
+        whole = [i for i in whole if i not in holed]
+    if not whole:
+        return out
+    n = np.array([runs[i][1] - runs[i][0] - 2 for i in whole])      # second differences
+    d2 = np.full((len(whole), int(n.max())), np.inf)
+    for r, i in enumerate(whole):
+        a, b = runs[i]
+        d2[r, :n[r]] = np.diff(z[a:b], 2)
+    med = row_medians(d2, n)
+    mad = row_medians(np.abs(d2 - med[:, None]), n)
+    for r, i in enumerate(whole):
+        out[i] = float(1.4826 * mad[r] / np.sqrt(6.0))
+    return out
+
+
 def noise_sigma(z: np.ndarray) -> float:
     """Robust sigma of white noise on a smooth signal: MAD of the second difference
     (var(d2) = 6 sigma^2 for white noise), NaN-safe."""

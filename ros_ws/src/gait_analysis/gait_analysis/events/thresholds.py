@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import DetectionConfig
-from .signals import lowpass, noise_sigma
+from .signals import lowpass, noise_sigmas
 
 
 @dataclass(frozen=True)
@@ -64,7 +64,7 @@ def learn_thresholds(t, heel_z, toe_z, stances, fs: float,
             if inside[s] and e - s > 6]                          # the stance runs
     sig = []
     for z in (heel_z, toe_z):
-        vals = [noise_sigma(z[s:e]) for s, e in runs]
+        vals = noise_sigmas(z, runs)
         vals = [v for v in vals if np.isfinite(v)]
         if vals:
             sig.append(float(np.median(vals)))
