@@ -60,8 +60,8 @@ def detect_events(markers: MarkerData | None, plates: list[PlateData],
     heel and toe heights, see :func:`kinematic_events`).
 
     ``workers`` 2: for a recording of ``PARALLEL_MIN_FRAMES`` marker frames or more, the
-    left foot's marker events are found in a forked child (:mod:`.forked`) while this
-    process does the plates and the right foot. The same events and warnings either way.
+    plates' and the left foot's events are found in a forked child (:mod:`.forked`) while
+    this process does the right foot. The same events and warnings either way.
     """
     cfg = cfg or DetectionConfig()
     warnings: list[str] = []
@@ -73,20 +73,33 @@ def detect_events(markers: MarkerData | None, plates: list[PlateData],
         except MarkerSetError as exc:
             warnings.append(f'no marker events and no marker side assignment: {exc}')
             markers = None
-    left = None
     if markers is not None and workers > 1 and len(markers.t) >= PARALLEL_MIN_FRAMES:
-        left = Beside(foot_events, markers, 'left', cfg)
-    for plate in plates:
-        events += plate_events(plate, markers, cfg, warnings)
-    if markers is not None:
-        right = foot_events(markers, 'right', cfg)           # (the child's left meanwhile)
-        for ev, w in (left.result() if left else foot_events(markers, 'left', cfg), right):
-            events += ev
-            warnings += w
+        beside = Beside(_plates_and_left, plates, markers, cfg)
+        right = foot_events(markers, 'right', cfg)      # (the child's share meanwhile)
+        parts = [*beside.result(), right]
+    else:
+        parts = _plates_and_left(plates, markers, cfg)
+        if markers is not None:
+            parts.append(foot_events(markers, 'right', cfg))
+    for ev, w in parts:
+        events += ev
+        warnings += w
     # internal marker names back to the recording's (a new record: cheaper than replace())
     events = [GaitEvent(e.time_s, e.side, e.type, e.source, e.confidence, names[e.source_id])
               if e.source_id in names else e for e in events]
     return sort_events(events), warnings
+
+
+def _plates_and_left(plates: list[PlateData], markers: MarkerData | None,
+                     cfg: DetectionConfig) -> list[tuple[list[GaitEvent], list[str]]]:
+    """(events, warnings) of each plate, then of the left foot's markers (if any)."""
+    out = []
+    for plate in plates:
+        w: list[str] = []
+        out.append((plate_events(plate, markers, cfg, w), w))
+    if markers is not None:
+        out.append(foot_events(markers, 'left', cfg))
+    return out
 
 
 def _chosen_markers(markers: MarkerData, cfg: DetectionConfig, warnings: list[str]):
