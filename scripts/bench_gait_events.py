@@ -65,7 +65,7 @@ def offline(minutes: float, n_markers: int, storages: list[str], repeat: int = 1
     from gait_analysis.io.bag_write import write_lab_bag
     from gait_analysis.events.offline import detect_events
     from gait_analysis.events.forked import can_fork
-    from toe_opt.machine import cpu_name
+    from toe_opt.machine import cpu_name, python_loop_ms
     m, plates = _tiled(minutes, n_markers)
     note = '' if workers < 2 or can_fork() else ' (no fork here: one)'
     print(f'offline detection: {workers} worker(s){note}; {os.cpu_count()} x {cpu_name()}',
@@ -85,6 +85,7 @@ def offline(minutes: float, n_markers: int, storages: list[str], repeat: int = 1
                   f'({len(m.names)} markers at 100 Hz, {len(plates)} plates at 1 kHz), '
                   f'{size / 1e6:.0f} MB; write {t_write:.1f} s (not counted)')
             for run in range(repeat):
+                probe = python_loop_ms()
                 t0 = time.perf_counter()
                 lab = read_lab_bag(bag)
                 t_read = time.perf_counter() - t0
@@ -96,7 +97,8 @@ def offline(minutes: float, n_markers: int, storages: list[str], repeat: int = 1
                 print(f'  run {run + 1}: read {t_read:.2f} s ({n / t_read:,.0f} msg/s), detect '
                       f'{t_detect:.2f} s, {len(events)} events; throughput '
                       f'{duration / total:,.0f}x real time (1 h would take '
-                      f'{3600 / (duration / total):.1f} s)', flush=True)
+                      f'{3600 / (duration / total):.1f} s); Python loop probe '
+                      f'{probe:.0f} ms', flush=True)
             shutil.rmtree(bag, ignore_errors=True)
     finally:
         shutil.rmtree(d, ignore_errors=True)
