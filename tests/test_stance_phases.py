@@ -250,3 +250,43 @@ def test_a_long_heel_rocker_is_not_heel_rise_offline_or_live():
         ev = sorted((e for e in offline if e.side == side), key=lambda e: e.time_s)
         order = [e.type for e in ev if e.type in ('foot_flat', 'heel_off')]
         assert all(a != b for a, b in zip(order, order[1:])), order    # FF, HO, FF, HO ...
+
+
+def test_batched_lift_offs_and_transitions_are_the_single_ones():
+    """transitions.lift_offs / transitions (offline: every stance at once) give what
+    height_fits.lift_off / transition (live: one window) give, to the bit: random windows
+    of noisy lifts and descents at four rates, windows cut short, missing samples, rows
+    that find nothing; each row only sees its caller's samples [floor, ceil)."""
+    from gait_analysis.events.height_fits import lift_off, transition
+    from gait_analysis.events.transitions import lift_offs, transitions
+    rng = np.random.default_rng(17)
+    for fs in (60.0, 100.0, 120.0, 200.0):
+        t = 10.0 + np.arange(int(40 * fs)) / fs
+        z = np.zeros_like(t)
+        for k in range(40):                       # a lift, then a descent, each second
+            t_up = 10.0 + k + rng.uniform(0.2, 0.4)
+            t_dn = t_up + rng.uniform(0.3, 0.5)
+            rise = rng.uniform(0.3, 3.0) * np.maximum(t - t_up, 0) ** rng.choice([1, 2])
+            z += np.where(t < t_dn, rise, np.maximum(rise[np.searchsorted(t, t_dn)]
+                                                     - 2.0 * (t - t_dn), 0.0))
+        z = np.minimum(z, 0.05) + rng.normal(0, 3e-4, len(t)) - rng.uniform(0, 2e-3)
+        z[rng.integers(0, len(t), 15)] = np.nan
+        n = len(t)
+        w0 = np.sort(rng.integers(0, n - 5, 120))
+        w1 = np.minimum(w0 + rng.integers(3, int(1.2 * fs), 120), n)
+        i0 = w0 + rng.integers(0, 4, 120)
+        i1 = np.minimum(i0 + rng.integers(-2, int(fs), 120), w1)
+        low, high = 0.002, 0.005
+        dts = t[w0 + 1] - t[w0]
+        want = [lift_off(t[a:b], z[a:b], s - a, e - a, low, high) for a, b, s, e in
+                zip(w0, w1, i0, i1)]
+        got = lift_offs(t, z, i0, i1, low, high, dts, w0, w1)
+        assert got == want, fs
+        assert sum(g is not None for g in got) > 30
+        lev = rng.uniform(-1e-3, 1e-3, 120)
+        for rising in (True, False):
+            want = [transition(t[a:b], z[a:b] - v, s - a, e - a, low, high, rising)
+                    for a, b, s, e, v in zip(w0, w1, i0, i1, lev)]
+            got = transitions(t, z, i0, i1, lev, low, high, rising, dts, w0, w1)
+            assert got == want, (fs, rising)
+            assert sum(g is not None for g in got) > 10, (fs, rising)

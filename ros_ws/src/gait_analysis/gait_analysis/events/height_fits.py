@@ -97,7 +97,7 @@ def transition(t, h, start: int, stop: int, low: float, high: float, rising: boo
             k = a0 + j - 1
         h0, h1 = h[k], h[k + 1]
         t0 = t[k] + (low - h0) / (h1 - h0) * (t[k + 1] - t[k]) if h1 != h0 else t[k]
-        return float(t0), 0.5
+        return (float(t0), 0.5) if np.isfinite(t0) else None     # a missing sample there
     conf = 1.0 if len(tt) >= 4 else 0.8
     dt = t[1] - t[0]
     # a root far outside the fitted segment means the fit is not to be trusted; a lift may

@@ -8,11 +8,12 @@ import numpy as np
 from ..gait_event import GaitEvent
 from ..io.lab_data import MarkerData
 from .config import SIDE_PREFIX, DetectionConfig
-from .height_fits import heel_strike_level, lift_off, touch_down
+from .height_fits import heel_strike_level, touch_down
 from .hinge import hinge_onsets
 from .signals import lowpass, percentile
 from .stance_phases import foot_flat, plateau_width, rise_time, rise_window, window_ranges
 from .thresholds import learn_thresholds
+from .transitions import lift_offs
 
 
 def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, float]],
@@ -88,24 +89,29 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
         if rw is not None:
             segments.append((t[rw.plateau.start:rw.decided + 1],
                              zh[rw.plateau.start:rw.decided + 1]))
-        todo.append((a, b, t, zt, zm, i_hs, i_end, rw, len(segments) - 1))
+        todo.append((a, b, w0, w1, t, i_hs, i_end, rw, len(segments) - 1))
         last_base = base_h
     fits = hinge_onsets(segments)
-    for a, b, t, zt, zm, i_hs, i_end, rw, k in todo:
-        ho = rise_time(rw, fits[k]) if rw is not None else None
+    hos = [rise_time(rw, fits[k]) if rw is not None else None for *_, rw, k in todo]
+    # the lift-offs of every stance from its heel-off on, one batch per marker
+    rows = [(w0 + (int(np.searchsorted(t, ho[0])) if ho is not None else i_hs), w0 + i_end,
+             t_all[w0 + 1] - t_all[w0], w0, w1)
+            for (_, _, w0, w1, t, i_hs, i_end, _, _), ho in zip(todo, hos)]
+    cols = [np.array(c) for c in zip(*rows)] if rows else [np.empty(0)] * 5
+    tos = lift_offs(t_all, zt_all, cols[0], cols[1], lo, hi, *cols[2:])
+    tjs = lift_offs(t_all, zm_all, cols[0], cols[1], lo, hi, *cols[2:]) \
+        if zm_all is not None else [None] * len(todo)
+    for (a, b, *_), ho, tj, to in zip(todo, hos, tjs, tos):
         if ho is not None:
             out.append(GaitEvent(ho[0], side, 'heel_off', 'markers', ho[1], p + cfg.heel))
         else:
             warnings.append(f'{side}: heel-off not found in stance {_span(a, b)}')
-        i_ho = np.searchsorted(t, ho[0]) if ho is not None else i_hs
-        if zm is not None and ho is not None:
-            tj = lift_off(t, zm, i_ho, i_end, lo, hi)
+        if zm_all is not None and ho is not None:
             if tj is not None:
                 out.append(GaitEvent(tj[0], side, 'toe_joint_off', 'markers', tj[1],
                                      p + cfg.mtp))
             else:
                 warnings.append(f'{side}: toe-joint-off not found in stance {_span(a, b)}')
-        to = lift_off(t, zt, i_ho, i_end, lo, hi)
         if to is not None:
             out.append(GaitEvent(to[0], side, 'toe_off', 'markers', to[1], p + cfg.toe))
         else:
