@@ -290,3 +290,34 @@ def test_batched_lift_offs_and_transitions_are_the_single_ones():
             got = transitions(t, z, i0, i1, lev, low, high, rising, dts, w0, w1)
             assert got == want, (fs, rising)
             assert sum(g is not None for g in got) > 10, (fs, rising)
+
+
+def test_batched_foot_flats_are_the_single_ones():
+    """stance_phases.foot_flats (offline: every stance at once) gives each stance what
+    foot_flat gives on that stance's window (times and confidences to the bit), on a
+    forefoot that comes down onto a plateau each second, at three rates, with windows that
+    start on, before and after the plateau and windows too short for one."""
+    from gait_analysis.events.stance_phases import (foot_flat, foot_flats, plateau_width,
+                                                    window_ranges)
+    rng = np.random.default_rng(23)
+    for fs in (60.0, 100.0, 200.0):
+        t = 5.0 + np.arange(int(30 * fs)) / fs
+        phase = (t - 5.0) % 1.0
+        arrive = 0.25 + 0.05 * np.sin(np.floor(t - 5.0))
+        z = 0.03 + np.where(phase < arrive, 0.03 * (arrive - phase) ** 2 / arrive ** 2, 0.0)
+        z = np.where(phase > 0.7, z + 0.2 * (phase - 0.7) ** 2, z) + rng.normal(0, 2e-4, len(t))
+        rz = window_ranges(z, plateau_width(fs))
+        n = len(t)
+        w0 = np.sort(rng.integers(0, n - 10, 150))
+        w1 = np.minimum(w0 + rng.integers(5, int(1.5 * fs), 150), n)
+        i0 = w0 + rng.integers(0, 5, 150)
+        i1 = np.minimum(i0 + rng.integers(0, int(fs), 150), w1)
+        dts = t[w0 + 1] - t[w0]
+        want = [foot_flat(t[a:b], z[a:b], s - a, e - a, fs, 0.002, 0.005, ranges=rz[a:b])
+                for a, b, s, e in zip(w0, w1, i0, i1)]
+        got = foot_flats(t, z, i0, i1, fs, 0.002, 0.005, rz, w0, w1, dts)
+        assert [g and g[:2] for g in got] == [w and w[:2] for w in want], fs
+        assert [g and g[2].start for g in got] == \
+            [w and w[2].start + a for w, a in zip(want, w0)]
+        assert sum(g is not None for g in got) > 40
+        assert sum(g is not None and g[1] > 0.5 for g in got) >= 3      # fitted descents too

@@ -11,7 +11,7 @@ from .config import SIDE_PREFIX, DetectionConfig
 from .height_fits import heel_strike_level, touch_down
 from .hinge import hinge_onsets
 from .signals import lowpass, percentile
-from .stance_phases import foot_flat, plateau_width, rise_time, rise_window, window_ranges
+from .stance_phases import foot_flats, plateau_width, rise_time, rise_window, window_ranges
 from .thresholds import learn_thresholds
 from .transitions import lift_offs
 
@@ -47,6 +47,7 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
     out = []
     win = int(round(0.2 * fs))
     last_base = None
+    found = []                       # each stance's window and heel strike
     segments, todo = [], []          # heel-rise fits to make; the stances' later events
     for a, b in stances:
         open_start = not np.isfinite(a)             # stance under way when recording began
@@ -57,8 +58,7 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
         # the samples this stance's searches can reach, indices relative to w0
         w0 = max(i_a - win - 5, 0)
         w1 = min(max(i_b, i_a + win) + 2 * win + 5, len(t_all))
-        t, zh, zt, vz = t_all[w0:w1], zh_all[w0:w1], zt_all[w0:w1], vz_all[w0:w1]
-        zm = zm_all[w0:w1] if zm_all is not None else None
+        t, zh, vz = t_all[w0:w1], zh_all[w0:w1], vz_all[w0:w1]
         i_a, i_b = i_a - w0, i_b - w0
         base_h = percentile(zh[i_a:i_b], 10)
         # touch-down onto the heel marker's lowest height around the strike when that lies
@@ -71,15 +71,21 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
         if hs is not None:
             out.append(GaitEvent(hs[0], side, 'heel_strike', 'markers', hs[1], p + cfg.heel))
         i_hs = np.searchsorted(t, hs[0]) if hs is not None else i_a
-        i_end = min(i_b + win, len(zt))
-        # foot-flat: the whole forefoot (metatarsal head and toe) down on its plateau
-        # (a stance under way when the recording began: searched from its first sample,
-        # said only if the forefoot is seen arriving, not already down there)
-        ffs = [(r, name) for z, rz, name in ((zm, rm_all, p + cfg.mtp), (zt, rt_all, p + cfg.toe))
-               if z is not None
-               and (r := foot_flat(t, z, i_hs, i_b, fs, lo, hi, ranges=rz[w0:w1])) is not None]
+        i_end = min(i_b + win, w1 - w0)
+        found.append((a, b, w0, w1, t, zh, i_hs, i_b, i_end, hs is not None))
+        last_base = base_h
+    # foot-flat: the whole forefoot (metatarsal head and toe) down on its plateau, every
+    # stance at once per marker (a stance under way when the recording began: searched
+    # from its first sample, said only if the forefoot is seen arriving, not already down)
+    fr = [np.array(c) for c in zip(*[(w0 + i_hs, w0 + i_b, w0, w1, t_all[w0 + 1] - t_all[w0])
+                                     for _, _, w0, w1, _, _, i_hs, i_b, _, _ in found])]
+    flats = [(foot_flats(t_all, z, fr[0], fr[1], fs, lo, hi, rz, *fr[2:]), name)
+             for z, rz, name in ((zm_all, rm_all, p + cfg.mtp), (zt_all, rt_all, p + cfg.toe))
+             if z is not None] if found else []
+    for n, (a, b, w0, w1, t, zh, i_hs, i_b, i_end, struck) in enumerate(found):
+        ffs = [(got[n], name) for got, name in flats if got[n] is not None]
         ff, f_name = max(ffs, key=lambda x: x[0][0]) if ffs else (None, None)
-        if ff is not None and (hs is not None or ff[0] > t[i_hs]):
+        if ff is not None and (struck or ff[0] > t[i_hs]):
             out.append(GaitEvent(ff[0], side, 'foot_flat', 'markers', ff[1], f_name))
         # heel rise from the heel's own plateau after foot-flat: not the loading-response
         # rebound, nor the heel marker rising as the foot rolls flat over the heel (its
@@ -90,7 +96,6 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
             segments.append((t[rw.plateau.start:rw.decided + 1],
                              zh[rw.plateau.start:rw.decided + 1]))
         todo.append((a, b, w0, w1, t, i_hs, i_end, rw, len(segments) - 1))
-        last_base = base_h
     fits = hinge_onsets(segments)
     hos = [rise_time(rw, fits[k]) if rw is not None else None for *_, rw, k in todo]
     # the lift-offs of every stance from its heel-off on, one batch per marker
