@@ -297,8 +297,8 @@ def test_batched_foot_flats_are_the_single_ones():
     foot_flat gives on that stance's window (times and confidences to the bit), on a
     forefoot that comes down onto a plateau each second, at three rates, with windows that
     start on, before and after the plateau and windows too short for one."""
-    from gait_analysis.events.stance_phases import (foot_flat, foot_flats, plateau_width,
-                                                    window_ranges)
+    from gait_analysis.events.batched_phases import foot_flats
+    from gait_analysis.events.stance_phases import foot_flat, plateau_width, window_ranges
     rng = np.random.default_rng(23)
     for fs in (60.0, 100.0, 200.0):
         t = 5.0 + np.arange(int(30 * fs)) / fs
@@ -321,3 +321,37 @@ def test_batched_foot_flats_are_the_single_ones():
             [w and w[2].start + a for w, a in zip(want, w0)]
         assert sum(g is not None for g in got) > 40
         assert sum(g is not None and g[1] > 0.5 for g in got) >= 3      # fitted descents too
+
+
+def test_batched_rise_windows_are_the_single_ones():
+    """stance_phases.rise_windows (offline: every stance at once) finds, for each stance,
+    the plateau and the deciding sample rise_window finds on that stance's own samples:
+    heels that dip, settle and rise at three rates, windows cut before the rise, too short
+    for a plateau, or with a missing sample."""
+    from gait_analysis.events.batched_phases import rise_windows
+    from gait_analysis.events.stance_phases import plateau_width, rise_window, window_ranges
+    rng = np.random.default_rng(29)
+    for fs in (60.0, 100.0, 200.0):
+        t = np.arange(int(30 * fs)) / fs
+        phase = t % 1.0
+        rise = 0.45 + 0.1 * np.sin(np.floor(t))
+        dip = np.where(phase < 0.12, -0.012 * (1 - np.abs(phase - 0.06) / 0.06), 0.0)
+        z = (0.05 + dip + 0.003 * phase
+             + np.where(phase > rise, 0.3 * (phase - rise) ** 2, 0.0)
+             + rng.normal(0, 3e-4, len(t)))
+        z[rng.integers(0, len(t), 10)] = np.nan
+        rz = window_ranges(z, plateau_width(fs))
+        n = len(t)
+        w0 = np.sort(rng.integers(0, n - 10, 150))
+        w1 = np.minimum(w0 + rng.integers(5, int(1.2 * fs), 150), n)
+        i0 = w0 + rng.integers(0, int(0.3 * fs), 150)
+        i1 = np.minimum(i0 + rng.integers(0, int(fs), 150), w1)
+        want = [rise_window(z[a:b], s - a, e - a, fs, ranges=rz[a:b])
+                for a, b, s, e in zip(w0, w1, i0, i1)]
+        got = rise_windows(z, i0, i1, fs, rz, w0, w1)
+        shift = [None if w is None else (w.plateau.start + a, w.plateau.level,
+                                         w.plateau.range_m, w.decided + a)
+                 for w, a in zip(want, w0)]
+        assert [None if g is None else (g.plateau.start, g.plateau.level, g.plateau.range_m,
+                                        g.decided) for g in got] == shift, fs
+        assert sum(g is not None for g in got) > 20, fs

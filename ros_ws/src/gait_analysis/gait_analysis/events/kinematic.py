@@ -3,17 +3,34 @@ toe-joint-off and toe-off from the heel, toe and metatarsal-head heights (offlin
 zero-phase). ROS-free; times [s] in the recording's clock, heights [m], z up."""
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..gait_event import GaitEvent
 from ..io.lab_data import MarkerData
+from .batched_phases import foot_flats, rise_windows
 from .config import SIDE_PREFIX, DetectionConfig
 from .height_fits import heel_strike_level, touch_down
 from .hinge import hinge_onsets
 from .signals import lowpass, percentile
-from .stance_phases import foot_flats, plateau_width, rise_time, rise_window, window_ranges
+from .stance_phases import plateau_width, rise_time, window_ranges
 from .thresholds import learn_thresholds
 from .transitions import lift_offs
+
+
+@dataclass(frozen=True)
+class _Stance:
+    """One stance's window and heel strike; sample indices into the whole recording."""
+    a: float             # coarse start and end [s] (NaN: cut by the recording)
+    b: float
+    w0: int              # the samples its searches can reach: [w0, w1)
+    w1: int
+    i_hs: int            # heel strike (or the coarse start)
+    i_b: int             # coarse end
+    i_end: int           # the searches for its lift-offs end here
+    struck: bool         # its heel strike was found
+    base_h: float        # the heel marker's stance level [m]
 
 
 def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, float]],
@@ -44,11 +61,9 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
     width = plateau_width(fs)
     rh_all, rt_all = window_ranges(zh_all, width), window_ranges(zt_all, width)
     rm_all = window_ranges(zm_all, width) if zm_all is not None else None
-    out = []
+    out: list[GaitEvent] = []
     win = int(round(0.2 * fs))
-    last_base = None
-    found = []                       # each stance's window and heel strike
-    segments, todo = [], []          # heel-rise fits to make; the stances' later events
+    found: list[_Stance] = []
     for a, b in stances:
         open_start = not np.isfinite(a)             # stance under way when recording began
         i_a = 0 if open_start else int(np.searchsorted(t_all, a))
@@ -70,57 +85,59 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
                                                  lo, impact, vz)
         if hs is not None:
             out.append(GaitEvent(hs[0], side, 'heel_strike', 'markers', hs[1], p + cfg.heel))
-        i_hs = np.searchsorted(t, hs[0]) if hs is not None else i_a
-        i_end = min(i_b + win, w1 - w0)
-        found.append((a, b, w0, w1, t, zh, i_hs, i_b, i_end, hs is not None))
-        last_base = base_h
-    # foot-flat: the whole forefoot (metatarsal head and toe) down on its plateau, every
-    # stance at once per marker (a stance under way when the recording began: searched
-    # from its first sample, said only if the forefoot is seen arriving, not already down)
-    fr = [np.array(c) for c in zip(*[(w0 + i_hs, w0 + i_b, w0, w1, t_all[w0 + 1] - t_all[w0])
-                                     for _, _, w0, w1, _, _, i_hs, i_b, _, _ in found])]
-    flats = [(foot_flats(t_all, z, fr[0], fr[1], fs, lo, hi, rz, *fr[2:]), name)
+        i_hs = int(np.searchsorted(t, hs[0])) if hs is not None else i_a
+        found.append(_Stance(a, b, w0, w1, w0 + i_hs, w0 + i_b, w0 + min(i_b + win, w1 - w0),
+                             hs is not None, base_h))
+    # the later phases of every stance at once, one batch per marker: foot-flat (the whole
+    # forefoot, metatarsal head and toe, down on its plateau; a stance under way when the
+    # recording began is searched from its first sample, and its foot-flat said only if the
+    # forefoot is seen arriving), then heel rise from the heel's own plateau after
+    # foot-flat (not the loading-response rebound, nor the heel marker rising as the foot
+    # rolls flat over the heel), then the lift-offs from heel-off on
+    w0s, w1s = [s.w0 for s in found], [s.w1 for s in found]
+    dts = [t_all[s.w0 + 1] - t_all[s.w0] for s in found]
+    flats = [(foot_flats(t_all, z, [s.i_hs for s in found], [s.i_b for s in found], fs, lo,
+                         hi, rz, w0s, w1s, dts), name)
              for z, rz, name in ((zm_all, rm_all, p + cfg.mtp), (zt_all, rt_all, p + cfg.toe))
-             if z is not None] if found else []
-    for n, (a, b, w0, w1, t, zh, i_hs, i_b, i_end, struck) in enumerate(found):
+             if z is not None and found]
+    rise_from = []
+    for n, s in enumerate(found):
         ffs = [(got[n], name) for got, name in flats if got[n] is not None]
         ff, f_name = max(ffs, key=lambda x: x[0][0]) if ffs else (None, None)
-        if ff is not None and (struck or ff[0] > t[i_hs]):
+        if ff is not None and (s.struck or ff[0] > t_all[s.i_hs]):
             out.append(GaitEvent(ff[0], side, 'foot_flat', 'markers', ff[1], f_name))
-        # heel rise from the heel's own plateau after foot-flat: not the loading-response
-        # rebound, nor the heel marker rising as the foot rolls flat over the heel (its
-        # window here, the onset fits of all stances at once below)
-        i_ff = int(np.searchsorted(t, ff[0])) if ff is not None else i_hs
-        rw = rise_window(zh, max(i_hs + 2, i_ff), i_end, fs, ranges=rh_all[w0:w1])
-        if rw is not None:
-            segments.append((t[rw.plateau.start:rw.decided + 1],
-                             zh[rw.plateau.start:rw.decided + 1]))
-        todo.append((a, b, w0, w1, t, i_hs, i_end, rw, len(segments) - 1))
-    fits = hinge_onsets(segments)
-    hos = [rise_time(rw, fits[k]) if rw is not None else None for *_, rw, k in todo]
-    # the lift-offs of every stance from its heel-off on, one batch per marker
-    rows = [(w0 + (int(np.searchsorted(t, ho[0])) if ho is not None else i_hs), w0 + i_end,
-             t_all[w0 + 1] - t_all[w0], w0, w1)
-            for (_, _, w0, w1, t, i_hs, i_end, _, _), ho in zip(todo, hos)]
-    cols = [np.array(c) for c in zip(*rows)] if rows else [np.empty(0)] * 5
-    tos = lift_offs(t_all, zt_all, cols[0], cols[1], lo, hi, *cols[2:])
-    tjs = lift_offs(t_all, zm_all, cols[0], cols[1], lo, hi, *cols[2:]) \
-        if zm_all is not None else [None] * len(todo)
-    for (a, b, *_), ho, tj, to in zip(todo, hos, tjs, tos):
+        i_ff = s.w0 + int(np.searchsorted(t_all[s.w0:s.w1], ff[0])) if ff is not None \
+            else s.i_hs
+        rise_from.append(max(s.i_hs + 2, i_ff))
+    rws = rise_windows(zh_all, rise_from, [s.i_end for s in found], fs, rh_all, w0s, w1s) \
+        if found else []
+    fits = iter(hinge_onsets([(t_all[w.plateau.start:w.decided + 1],
+                               zh_all[w.plateau.start:w.decided + 1])
+                              for w in rws if w is not None]))
+    hos = [rise_time(w, next(fits)) if w is not None else None for w in rws]
+    lift_from = [s.w0 + int(np.searchsorted(t_all[s.w0:s.w1], ho[0])) if ho is not None
+                 else s.i_hs for s, ho in zip(found, hos)]
+    ends = [s.i_end for s in found]
+    tos = lift_offs(t_all, zt_all, lift_from, ends, lo, hi, dts, w0s, w1s)
+    tjs = lift_offs(t_all, zm_all, lift_from, ends, lo, hi, dts, w0s, w1s) \
+        if zm_all is not None else [None] * len(found)
+    for s, ho, tj, to in zip(found, hos, tjs, tos):
         if ho is not None:
             out.append(GaitEvent(ho[0], side, 'heel_off', 'markers', ho[1], p + cfg.heel))
         else:
-            warnings.append(f'{side}: heel-off not found in stance {_span(a, b)}')
+            warnings.append(f'{side}: heel-off not found in stance {_span(s.a, s.b)}')
         if zm_all is not None and ho is not None:
             if tj is not None:
                 out.append(GaitEvent(tj[0], side, 'toe_joint_off', 'markers', tj[1],
                                      p + cfg.mtp))
             else:
-                warnings.append(f'{side}: toe-joint-off not found in stance {_span(a, b)}')
+                warnings.append(f'{side}: toe-joint-off not found in stance '
+                                f'{_span(s.a, s.b)}')
         if to is not None:
             out.append(GaitEvent(to[0], side, 'toe_off', 'markers', to[1], p + cfg.toe))
         else:
-            warnings.append(f'{side}: toe-off not found in stance {_span(a, b)}')
+            warnings.append(f'{side}: toe-off not found in stance {_span(s.a, s.b)}')
+    last_base = found[-1].base_h if found else None
     # a landing after the last toe-off, too close to the recording's end for Zeni to see:
     # the heel coming down to the last stance's contact level
     if stances and np.isfinite(stances[-1][1]) and last_base is not None:

@@ -30,7 +30,6 @@ import numpy as np
 from .height_fits import transition
 from .hinge import hinge_onset
 from .signals import median, window_medians
-from .transitions import transitions
 
 PLATEAU_S = 0.1          # width of the window a plateau is found in [s]
 RISE_FIT_M = 0.010       # the heel-rise fit ends once the heel is this far above its plateau
@@ -98,8 +97,8 @@ def heel_rise(t, zh, i_from: int, i_to: int, fs: float, rise_m: float = RISE_FIT
     heel is ``rise_m`` above it, and timed by the hinge fit from the plateau to j. A live
     detector that calls this on its past samples decides at the same frame, with the same
     time (``first_j``: the samples before it were checked already; ``ranges``: see
-    :func:`window_ranges`). Offline, :func:`rise_window` of every stance and one
-    :func:`hinge.hinge_onsets` give the same answers."""
+    :func:`window_ranges`). Offline, :func:`batched_phases.rise_windows` of every stance
+    and one :func:`hinge.hinge_onsets` give the same answers."""
     w = rise_window(zh, i_from, i_to, fs, rise_m, flat_m, first_j, ranges)
     if w is None:
         return None
@@ -171,36 +170,3 @@ def foot_flat(t, zf, i_from: int, i_to: int, fs: float, low: float, high: float,
     if td is None or not t[i_from] <= td[0] <= t[s0 + width - 1]:
         return float(t[s0]), 0.5, p
     return td[0], td[1], p
-
-
-def foot_flats(t, zf, starts, stops, fs: float, low: float, high: float, ranges: np.ndarray,
-               floors, ceils, dts,
-               flat_m: float = RISE_FIT_M / 4) -> list[tuple[float, float, Plateau] | None]:
-    """:func:`foot_flat` of many stances of one signal at once (offline): rows [start, stop)
-    of ``zf`` with ``ranges`` its :func:`window_ranges`, each row holding the samples
-    [floor, ceil) (the caller's window) and its frame period ``dt``. The same answers as
-    :func:`foot_flat` on each window (tested), the plateaus' samples indexing ``zf``."""
-    width = plateau_width(fs)
-    zf = np.asarray(zf, float)
-    a = np.maximum(np.asarray(starts, int), floors)
-    b = np.minimum(np.asarray(stops, int), ceils)
-    out: list[tuple[float, float, Plateau] | None] = [None] * len(a)
-    flat = np.flatnonzero(np.isfinite(ranges) & (ranges <= flat_m))   # windows flat enough
-    k = np.searchsorted(flat, a)
-    s0 = flat[np.minimum(k, len(flat) - 1)] if len(flat) else a
-    ok = (b - a >= width) & (k < len(flat)) & (s0 <= b - width)
-    rows = np.flatnonzero(ok)
-    if not len(rows):
-        return out
-    s0 = s0[rows]
-    level = window_medians(zf, s0, width)
-    td = transitions(t, zf, a[rows], s0 + width, level, low, high, False,
-                     np.asarray(dts)[rows], np.asarray(floors)[rows], np.asarray(ceils)[rows])
-    for r, s, lv, d in zip(rows.tolist(), s0.tolist(), level.tolist(), td):
-        p = Plateau(s, s + width, lv, float(ranges[s]))
-        if d is None or not t[a[r]] <= d[0] <= t[s + width - 1]:
-            out[r] = (float(t[s]), 0.5, p)
-        else:
-            out[r] = (d[0], d[1], p)
-    return out
-
