@@ -115,19 +115,10 @@ def _gather(buf: np.ndarray, at: np.ndarray) -> np.ndarray | None:
         np.empty((len(at), 0), np.uint8)
 
 
-def _map(fd: int):
-    """The file read-only in memory; on Linux with its pages mapped in one go
-    (``MAP_POPULATE``: the whole file is read anyway, one fault per page costs more)."""
-    populate = getattr(mmap, 'MAP_POPULATE', 0)
-    if populate:
-        return mmap.mmap(fd, 0, flags=mmap.MAP_SHARED | populate, prot=mmap.PROT_READ)
-    return mmap.mmap(fd, 0, access=mmap.ACCESS_READ)
-
-
 def mcap_file(path: str, topics: list[str]) -> dict[str, Blocks | None]:
     with open(path, 'rb') as f:
         try:
-            mm = _map(f.fileno())
+            mm = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
         except ValueError as exc:                          # empty file
             raise BulkReadError(f'{path}: {exc}') from exc
     try:
