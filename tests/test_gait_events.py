@@ -448,3 +448,14 @@ def test_noise_sigmas_are_noise_sigma_to_the_bit():
     want = [noise_sigma(z[a:b]) for a, b in runs]
     assert [repr(float(v)) for v in got] == [repr(float(v)) for v in want]
     assert np.isfinite(got[2]) and np.isnan(got[3])         # a gap is skipped, not fatal
+
+
+def test_a_cancelled_child_is_stopped(forkable):
+    """Beside.cancel (the caller failed before asking for the answer) stops the child."""
+    import time
+    from gait_analysis.events.forked import Beside
+    b = Beside(time.sleep, 30)
+    proc = b._proc
+    assert proc is not None and proc.is_alive()
+    b.cancel()
+    assert not proc.is_alive()

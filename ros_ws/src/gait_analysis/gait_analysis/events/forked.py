@@ -34,9 +34,13 @@ def default_workers() -> int:
 
 def _child(send, fn, args) -> None:
     try:
-        send.send(('ok', fn(*args)))
+        msg = ('ok', fn(*args))
     except BaseException as exc:                 # noqa: BLE001 - told to the parent
-        send.send(('error', repr(exc)))
+        msg = ('error', repr(exc))
+    try:
+        send.send(msg)
+    except (OSError, EOFError):                  # the caller has gone: nobody to tell
+        pass
     finally:
         send.close()
 
@@ -74,3 +78,12 @@ class Beside:
             self.ran_in_child = True
             return value
         return self.fn(*self.args)               # the child failed: the serial answer
+
+    def cancel(self) -> None:
+        """Stop the child if its answer will not be asked for (the caller failed)."""
+        if self._proc is not None and self._proc.is_alive():
+            self._proc.terminate()
+            self._proc.join()
+        if self._recv is not None:
+            self._recv.close()
+        self._proc = None

@@ -75,7 +75,11 @@ def detect_events(markers: MarkerData | None, plates: list[PlateData],
             markers = None
     if markers is not None and workers > 1 and len(markers.t) >= PARALLEL_MIN_FRAMES:
         beside = Beside(_plates_and_left, plates, markers, cfg)
-        right = foot_events(markers, 'right', cfg)      # (the child's share meanwhile)
+        try:
+            right = foot_events(markers, 'right', cfg)  # (the child's share meanwhile)
+        except BaseException:
+            beside.cancel()
+            raise
         parts = [*beside.result(), right]
     else:
         parts = _plates_and_left(plates, markers, cfg)
