@@ -355,3 +355,38 @@ def test_batched_rise_windows_are_the_single_ones():
         assert [None if g is None else (g.plateau.start, g.plateau.level, g.plateau.range_m,
                                         g.decided) for g in got] == shift, fs
         assert sum(g is not None for g in got) > 20, fs
+
+
+def test_batched_heel_strikes_are_the_single_ones():
+    """batched_phases.heel_strikes gives each stance the stance level (percentile), the
+    touch-down level (heel_strike_level) and the heel strike (touch_down) the single-stance
+    calls give on that stance's own window: impact and soft landings, heels that land lower
+    than their stance level, open stances, windows at the recording's edges."""
+    from gait_analysis.events.batched_phases import heel_strikes
+    from gait_analysis.events.height_fits import heel_strike_level, touch_down
+    from gait_analysis.events.signals import percentile
+    rng = np.random.default_rng(31)
+    fs, win, low, impact = 100.0, 20, 0.002, 0.2
+    t = np.arange(3000) / fs
+    phase = t % 1.0
+    speed = 0.3 + 1.5 * (np.floor(t) % 3 == 0)            # some landings soft, some hard
+    z = np.where(phase < 0.3, 0.0, np.minimum(0.08, speed * (phase - 0.3) * (1.0 - phase)))
+    z = z - 0.004 * np.exp(-((phase - 0.03) / 0.02) ** 2) + rng.normal(0, 2e-4, len(t))
+    vz = np.gradient(z, t)
+    i_a = np.concatenate([[0, 5], rng.integers(10, 2900, 120), [2990]])
+    i_b = np.minimum(i_a + rng.integers(3, 90, len(i_a)), len(t) - 1)
+    w0 = np.maximum(i_a - win - 5, 0)
+    w1 = np.minimum(np.maximum(i_b, i_a + win) + 2 * win + 5, len(t))
+    struck = rng.random(len(i_a)) > 0.1
+    base, got = heel_strikes(t, z, vz, i_a, i_b, w0, w1, struck, win, low, impact)
+    for r in range(len(i_a)):
+        a, b = int(w0[r]), int(w1[r])
+        tt, zz, vv = t[a:b], z[a:b], vz[a:b]
+        ia, ib = int(i_a[r]) - a, int(i_b[r]) - a
+        lev = percentile(zz[ia:ib], 10)
+        assert repr(float(base[r])) == repr(lev)
+        strike = heel_strike_level(zz[max(ia - win, 0):ia + win], lev, low)
+        want = touch_down(tt, zz - strike, ia - win, ia + win, low, impact, vv) \
+            if struck[r] else None
+        assert got[r] == want, r
+    assert sum(g is not None for g in got) > 20

@@ -1,9 +1,9 @@
 """The stance phases of every stance of one marker signal at once, for the offline
-detector: :func:`foot_flats` and :func:`rise_windows` give each stance what
-:func:`stance_phases.foot_flat` and :func:`stance_phases.rise_window` give on that stance's
-own samples (tested to the bit), in a few array operations over all stances instead of a
-few dozen per stance. ROS-free; heights [m], times [s]; sample indices into the whole
-signal.
+detector: :func:`heel_strikes`, :func:`foot_flats` and :func:`rise_windows` give each
+stance what :func:`height_fits.touch_down`, :func:`stance_phases.foot_flat` and
+:func:`stance_phases.rise_window` give on that stance's own samples (tested to the bit), in
+a few array operations over all stances instead of a few dozen per stance. ROS-free;
+heights [m], times [s]; sample indices into the whole signal.
 
 A stance is a row: its samples [start, stop), the samples [floor, ceil) its caller's window
 holds, and (foot-flat) that window's frame period ``dt``.
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .signals import window_medians
+from .signals import crossings, window_medians
 from .stance_phases import RISE_FIT_M, Plateau, RiseWindow, plateau_width
 from .transitions import transitions
 
@@ -84,3 +84,66 @@ def rise_windows(zh, starts, stops, fs: float, ranges: np.ndarray, floors, ceils
         out[int(rows[i])] = RiseWindow(Plateau(s0, s0 + width, float(level[i, k]),
                                                float(r[i, arg[i, k]])), int(js[i, k]))
     return out
+
+
+def percentiles(z: np.ndarray, starts, stops, q: float) -> np.ndarray:
+    """:func:`signals.percentile` of each row ``z[start:stop]`` (NaN-skipping, linear; NaN
+    for a row without a finite sample), the same values to the bit."""
+    a, b = np.asarray(starts, int), np.asarray(stops, int)
+    width = np.maximum(b - a, 0)
+    col = np.arange(int(width.max()) if len(width) else 0)
+    x = z[np.minimum(a[:, None] + col[None, :], len(z) - 1)]
+    x = np.where((col[None, :] < width[:, None]) & np.isfinite(x), x, np.inf)
+    x.sort(axis=1)
+    n = np.isfinite(x).sum(axis=1)
+    pos = q / 100.0 * (n - 1)
+    k = pos.astype(int)
+    rows = np.arange(len(a))
+    lo = x[rows, np.clip(k, 0, max(x.shape[1] - 1, 0))] if x.shape[1] else np.full(len(a), np.nan)
+    hi = x[rows, np.clip(k + 1, 0, max(x.shape[1] - 1, 0))] if x.shape[1] else lo
+    top = x[rows, np.clip(n - 1, 0, max(x.shape[1] - 1, 0))] if x.shape[1] else lo
+    with np.errstate(invalid='ignore'):                 # rows past their samples: inf - inf
+        out = np.where(k + 1 >= n, top, lo + (pos - k) * (hi - lo))
+    return np.where(n > 0, out, np.nan)
+
+
+def heel_strikes(t, zh, vz, i_a, i_b, w0, w1, struck, win: int, low: float,
+                 impact_speed: float) -> tuple[np.ndarray, list[tuple[float, float] | None]]:
+    """Each stance's heel stance level (10th percentile of the heel height over [i_a,
+    i_b)) and heel strike (:func:`height_fits.touch_down` onto
+    :func:`height_fits.heel_strike_level`, searched within ``win`` samples of i_a and
+    inside [w0, w1); None where not ``struck``): what the single-stance calls give."""
+    i_a, w0, w1 = np.asarray(i_a, int), np.asarray(w0, int), np.asarray(w1, int)
+    base = percentiles(zh, i_a, i_b, 10)
+    # the lowest heel height around the strike, when clearly below the stance level
+    n0, n1 = np.maximum(i_a - win, w0), np.minimum(i_a + win, w1)
+    col = np.arange(2 * win)
+    idx = np.minimum(n0[:, None] + col[None, :], len(zh) - 1)
+    near = np.where(col[None, :] < (n1 - n0)[:, None], zh[idx], np.inf)
+    lowest = np.fmin.reduce(near, axis=1)
+    level = np.where((n1 > n0) & (base - lowest > low), lowest, base)
+    # touch-down: the first sample at or below `low` over that level
+    s0, s1 = np.maximum(i_a - win, w0 + 1), np.minimum(i_a + win, w1)
+    idx = np.minimum(s0[:, None] + col[None, :], len(zh) - 1)
+    h = zh[idx] - level[:, None]
+    below = (col[None, :] < (s1 - s0)[:, None]) & (h <= low)
+    found = below.any(axis=1) & np.asarray(struck, bool)
+    j = s0 + np.argmax(below, axis=1)
+    jm = np.maximum(j - 1, 0)
+    h0, h1 = zh[jm] - level, zh[j] - level
+    dt = t[j] - t[jm]
+    with np.errstate(divide='ignore', invalid='ignore'):
+        v_in = (h0 - h1) / dt
+        t0 = t[jm] + h0 / v_in
+    t1 = t[j] + dt
+    t_imp = np.where(t1 < t0, t1, t0)                    # min(t0, t1) as Python's min
+    out: list[tuple[float, float] | None] = [None] * len(i_a)
+    for r in np.flatnonzero(found).tolist():
+        if not v_in[r] <= impact_speed:                 # (NaN as height_fits.impact_time)
+            out[r] = float(t_imp[r]), 0.9
+            continue
+        k, d = int(j[r]), float(dt[r])
+        sel = np.arange(max(k - 3, int(w0[r])), min(k + int(0.2 / d), int(w1[r]) - 1))
+        c = crossings(t[sel], vz[sel], 0.0, True)
+        out[r] = (float(t[k]), 0.4) if not len(c) else (float(c[0]), 0.9)
+    return base, out

@@ -9,11 +9,11 @@ import numpy as np
 
 from ..gait_event import GaitEvent
 from ..io.lab_data import MarkerData
-from .batched_phases import foot_flats, rise_windows
+from .batched_phases import foot_flats, heel_strikes, rise_windows
 from .config import SIDE_PREFIX, DetectionConfig
-from .height_fits import heel_strike_level, touch_down
+from .height_fits import touch_down
 from .hinge import hinge_onsets
-from .signals import lowpass, percentile
+from .signals import lowpass
 from .stance_phases import plateau_width, rise_time, window_ranges
 from .thresholds import learn_thresholds
 from .transitions import lift_offs
@@ -64,30 +64,32 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
     out: list[GaitEvent] = []
     win = int(round(0.2 * fs))
     found: list[_Stance] = []
-    for a, b in stances:
-        open_start = not np.isfinite(a)             # stance under way when recording began
-        i_a = 0 if open_start else int(np.searchsorted(t_all, a))
-        i_b = len(t_all) - 1 if not np.isfinite(b) else int(np.searchsorted(t_all, b))
-        if i_b - i_a < 3:
-            continue
-        # the samples this stance's searches can reach, indices relative to w0
-        w0 = max(i_a - win - 5, 0)
-        w1 = min(max(i_b, i_a + win) + 2 * win + 5, len(t_all))
-        t, zh, vz = t_all[w0:w1], zh_all[w0:w1], vz_all[w0:w1]
-        i_a, i_b = i_a - w0, i_b - w0
-        base_h = percentile(zh[i_a:i_b], 10)
-        # touch-down onto the heel marker's lowest height around the strike when that lies
-        # clearly (more than the touch-down level) below its stance level: a marker on the
-        # back of the calcaneus sits lower while the foot is still pitched toes-up than in
-        # flat foot, and rises as the foot rotates flat
-        strike_level = heel_strike_level(zh[max(i_a - win, 0):i_a + win], base_h, lo)
-        hs = None if open_start else touch_down(t, zh - strike_level, i_a - win, i_a + win,
-                                                 lo, impact, vz)
+    ab = np.array(stances, float).reshape(-1, 2)
+    open_start = ~np.isfinite(ab[:, 0])          # a stance under way when recording began
+    n = len(t_all)
+    i_a = np.where(open_start, 0, np.searchsorted(t_all, np.nan_to_num(ab[:, 0], nan=0.0)))
+    i_b = np.where(np.isfinite(ab[:, 1]),
+                   np.searchsorted(t_all, np.nan_to_num(ab[:, 1], nan=0.0)), n - 1)
+    keep = np.flatnonzero(i_b - i_a >= 3)
+    i_a, i_b, struck = i_a[keep], i_b[keep], ~open_start[keep]
+    # the samples each stance's searches can reach: [w0, w1)
+    w0 = np.maximum(i_a - win - 5, 0)
+    w1 = np.minimum(np.maximum(i_b, i_a + win) + 2 * win + 5, n)
+    # touch-down onto the heel marker's lowest height around the strike when that lies
+    # clearly (more than the touch-down level) below its stance level: a marker on the
+    # back of the calcaneus sits lower while the foot is still pitched toes-up than in
+    # flat foot, and rises as the foot rotates flat
+    base, strikes = heel_strikes(t_all, zh_all, vz_all, i_a, i_b, w0, w1, struck, win, lo,
+                                 impact)
+    for r, hs in enumerate(strikes):
+        a, b = (float(v) for v in ab[keep[r]])
         if hs is not None:
             out.append(GaitEvent(hs[0], side, 'heel_strike', 'markers', hs[1], p + cfg.heel))
-        i_hs = int(np.searchsorted(t, hs[0])) if hs is not None else i_a
-        found.append(_Stance(a, b, w0, w1, w0 + i_hs, w0 + i_b, w0 + min(i_b + win, w1 - w0),
-                             hs is not None, base_h))
+        s0, s1 = int(w0[r]), int(w1[r])
+        i_hs = s0 + int(np.searchsorted(t_all[s0:s1], hs[0])) if hs is not None \
+            else int(i_a[r])
+        found.append(_Stance(a, b, s0, s1, i_hs, int(i_b[r]),
+                             min(int(i_b[r]) + win, s1), hs is not None, float(base[r])))
     # the later phases of every stance at once, one batch per marker: foot-flat (the whole
     # forefoot, metatarsal head and toe, down on its plateau; a stance under way when the
     # recording began is searched from its first sample, and its foot-flat said only if the
