@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .signals import crossings, window_medians
+from .signals import crossings, padded_rows, window_medians
 from .stance_phases import RISE_FIT_M, Plateau, RiseWindow, plateau_width
 from .transitions import transitions
 
@@ -62,10 +62,8 @@ def rise_windows(zh, starts, stops, fs: float, ranges: np.ndarray, floors, ceils
     if not len(rows):
         return out
     a, n = a[rows], b[rows] - a[rows] - width + 1          # windows per row
-    col = np.arange(int(n.max()))
-    inside = col[None, :] < n[:, None]
-    r = ranges[np.minimum(a[:, None] + col[None, :], len(ranges) - 1)]
-    r = np.where(inside & np.isfinite(r), r, np.inf)
+    r, col = padded_rows(ranges, a, n, np.inf)
+    r = np.where(np.isfinite(r), r, np.inf)
     best = np.minimum.accumulate(r, axis=1)              # flattest window so far ...
     improved = np.concatenate([np.ones((len(a), 1), bool), r[:, 1:] < best[:, :-1]], axis=1)
     arg = np.maximum.accumulate(np.where(improved, col[None, :], 0), axis=1)   # ... where
@@ -89,19 +87,18 @@ def rise_windows(zh, starts, stops, fs: float, ranges: np.ndarray, floors, ceils
 def percentiles(z: np.ndarray, starts, stops, q: float) -> np.ndarray:
     """:func:`signals.percentile` of each row ``z[start:stop]`` (NaN-skipping, linear; NaN
     for a row without a finite sample), the same values to the bit."""
-    a, b = np.asarray(starts, int), np.asarray(stops, int)
-    width = np.maximum(b - a, 0)
-    col = np.arange(int(width.max()) if len(width) else 0)
-    x = z[np.minimum(a[:, None] + col[None, :], len(z) - 1)]
-    x = np.where((col[None, :] < width[:, None]) & np.isfinite(x), x, np.inf)
+    a = np.asarray(starts, int)
+    x, col = padded_rows(z, a, np.asarray(stops, int) - a, np.inf)
+    if not len(col):
+        return np.full(len(a), np.nan)
+    x = np.where(np.isfinite(x), x, np.inf)
     x.sort(axis=1)
     n = np.isfinite(x).sum(axis=1)
     pos = q / 100.0 * (n - 1)
     k = pos.astype(int)
-    rows = np.arange(len(a))
-    lo = x[rows, np.clip(k, 0, max(x.shape[1] - 1, 0))] if x.shape[1] else np.full(len(a), np.nan)
-    hi = x[rows, np.clip(k + 1, 0, max(x.shape[1] - 1, 0))] if x.shape[1] else lo
-    top = x[rows, np.clip(n - 1, 0, max(x.shape[1] - 1, 0))] if x.shape[1] else lo
+    rows, last = np.arange(len(a)), len(col) - 1
+    lo, hi = x[rows, np.clip(k, 0, last)], x[rows, np.clip(k + 1, 0, last)]
+    top = x[rows, np.clip(n - 1, 0, last)]
     with np.errstate(invalid='ignore'):                 # rows past their samples: inf - inf
         out = np.where(k + 1 >= n, top, lo + (pos - k) * (hi - lo))
     return np.where(n > 0, out, np.nan)
@@ -114,19 +111,17 @@ def heel_strikes(t, zh, vz, i_a, i_b, w0, w1, struck, win: int, low: float,
     :func:`height_fits.heel_strike_level`, searched within ``win`` samples of i_a and
     inside [w0, w1); None where not ``struck``): what the single-stance calls give."""
     i_a, w0, w1 = np.asarray(i_a, int), np.asarray(w0, int), np.asarray(w1, int)
+    out: list[tuple[float, float] | None] = [None] * len(i_a)
     base = percentiles(zh, i_a, i_b, 10)
+    if not len(i_a):
+        return base, out
     # the lowest heel height around the strike, when clearly below the stance level
     n0, n1 = np.maximum(i_a - win, w0), np.minimum(i_a + win, w1)
-    col = np.arange(2 * win)
-    idx = np.minimum(n0[:, None] + col[None, :], len(zh) - 1)
-    near = np.where(col[None, :] < (n1 - n0)[:, None], zh[idx], np.inf)
-    lowest = np.fmin.reduce(near, axis=1)
+    lowest = np.fmin.reduce(padded_rows(zh, n0, n1 - n0, np.inf)[0], axis=1, initial=np.inf)
     level = np.where((n1 > n0) & (base - lowest > low), lowest, base)
-    # touch-down: the first sample at or below `low` over that level
+    # touch-down: the first sample at or below `low` over that level (NaN after a window)
     s0, s1 = np.maximum(i_a - win, w0 + 1), np.minimum(i_a + win, w1)
-    idx = np.minimum(s0[:, None] + col[None, :], len(zh) - 1)
-    h = zh[idx] - level[:, None]
-    below = (col[None, :] < (s1 - s0)[:, None]) & (h <= low)
+    below = padded_rows(zh, s0, s1 - s0)[0] - level[:, None] <= low
     found = below.any(axis=1) & np.asarray(struck, bool)
     j = s0 + np.argmax(below, axis=1)
     jm = np.maximum(j - 1, 0)
@@ -137,7 +132,6 @@ def heel_strikes(t, zh, vz, i_a, i_b, w0, w1, struck, win: int, low: float,
         t0 = t[jm] + h0 / v_in
     t1 = t[j] + dt
     t_imp = np.where(t1 < t0, t1, t0)                    # min(t0, t1) as Python's min
-    out: list[tuple[float, float] | None] = [None] * len(i_a)
     for r in np.flatnonzero(found).tolist():
         if not v_in[r] <= impact_speed:                 # (NaN as height_fits.impact_time)
             out[r] = float(t_imp[r]), 0.9

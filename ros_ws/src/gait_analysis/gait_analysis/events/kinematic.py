@@ -103,8 +103,8 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
              for z, rz, name in ((zm_all, rm_all, p + cfg.mtp), (zt_all, rt_all, p + cfg.toe))
              if z is not None and found]
     rise_from = []
-    for n, s in enumerate(found):
-        ffs = [(got[n], name) for got, name in flats if got[n] is not None]
+    for k, s in enumerate(found):
+        ffs = [(got[k], name) for got, name in flats if got[k] is not None]
         ff, f_name = max(ffs, key=lambda x: x[0][0]) if ffs else (None, None)
         if ff is not None and (s.struck or ff[0] > t_all[s.i_hs]):
             out.append(GaitEvent(ff[0], side, 'foot_flat', 'markers', ff[1], f_name))

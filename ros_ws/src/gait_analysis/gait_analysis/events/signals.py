@@ -92,6 +92,15 @@ def window_medians(x: np.ndarray, starts: np.ndarray, width: int) -> np.ndarray:
     return out
 
 
+def padded_rows(x: np.ndarray, starts, widths, fill: float = np.nan):
+    """(rows, col): row r holds ``x[starts[r] + i]`` for i < widths[r] and ``fill`` after
+    (many windows of one signal as one array); ``col`` is ``arange`` of the widest."""
+    starts, widths = np.asarray(starts, int), np.asarray(widths, int)
+    col = np.arange(int(widths.max()) if len(widths) else 0)
+    idx = np.minimum(starts[:, None] + col[None, :], len(x) - 1)
+    return np.where(col[None, :] < widths[:, None], x[idx], fill), col
+
+
 def run_start(mask: np.ndarray, j: int) -> int:
     """Smallest i <= j with mask[i:j] all true (the start of the run ending before j)."""
     false = np.flatnonzero(~mask[:j])

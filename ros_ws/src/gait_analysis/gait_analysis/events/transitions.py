@@ -16,16 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from .height_fits import quad_root
-
-
-def _rows(z: np.ndarray, a0: np.ndarray, width: np.ndarray, offset: np.ndarray | None = None):
-    """(len(a0), max width) samples z[a0 + i] - offset for i < width, NaN after."""
-    big = int(width.max()) if len(width) else 0
-    col = np.arange(big)
-    valid = col[None, :] < width[:, None]
-    idx = np.minimum(a0[:, None] + col[None, :], len(z) - 1)
-    h = z[idx] if offset is None else z[idx] - offset[:, None]
-    return np.where(valid, h, np.nan), col
+from .signals import padded_rows
 
 
 def _last_before(mask: np.ndarray, col: np.ndarray, j: np.ndarray) -> np.ndarray:
@@ -48,7 +39,8 @@ def transitions(t, z, starts, stops, levels, low: float, high: float, rising: bo
     if not len(live):
         return out
     a0, b0, lev = a0[live], b0[live], levels[live]
-    h, col = _rows(z, a0, b0 - a0, lev)
+    h, col = padded_rows(z, a0, b0 - a0)
+    h = h - lev[:, None]                                 # NaN after each window
     rows = np.arange(len(live))
     if rising:
         m = h > high
@@ -114,7 +106,7 @@ def lift_offs(t, z, starts, stops, low: float, high: float, dts, floors,
     live = np.flatnonzero(i1 - i0 >= 3)
     if not len(live):
         return out
-    seg, col = _rows(z, i0[live], i1[live] - i0[live])
+    seg, col = padded_rows(z, i0[live], i1[live] - i0[live])
     m = seg - np.fmin.accumulate(seg, axis=1) > high     # above the running minimum
     j = np.argmax(m, axis=1)
     rows = np.arange(len(live))
