@@ -98,10 +98,11 @@ def kinematic_events(markers: MarkerData, side: str, stances: list[tuple[float, 
     # rolls flat over the heel), then the lift-offs from heel-off on
     w0s, w1s = [s.w0 for s in found], [s.w1 for s in found]
     dts = [t_all[s.w0 + 1] - t_all[s.w0] for s in found]
+    forefoot = ([(zm_all, rm_all, p + cfg.mtp)] if zm_all is not None else []) + \
+        [(zt_all, rt_all, p + cfg.toe)]
     flats = [(foot_flats(t_all, z, [s.i_hs for s in found], [s.i_b for s in found], fs, lo,
                          hi, rz, w0s, w1s, dts), name)
-             for z, rz, name in ((zm_all, rm_all, p + cfg.mtp), (zt_all, rt_all, p + cfg.toe))
-             if z is not None and found]
+             for z, rz, name in forefoot if found]
     rise_from = []
     for k, s in enumerate(found):
         ffs = [(got[k], name) for got, name in flats if got[k] is not None]
