@@ -3,11 +3,11 @@ import os
 
 import numpy as np
 import pytest
-from rosbags.rosbag2 import Writer
+from rosbags.rosbag2 import StoragePlugin, Writer
 
 from gait_analysis.io import bag_read, bag_types, bag_write
-from gait_analysis.io import mcap_rows
-from gait_analysis.io import cdr_rows
+from gait_analysis.io import mcap_rows, message_rows
+from gait_analysis.io import cdr_columns, cdr_rows
 from gait_analysis.io.bulk_read import BulkReadError, read_fixed
 from gait_analysis.io.lab_data import MarkerData, PlateData
 
@@ -66,7 +66,7 @@ def test_cdr_rows_encode_decode_like_rosbags():
         assert abs(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 - m.t[i]) < 1e-9
         assert np.array_equal([(p.x, p.y, p.z) for p in msg.positions], m.positions[i],
                               equal_nan=True)
-    names, t, frame, pos = cdr_rows.decode_markers(rows)
+    names, t, frame, pos = cdr_columns.decode_markers(rows)
     assert names == m.names and np.array_equal(frame, m.frame)
     assert np.allclose(t, m.t, atol=1e-9, rtol=0) and np.array_equal(pos, m.positions,
                                                                       equal_nan=True)
@@ -75,7 +75,7 @@ def test_cdr_rows_encode_decode_like_rosbags():
                             marker_names=['N0'] + m.names[1:], positions=first.positions)
     mixed = np.concatenate([rows, np.frombuffer(
         store.serialize_cdr(other, 'toe_msgs/msg/MarkerFrame'), np.uint8)[None]])
-    assert cdr_rows.decode_markers(mixed) is None
+    assert cdr_columns.decode_markers(mixed) is None
     p = plates[0]
     zero = T['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0)
     fp = T['toe_msgs/msg/ForcePlate'](
@@ -86,7 +86,7 @@ def test_cdr_rows_encode_decode_like_rosbags():
     msg = store.deserialize_cdr(rows[3].tobytes(), 'toe_msgs/msg/ForcePlate')
     assert (msg.force.x, msg.moment.y, msg.free_moment) == (p.force[3, 0], p.moment[3, 1],
                                                            p.free_moment[3])
-    name, t, force, moment, cop, free = cdr_rows.decode_plates(rows)
+    name, t, force, moment, cop, free = cdr_columns.decode_plates(rows)
     assert name == p.name and np.array_equal(force, p.force) and np.array_equal(
         cop, p.cop, equal_nan=True) and np.array_equal(moment, p.moment)
     with pytest.raises(ValueError):
@@ -107,26 +107,31 @@ def test_bulk_read_equals_per_message_read(tmp_path, monkeypatch, storage, compr
     assert got.warnings == ref.warnings
     _same(got, ref)
     assert np.allclose(got.markers.positions, m.positions, equal_nan=True)
-    # files straight from bulk_read: one block per scan range / gather, rows of one length
+    # files straight from bulk_read: every message of a topic, rows of one length
     files = [os.path.join(bag, f) for f in os.listdir(bag) if f.endswith(('.db3', '.mcap'))]
     blocks = read_fixed(files, storage, ['/mocap/markers', '/force_plates/plate_1', '/nope'])
     if storage == 'mcap':
         with open(files[0], 'rb') as f:
             chunks = mcap_rows.summary(f.read())[1]
         assert {c['compression'] for c in chunks} == {'zstd' if compressed else ''}
-    assert blocks['/nope'] == [] and sum(len(b) for b in blocks['/mocap/markers']) == 250
-    assert sum(len(b) for b in blocks['/force_plates/plate_1']) == 2500
+    assert not blocks['/nope'] and len(blocks['/mocap/markers']) == 250
+    assert len(blocks['/force_plates/plate_1']) == 2500
+    assert sum(len(b) for _, b in blocks['/force_plates/plate_1'].blocks(999)) == 2500
 
 
-def test_mixed_layouts_fall_back_to_per_message(tmp_path):
+@pytest.mark.parametrize('storage', ['sqlite3', 'mcap'])
+def test_mixed_layouts_fall_back_to_per_message(tmp_path, monkeypatch, storage):
     """Frames with another marker set (another length) and a plate whose frame_id changes:
-    read per message, values matched by name, nothing lost."""
+    read per message, values matched by name, nothing lost. (Blocks of one row: the odd
+    message is met in a later block than the first.)"""
     store = bag_types.typestore()
     T = store.types
     H, Tm = T['std_msgs/msg/Header'], T['builtin_interfaces/msg/Time']
     P, V = T['geometry_msgs/msg/Point'], T['geometry_msgs/msg/Vector3']
     bag = str(tmp_path / 'mixed')
-    with Writer(bag, version=9) as w:
+    monkeypatch.setattr(message_rows, 'BLOCK_BYTES', 1)
+    monkeypatch.setattr(message_rows, 'MIN_BLOCK_ROWS', 1)
+    with Writer(bag, version=9, storage_plugin=StoragePlugin[storage.upper()]) as w:
         cm = w.add_connection('/mocap/markers', 'toe_msgs/msg/MarkerFrame', typestore=store)
         cp = w.add_connection('/force_plates/p', 'toe_msgs/msg/ForcePlate', typestore=store)
         for k in range(6):
@@ -147,6 +152,45 @@ def test_mixed_layouts_fall_back_to_per_message(tmp_path):
     assert np.array_equal(lab.markers.positions[3], [[3, 1, 0], [3, 0, 0]])   # by name
     assert any('different marker set' in w for w in lab.warnings)
     assert np.array_equal(lab.plates[0].force[:, 2], np.arange(6))
+    files = [os.path.join(bag, f) for f in os.listdir(bag) if f.endswith(('.db3', '.mcap'))]
+    found = read_fixed(files, storage, ['/mocap/markers', '/force_plates/p'])
+    # sqlite3 sees at once that the frames differ in length; mcap when it meets the frame
+    assert found['/mocap/markers'] is None or cdr_columns.decode_markers(
+        found['/mocap/markers']) is None
+    assert cdr_columns.decode_plates(found['/force_plates/p']) is None       # frame_id 'mat'
+
+
+@pytest.mark.parametrize('storage', ['sqlite3', 'mcap'])
+def test_decoding_in_small_blocks_gives_the_same_arrays(tmp_path, monkeypatch, storage):
+    """Rows decoded a few at a time, in any order (as the two threads take them), give the
+    arrays of one whole block, to the bit; a frame with other names (same byte length) in
+    a late block still makes the topic fall back."""
+    m, plates = _recording(300, 5)
+    bag = str(tmp_path / 'bag')
+    bag_write.write_lab_bag(bag, m, plates, storage=storage)
+    files = [os.path.join(bag, f) for f in os.listdir(bag) if f.endswith(('.db3', '.mcap'))]
+    found = read_fixed(files, storage, ['/mocap/markers', '/force_plates/plate_0'])
+    whole = (cdr_columns.decode_markers(found['/mocap/markers']),
+             cdr_columns.decode_plates(found['/force_plates/plate_0']))
+    monkeypatch.setattr(message_rows, 'BLOCK_BYTES', 1)
+    monkeypatch.setattr(message_rows, 'MIN_BLOCK_ROWS', 7)
+    for k, make in enumerate((cdr_columns.marker_columns, cdr_columns.plate_columns)):
+        cols = make(found[['/mocap/markers', '/force_plates/plate_0'][k]])
+        spans = cols.spans()
+        assert len(spans) > 40
+        for span in spans[::-1]:                                     # last block first
+            cols.decode(span)
+        got = cols.result()
+        assert got[0] == whole[k][0]                                 # names / plate name
+        for a, b in zip(got[1:], whole[k][1:]):
+            assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
+    store = bag_types.typestore()
+    rows = np.stack([np.frombuffer(found['/mocap/markers'].row(i), np.uint8)
+                     for i in range(len(found['/mocap/markers']))])
+    msg = store.deserialize_cdr(rows[290].tobytes(), 'toe_msgs/msg/MarkerFrame')
+    msg.marker_names[0] = 'MX'                                      # 'M0' -> 'MX'
+    rows[290] = np.frombuffer(store.serialize_cdr(msg, 'toe_msgs/msg/MarkerFrame'), np.uint8)
+    assert cdr_columns.decode_markers(rows) is None
 
 
 def test_damaged_mcap_is_reported_not_misread(tmp_path):
@@ -164,3 +208,23 @@ def test_damaged_mcap_is_reported_not_misread(tmp_path):
         assert 'bag' in str(exc)
     else:
         assert lab.warnings, 'a cut mcap must be reported'
+
+
+def test_rows_at_offsets_check_each_record_head():
+    """Rows gathered from offsets: the bytes after each head, in order; a head unlike the
+    first record's fixed bytes stops the read (RowsDiffer), and offsets past the buffer
+    are refused up front."""
+    buf = np.zeros(100, np.uint8)
+    starts = np.array([0, 30, 60])
+    for k, s in enumerate(starts):
+        buf[s:s + 2] = (5, 8)                         # head: type 5, length 8
+        buf[s + 2:s + 10] = np.arange(8) + 10 * k
+    rows = message_rows.Rows.at_offsets(buf, starts, 8, head=2, fixed=bytes([5, 8]))
+    got = np.concatenate([b for _, b in rows.blocks(2)])
+    assert np.array_equal(got, np.arange(8) + 10 * np.arange(3)[:, None])
+    assert rows.row(-1) == bytes(np.arange(8, dtype=np.uint8) + 20)
+    buf[61] = 9                                       # the third record claims 9 bytes
+    with pytest.raises(message_rows.RowsDiffer):
+        list(rows.blocks(2))
+    with pytest.raises(BulkReadError):
+        message_rows.Rows.at_offsets(buf, np.array([0, 95]), 8, head=2)

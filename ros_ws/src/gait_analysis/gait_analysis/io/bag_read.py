@@ -8,13 +8,14 @@ input raises :class:`bag_types.BagError` with the reason. (Writing: :mod:`.bag_w
 from __future__ import annotations
 
 import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 import yaml
 from rosbags.rosbag2 import Reader
 
-from . import cdr_rows
+from . import cdr_columns
 from .bulk_read import BulkReadError, read_fixed
 from .bag_decode import decode_markers, decode_plate, marker_data, plate_data, stamp_of
 from .lab_data import MarkerData, PlateData
@@ -64,36 +65,45 @@ def _metadata_info(path: str) -> _BagInfo | None:
 
 def _bulk_columns(info: _BagInfo, topics: list[str], mocap_topic: str, store) -> dict[str, tuple]:
     """Decoded arrays of every topic that can be read in bulk (one message layout); the
-    first and last message of each are checked against the rosbags deserializer."""
+    first and last message of each are checked against the rosbags deserializer. The blocks
+    of rows are decoded on two threads (numpy copies without the GIL)."""
     if info is None or info.storage is None:
         return {}
     try:
-        blocks = read_fixed(info.files, info.storage, topics)
+        found = read_fixed(info.files, info.storage, topics)
     except BulkReadError:
         return {}                        # read message by message (with its warnings)
-    out = {}
-    for topic, bl in blocks.items():
-        if not bl:
+
+    todo: dict[str, cdr_columns.Columns] = {}
+    for topic, rows in found.items():
+        if not rows:
             continue
-        rows = bl[0] if len(bl) == 1 else np.concatenate(bl)
         try:
-            if topic == mocap_topic:
-                cols = cdr_rows.decode_markers(rows)
-                ok = cols is not None and _same_markers(cols, rows, store)
-            else:
-                cols = cdr_rows.decode_plates(rows)
-                ok = cols is not None and _same_plate(cols, rows, store)
+            cols = (cdr_columns.marker_columns if topic == mocap_topic else
+                    cdr_columns.plate_columns)(rows)
         except ValueError:
-            ok = False
-        if ok:
-            out[topic] = cols
+            cols = None
+        if cols is not None:
+            todo[topic] = cols
+    with ThreadPoolExecutor(max_workers=2) as pool:      # every block of every topic
+        list(pool.map(lambda task: task[0].decode(task[1]),
+                      [(c, span) for c in todo.values() for span in c.spans()]))
+    out = {}
+    for topic, cols in todo.items():
+        got = cols.result()
+        same = _same_markers if topic == mocap_topic else _same_plate
+        try:
+            if got is not None and same(got, found[topic], store):
+                out[topic] = got
+        except ValueError:
+            pass
     return out
 
 
 def _same_markers(cols, rows, store) -> bool:
     names, t, frame, pos = cols
     for i in (0, len(rows) - 1):
-        m = store.deserialize_cdr(rows[i].tobytes(), MARKER_TYPE)
+        m = store.deserialize_cdr(rows.row(i), MARKER_TYPE)
         ref = [(p.x, p.y, p.z) for p in m.positions]
         if list(m.marker_names) != names or m.frame_number != frame[i] or \
                 abs(stamp_of(m) - t[i]) > 1e-9 or not np.allclose(ref, pos[i], equal_nan=True):
@@ -104,7 +114,7 @@ def _same_markers(cols, rows, store) -> bool:
 def _same_plate(cols, rows, store) -> bool:
     _name, t, force, moment, cop, free = cols
     for i in (0, len(rows) - 1):
-        m = store.deserialize_cdr(rows[i].tobytes(), PLATE_TYPE)
+        m = store.deserialize_cdr(rows.row(i), PLATE_TYPE)
         ref = (m.force.x, m.force.y, m.force.z, m.moment.z, m.center_of_pressure.x,
                m.free_moment)
         got = (*force[i], moment[i, 2], cop[i, 0], free[i])
@@ -139,7 +149,7 @@ def read_lab_bag(path: str, mocap_topic: str = DEFAULT_MOCAP_TOPIC,
     """Markers and plates of a bag. ``plate_topics`` None: every ForcePlate topic.
 
     Topics whose messages share one layout are read in bulk (:mod:`bulk_read`,
-    :mod:`cdr_rows`); others, and damaged files, message by message with rosbags."""
+    :mod:`cdr_columns`); others, and damaged files, message by message with rosbags."""
     store = typestore()
     info = _metadata_info(path)
     columns: dict[str, tuple] = {}

@@ -1,9 +1,5 @@
-"""What the bulk readers (:mod:`.bulk_read`, :mod:`.mcap_rows`) return and raise."""
+"""What the bulk readers (:mod:`.bulk_read`, :mod:`.mcap_rows`) raise."""
 from __future__ import annotations
-
-import numpy as np
-
-Blocks = list[np.ndarray]       # (n, length) uint8 rows of serialized messages, per block
 
 
 class BulkReadError(RuntimeError):

@@ -8,10 +8,10 @@
   give the offset of every message; numpy gathers the message bytes from the memory-mapped
   file (uncompressed chunks) or from the decompressed chunk (zstd, lz4).
 
-Each topic comes back as a list of ``(n, length)`` uint8 blocks of serialized messages, in
-storage order, when all its messages have one length; ``None`` when they do not. (sqlite3
-checks only that the concatenation divides into n equal rows: a caller must verify each
-row's layout, as :mod:`cdr_rows` does, to rule out lengths that differ but add up.) Files that
+Each topic comes back as :class:`.message_rows.Rows` (its serialized messages, in storage
+order) when all its messages have one length; ``None`` when they do not. (sqlite3 checks
+only that the concatenation divides into n equal rows: a caller must verify each row's
+layout, as :mod:`cdr_rows` does, to rule out lengths that differ but add up.) Files that
 cannot be read this way (no summary or message index, an unknown compression, a damaged
 file) raise :class:`BulkReadError`: the caller then reads message by message with rosbags.
 """
@@ -22,28 +22,24 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from .bulk_errors import Blocks, BulkReadError
+from .bulk_errors import BulkReadError
 from .mcap_rows import mcap_file
+from .message_rows import Rows
 
-__all__ = ['Blocks', 'BulkReadError', 'read_fixed']
+__all__ = ['BulkReadError', 'Rows', 'read_fixed']
 
 
-def read_fixed(paths: list[str], storage: str, topics: list[str]) -> dict[str, Blocks | None]:
+def read_fixed(paths: list[str], storage: str, topics: list[str]) -> dict[str, Rows | None]:
     """Messages of ``topics`` in the storage files of one bag (``storage``: 'sqlite3' or
     'mcap'); topics absent from the files get an empty list."""
     read = {'sqlite3': _sqlite_file, 'mcap': mcap_file}.get(storage)
     if read is None:
         raise BulkReadError(f'no bulk reader for storage {storage!r}')
-    out: dict[str, Blocks | None] = {t: [] for t in topics}
+    out: dict[str, Rows | None] = {t: Rows(0) for t in topics}
     for path in paths:
-        for topic, blocks in read(str(path), topics).items():
-            if blocks is None or out[topic] is None:
+        for topic, rows in read(str(path), topics).items():
+            if out[topic] is not None and (rows is None or not out[topic].extend(rows)):
                 out[topic] = None
-            else:
-                out[topic] += blocks
-    for topic, blocks in out.items():
-        if blocks and len({b.shape[1] for b in blocks}) > 1:
-            out[topic] = None
     return out
 
 
@@ -51,7 +47,7 @@ def read_fixed(paths: list[str], storage: str, topics: list[str]) -> dict[str, B
 _ROWS_PER_SCAN = 1 << 18
 
 
-def _sqlite_file(path: str, topics: list[str]) -> dict[str, Blocks | None]:
+def _sqlite_file(path: str, topics: list[str]) -> dict[str, Rows | None]:
     uri = f'file:{path}?mode=ro'
     try:
         con = sqlite3.connect(uri, uri=True)
@@ -61,7 +57,7 @@ def _sqlite_file(path: str, topics: list[str]) -> dict[str, Blocks | None]:
     except sqlite3.Error as exc:
         raise BulkReadError(f'{path}: {exc}') from exc
     wanted = [(t, ids[t]) for t in topics if t in ids]
-    out: dict[str, Blocks | None] = {t: [] for t in topics}
+    out: dict[str, Rows | None] = {t: Rows(0) for t in topics}
     if not wanted or first is None:
         return out
     cols = ', '.join(
@@ -95,8 +91,7 @@ def _sqlite_file(path: str, topics: list[str]) -> dict[str, Blocks | None]:
             blob, n = row[2 * k:2 * k + 2]
             if out[topic] is None or not n:
                 continue
-            if len(blob) % n:
+            if len(blob) % n or not out[topic].extend(
+                    Rows.of_array(np.frombuffer(blob, np.uint8).reshape(n, len(blob) // n))):
                 out[topic] = None                     # certainly not one length
-                continue
-            out[topic].append(np.frombuffer(blob, np.uint8).reshape(n, len(blob) // n))
     return out

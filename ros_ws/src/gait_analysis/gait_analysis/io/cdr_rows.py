@@ -1,18 +1,18 @@
-"""ForcePlate and MarkerFrame messages as rows of CDR bytes, decoded and encoded with numpy.
+"""ForcePlate and MarkerFrame messages as rows of CDR bytes: their layouts, and encoding with numpy.
 
 A lab recording repeats one message layout: a plate's frame_id and name, a mocap system's
 marker names do not change, so every serialized message has the same length and its numbers
 sit at the same byte offsets. :func:`plate_layout` / :func:`marker_layout` find those offsets
 in one message (ROS 2 CDR: little-endian, 4-byte encapsulation header, alignment counted from
-the end of that header); the decoders then read whole columns of an ``(n, length)`` uint8
-array at once. Anything that does not fit (another length, other marker names) is reported
-as ``None`` so the caller can fall back to the per-message deserializer.
+the end of that header); the encoders here write whole columns of an ``(n, length)`` uint8
+array at once, and :mod:`.cdr_columns` reads them back.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
+
 
 _HEADER = 4                                     # CDR encapsulation header
 _LE = (0, 1)                                    # CDR_LE representation identifier
@@ -86,69 +86,24 @@ def marker_layout(msg) -> MarkerLayout:
     return MarkerLayout(len(msg), fn, (start, names_end), tuple(names), o)
 
 
-def _constant(rows: np.ndarray, *spans: tuple[int, int]) -> bool:
-    """Whether every row has the first row's bytes in ``spans`` (encapsulation, frame_id,
-    names: what makes the layout; a row of another layout fails this). One pass over the
-    rows as 8-byte words, the bytes outside the spans (stamps) masked out."""
-    rows = np.ascontiguousarray(rows)
-    end = max(b for _, b in spans)
-    width = 8 * ((end + 7) // 8)
-    if width > rows.shape[1]:
-        return all(bool((rows[:, a:b] == rows[0, a:b]).all()) for a, b in spans)
-    mask = np.zeros(width, np.uint8)
-    for a, b in spans:
-        mask[a:b] = 0xFF
-    w = rows[:, :width].view('<u8')
-    diff = np.bitwise_xor(w, w[0])
-    np.bitwise_and(diff, mask.view('<u8'), out=diff)
-    return not bool(diff.any())
-
-
-def _fields(rows: np.ndarray, **offsets) -> np.ndarray:
-    """Zero-copy structured view of C-contiguous ``(n, length)`` rows; ``offsets``: name ->
-    (offset, dtype)."""
-    rows = np.ascontiguousarray(rows)
+def fields_view(rows: np.ndarray, **offsets) -> np.ndarray:
+    """Zero-copy structured view of ``(n, length)`` rows whose last axis is contiguous;
+    ``offsets``: name -> (offset, dtype)."""
+    if rows.strides[-1] != 1:
+        rows = np.ascontiguousarray(rows)
     dt = np.dtype({'names': list(offsets), 'formats': [f for _, f in offsets.values()],
                    'offsets': [o for o, _ in offsets.values()], 'itemsize': rows.shape[1]})
     return rows.view(dt).reshape(len(rows))
 
 
-def stamps(rows: np.ndarray) -> np.ndarray:
-    """header.stamp of each row [s]."""
-    f = _fields(rows, sec=(4, '<i4'), nsec=(8, '<u4'))
-    return f['sec'] + f['nsec'] * 1e-9
-
-
-def decode_plates(rows: np.ndarray):
-    """(name, t, force, moment, cop, free_moment) of ``(n, length)`` ForcePlate rows, or None
-    when the rows do not share the first row's layout. Arrays are views into ``rows``."""
-    lay = plate_layout(rows[0].tobytes())
-    if rows.shape[1] != lay.length or not _constant(rows, (0, 4), (12, lay.values)):
-        return None
-    v = _fields(rows, v=(lay.values, ('<f8', 10)))['v']
-    return lay.name, stamps(rows), v[:, 0:3], v[:, 3:6], v[:, 6:9], v[:, 9]
-
-
-def decode_markers(rows: np.ndarray):
-    """(names, t, frame, positions (n, m, 3)) of MarkerFrame rows, or None when the rows do
-    not all carry the first row's marker names. Positions are a view into ``rows``."""
-    lay = marker_layout(rows[0].tobytes())
-    if rows.shape[1] != lay.length or not _constant(rows, (0, 4), (12, lay.frame_number),
-                                                    lay.names):
-        return None
-    m = len(lay.marker_names)
-    f = _fields(rows, frame=(lay.frame_number, '<u8'), pos=(lay.positions, ('<f8', (m, 3))))
-    return list(lay.marker_names), stamps(rows), f['frame'].astype(np.int64), f['pos']
-
-
 def _put_stamps(rows: np.ndarray, t: np.ndarray) -> None:
     ns = np.round(np.asarray(t, float) * 1e9).astype(np.int64)
-    f = _fields(rows, sec=(4, '<i4'), nsec=(8, '<u4'))
+    f = fields_view(rows, sec=(4, '<i4'), nsec=(8, '<u4'))
     f['sec'], f['nsec'] = np.divmod(ns, 1_000_000_000)
 
 
 def _tile(template, n: int) -> np.ndarray:
-    """n C-contiguous copies of one serialized message (so :func:`_fields` writes into it)."""
+    """n C-contiguous copies of one serialized message (so :func:`fields_view` writes into it)."""
     return np.tile(np.frombuffer(bytes(template), np.uint8), (n, 1))
 
 
@@ -159,7 +114,7 @@ def encode_plates(template: bytes, t, force, moment, cop, free) -> np.ndarray:
     n = len(t)
     rows = _tile(template, n)
     _put_stamps(rows, t)
-    _fields(rows, v=(lay.values, ('<f8', 10)))['v'] = np.concatenate(
+    fields_view(rows, v=(lay.values, ('<f8', 10)))['v'] = np.concatenate(
         [force, moment, cop, np.reshape(free, (n, 1))], axis=1)
     return rows
 
@@ -171,6 +126,6 @@ def encode_markers(template: bytes, t, frame, positions) -> np.ndarray:
     rows = _tile(template, n)
     _put_stamps(rows, t)
     m = len(lay.marker_names)
-    f = _fields(rows, frame=(lay.frame_number, '<u8'), pos=(lay.positions, ('<f8', (m, 3))))
+    f = fields_view(rows, frame=(lay.frame_number, '<u8'), pos=(lay.positions, ('<f8', (m, 3))))
     f['frame'], f['pos'] = frame, np.reshape(positions, (n, m, 3))
     return rows

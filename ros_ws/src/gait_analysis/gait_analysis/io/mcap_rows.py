@@ -1,19 +1,19 @@
 """Whole topics out of an MCAP storage file: the summary's chunk indexes and each chunk's
-message indexes give the offset of every message; numpy gathers the message bytes from the
-memory-mapped file (uncompressed chunks) or from the decompressed chunk (zstd, lz4). Blocks
-and errors as :mod:`.bulk_read` describes them. (MCAP format: https://mcap.dev/spec.)
+message indexes give the offset of every message, in the memory-mapped file (uncompressed
+chunks) or in the decompressed chunk (zstd, lz4). The messages stay there: each topic is a
+:class:`.message_rows.Rows` of offsets. Errors as :mod:`.bulk_read` describes them. (MCAP
+format: https://mcap.dev/spec.)
 """
 from __future__ import annotations
 
 import mmap
 import struct
 import zlib
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
 
-from .bulk_errors import Blocks, BulkReadError
+from .bulk_errors import BulkReadError
+from .message_rows import Rows
 
 _MAGIC = b'\x89MCAP0\r\n'
 _OP_FOOTER, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_MESSAGE_INDEX, _OP_CHUNK_INDEX = \
@@ -98,24 +98,28 @@ def _message_offsets(mm, pos: int) -> np.ndarray:
     return pairs[:, 1].astype(np.int64)
 
 
-def _gather(buf: np.ndarray, at: np.ndarray) -> np.ndarray | None:
-    """(n, length) data of the message records at byte offsets ``at`` of ``buf``, or None
-    when they do not all have one length."""
+def _rows_at(buf: np.ndarray, at: np.ndarray) -> Rows | None:
+    """The data of the message records at byte offsets ``at`` of ``buf`` (left in ``buf``),
+    or None when they are seen here not to have one length. The rest of the records' heads
+    (type, length) are checked as the rows are read (:class:`.message_rows.Rows`)."""
     if not len(at):
-        return np.empty((0, 0), np.uint8)
-    if at.max() + _MESSAGE_HEAD > len(buf) or not (buf[at] == _OP_MESSAGE).all():
+        return Rows(0)
+    first = int(at[0])
+    if at.min() < 0 or at.max() + 9 > len(buf) or buf[first] != _OP_MESSAGE:
         raise BulkReadError('MCAP message index points outside message records')
-    lengths = np.ascontiguousarray(sliding_window_view(buf, 8)[at + 1]).view('<u8').ravel()
-    if (lengths != lengths[0]).any():
-        return None
-    n = int(lengths[0]) - (_MESSAGE_HEAD - 9)
-    if at.max() + _MESSAGE_HEAD + n > len(buf):
+    fixed = buf[first:first + 9].tobytes()                # the record's type and length
+    n = int.from_bytes(fixed[1:], 'little') - (_MESSAGE_HEAD - 9)
+    if n < 0:
+        raise BulkReadError(f'MCAP message record at byte {first} too short')
+    late = at[at + _MESSAGE_HEAD + n > len(buf)]          # would run past the buffer
+    if len(late):
+        if any(buf[int(p):int(p) + 9].tobytes() != fixed for p in late):
+            return None
         raise BulkReadError('MCAP message runs past the end of its chunk')
-    return sliding_window_view(buf, n)[at + _MESSAGE_HEAD] if n else \
-        np.empty((len(at), 0), np.uint8)
+    return Rows.at_offsets(buf, at, n, head=_MESSAGE_HEAD, fixed=fixed)
 
 
-def mcap_file(path: str, topics: list[str]) -> dict[str, Blocks | None]:
+def mcap_file(path: str, topics: list[str]) -> dict[str, Rows | None]:
     with open(path, 'rb') as f:
         try:
             mm = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
@@ -132,13 +136,13 @@ def mcap_file(path: str, topics: list[str]) -> dict[str, Blocks | None]:
             pass
 
 
-def _mcap_topics(mm, topics: list[str]) -> dict[str, Blocks | None]:
+def _mcap_topics(mm, topics: list[str]) -> dict[str, Rows | None]:
     channels, chunks = summary(mm)
     whole = np.frombuffer(mm, np.uint8)
     want = {cid: t for cid, t in channels.items() if t in topics}
-    out: dict[str, Blocks | None] = {t: [] for t in topics}
-    # offsets into the file of uncompressed chunks: gathered at once (after any compressed
-    # chunks, for a file that mixes both; callers order by stamp)
+    out: dict[str, Rows | None] = {t: Rows(0) for t in topics}
+    # offsets into the file of uncompressed chunks: one Rows part per topic (after any
+    # compressed chunks, for a file that mixes both; callers order by stamp)
     direct: dict[str, list[np.ndarray]] = {t: [] for t in topics}
     for ch in chunks:
         cids = [c for c in ch['index'] if c in want]
@@ -168,14 +172,15 @@ def _mcap_topics(mm, topics: list[str]) -> dict[str, Blocks | None]:
             continue
         buf = np.frombuffer(unpack(bytes(mm[base:base + nbytes])), np.uint8)
         for topic, offs in by_topic.items():
-            if out[topic] is None:
-                continue
-            rows = _gather(buf, np.sort(np.concatenate(offs)))
-            out[topic] = None if rows is None else out[topic] + [rows]
-    todo = [t for t, offs in direct.items() if offs and out[t] is not None]
-    with ThreadPoolExecutor(max_workers=2) as pool:     # numpy copies without the GIL
-        gathered = list(pool.map(lambda t, w=whole: _gather(w, np.concatenate(direct[t])), todo))
-    for topic, rows in zip(todo, gathered):
-        out[topic] = None if rows is None else out[topic] + [rows]
-    del whole
+            _append(out, topic, _rows_at(buf, np.sort(np.concatenate(offs))))
+    for topic, offs in direct.items():
+        if offs:
+            _append(out, topic, _rows_at(whole, np.concatenate(offs)))
     return out
+
+
+def _append(out: dict[str, Rows | None], topic: str, rows: Rows | None) -> None:
+    """Add ``rows`` to the topic's; the topic becomes None (not one length) when they or
+    their length do not fit."""
+    if out[topic] is not None and (rows is None or not out[topic].extend(rows)):
+        out[topic] = None
