@@ -1,5 +1,6 @@
 """Bulk bag reading (bulk_read + cdr_rows) against rosbags' per-message path."""
 import os
+import zlib
 
 import numpy as np
 import pytest
@@ -228,3 +229,41 @@ def test_rows_at_offsets_check_each_record_head():
         list(rows.blocks(2))
     with pytest.raises(BulkReadError):
         message_rows.Rows.at_offsets(buf, np.array([0, 95]), 8, head=2)
+
+
+def _set_chunk_crcs(path: str) -> list[int]:
+    """Write each chunk's CRC of its (uncompressed) records into its header, as writers
+    other than rosbags do; the byte offsets of the chunks' records."""
+    data = bytearray(open(path, 'rb').read())
+    bases = []
+    for ch in mcap_rows.summary(bytes(data))[1]:
+        s = ch['start']                   # op, length, 2 times, size, crc, compression, n
+        clen = int.from_bytes(data[s + 37:s + 41], 'little')
+        nbytes = int.from_bytes(data[s + 41 + clen:s + 49 + clen], 'little')
+        base = s + 49 + clen
+        data[s + 33:s + 37] = zlib.crc32(bytes(data[base:base + nbytes])).to_bytes(4, 'little')
+        bases.append(base)
+    open(path, 'wb').write(data)
+    return bases
+
+
+def test_mcap_chunk_checksums_are_checked(tmp_path):
+    """A chunk with a CRC is read in bulk when it matches; one changed byte in its records
+    is refused by the bulk reader and reported by the read, never decoded."""
+    m, plates = _recording(120, 3)
+    bag = str(tmp_path / 'crc')
+    bag_write.write_lab_bag(bag, m, plates, storage='mcap')
+    path = [os.path.join(bag, f) for f in os.listdir(bag) if f.endswith('.mcap')][0]
+    bases = _set_chunk_crcs(path)
+    assert len(read_fixed([path], 'mcap', ['/mocap/markers'])['/mocap/markers']) == 120
+    lab = bag_read.read_lab_bag(bag)
+    assert lab.complete and np.array_equal(lab.markers.positions, m.positions, equal_nan=True)
+    with open(path, 'r+b') as f:
+        f.seek(bases[0] + 500)
+        b = f.read(1)
+        f.seek(bases[0] + 500)
+        f.write(bytes([b[0] ^ 0xFF]))
+    with pytest.raises(BulkReadError, match='checksum'):
+        read_fixed([path], 'mcap', ['/mocap/markers'])
+    lab = bag_read.read_lab_bag(bag)
+    assert not lab.complete and any('checksum' in w for w in lab.warnings)

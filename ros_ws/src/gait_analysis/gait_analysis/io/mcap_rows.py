@@ -94,8 +94,7 @@ def _message_offsets(mm, pos: int) -> np.ndarray:
         raise BulkReadError(f'no MCAP message index at byte {pos}')
     cur.take('QH')
     nbytes = cur.take('I')
-    pairs = np.frombuffer(mm, '<u8', nbytes // 8, cur.pos).reshape(-1, 2)
-    return pairs[:, 1].astype(np.int64)
+    return np.frombuffer(mm, '<u8', nbytes // 8, cur.pos)[1::2]     # (log time, offset)
 
 
 def _rows_at(buf: np.ndarray, at: np.ndarray) -> Rows | None:
@@ -159,23 +158,29 @@ def _mcap_topics(mm, topics: list[str]) -> dict[str, Rows | None]:
         base = cur.pos
         unpack = _decompressor(compression)
         if crc:                      # damaged bytes must not be read as data (CRC of the
-            raw = bytes(mm[base:base + nbytes])          # uncompressed records)
+            raw = memoryview(mm)[base:base + nbytes]     # uncompressed records)
             plain = raw if unpack is None else unpack(raw)
-            if len(plain) != size or zlib.crc32(plain) != crc:
+            ok = len(plain) == size and zlib.crc32(plain) == crc
+            del raw, plain                               # (the mapping closes without views)
+            if not ok:
                 raise BulkReadError(f'MCAP chunk at byte {ch["start"]} fails its checksum')
         by_topic: dict[str, list[np.ndarray]] = {}
         for cid in cids:
             by_topic.setdefault(want[cid], []).append(_message_offsets(mm, ch['index'][cid]))
         if unpack is None:
             for topic, offs in by_topic.items():
-                direct[topic].append(np.sort(np.concatenate(offs)) + base)
+                direct[topic].append((offs[0] if len(offs) == 1 else np.concatenate(offs))
+                                     + np.uint64(base))
             continue
         buf = np.frombuffer(unpack(bytes(mm[base:base + nbytes])), np.uint8)
         for topic, offs in by_topic.items():
-            _append(out, topic, _rows_at(buf, np.sort(np.concatenate(offs))))
+            _append(out, topic, _rows_at(buf, np.sort(np.concatenate(offs)).astype(np.int64)))
     for topic, offs in direct.items():
         if offs:
-            _append(out, topic, _rows_at(whole, np.concatenate(offs)))
+            at = np.concatenate(offs).astype(np.int64)
+            if len(at) > 1 and not (at[1:] > at[:-1]).all():
+                at.sort()         # file order (the chunks do not overlap; an index may list
+            _append(out, topic, _rows_at(whole, at))       # its channels' messages apart)
     return out
 
 
