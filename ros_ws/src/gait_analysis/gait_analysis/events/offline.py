@@ -60,8 +60,9 @@ def detect_events(markers: MarkerData | None, plates: list[PlateData],
     heel and toe heights, see :func:`kinematic_events`).
 
     ``workers`` 2: for a recording of ``PARALLEL_MIN_FRAMES`` marker frames or more, the
-    plates' and the left foot's events are found in a forked child (:mod:`.forked`) while
-    this process does the right foot. The same events and warnings either way.
+    first half of the plates' and the left foot's events are found in a forked child
+    (:mod:`.forked`) while this process does the other plates and the right foot. The same
+    events and warnings either way.
     """
     cfg = cfg or DetectionConfig()
     warnings: list[str] = []
@@ -74,15 +75,17 @@ def detect_events(markers: MarkerData | None, plates: list[PlateData],
             warnings.append(f'no marker events and no marker side assignment: {exc}')
             markers = None
     if markers is not None and workers > 1 and len(markers.t) >= PARALLEL_MIN_FRAMES:
-        beside = Beside(_plates_and_left, plates, markers, cfg)
+        half = (len(plates) + 1) // 2
+        beside = Beside(_share, plates[:half], markers, cfg, 'left')
         try:
-            right = foot_events(markers, 'right', cfg)  # (the child's share meanwhile)
+            mine = _share(plates[half:], markers, cfg, 'right')  # (the child's meanwhile)
         except BaseException:
             beside.cancel()
             raise
-        parts = [*beside.result(), right]
+        theirs = beside.result()
+        parts = theirs[:-1] + mine[:-1] + [theirs[-1], mine[-1]]     # the serial order
     else:
-        parts = _plates_and_left(plates, markers, cfg)
+        parts = _share(plates, markers, cfg, 'left')
         if markers is not None:
             parts.append(foot_events(markers, 'right', cfg))
     for ev, w in parts:
@@ -94,15 +97,15 @@ def detect_events(markers: MarkerData | None, plates: list[PlateData],
     return sort_events(events), warnings
 
 
-def _plates_and_left(plates: list[PlateData], markers: MarkerData | None,
-                     cfg: DetectionConfig) -> list[tuple[list[GaitEvent], list[str]]]:
-    """(events, warnings) of each plate, then of the left foot's markers (if any)."""
+def _share(plates: list[PlateData], markers: MarkerData | None, cfg: DetectionConfig,
+           side: str) -> list[tuple[list[GaitEvent], list[str]]]:
+    """(events, warnings) of each plate, then of one foot's markers (if any)."""
     out = []
     for plate in plates:
         w: list[str] = []
         out.append((plate_events(plate, markers, cfg, w), w))
     if markers is not None:
-        out.append(foot_events(markers, 'left', cfg))
+        out.append(foot_events(markers, side, cfg))
     return out
 
 
