@@ -127,22 +127,23 @@ class _MarkerColumns(Columns):
         return list(self.lay.marker_names), self.t, self.frame, self.pos
 
 
+def _columns(rows: Rows | np.ndarray, layout_of, kind) -> Columns | None:
+    rows = _rows(rows)
+    first = rows.row(0)
+    lay = layout_of(first)
+    return kind(rows, lay, first) if rows.length == lay.length else None
+
+
 def plate_columns(rows: Rows | np.ndarray) -> Columns | None:
     """The decoding of ForcePlate rows (None when the first row's layout has another
     length); its result as :func:`decode_plates` gives it."""
-    rows = _rows(rows)
-    first = rows.row(0)
-    lay = plate_layout(first)
-    return _PlateColumns(rows, lay, first) if rows.length == lay.length else None
+    return _columns(rows, plate_layout, _PlateColumns)
 
 
 def marker_columns(rows: Rows | np.ndarray) -> Columns | None:
     """The decoding of MarkerFrame rows (None when the first row's layout has another
     length); its result as :func:`decode_markers` gives it."""
-    rows = _rows(rows)
-    first = rows.row(0)
-    lay = marker_layout(first)
-    return _MarkerColumns(rows, lay, first) if rows.length == lay.length else None
+    return _columns(rows, marker_layout, _MarkerColumns)
 
 
 def decode_plates(rows: Rows | np.ndarray):
