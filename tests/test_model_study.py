@@ -319,6 +319,20 @@ def test_cli_refuses_bad_arguments_in_one_line():
         assert r.returncode == 2 and msg in r.stderr, r.stderr
 
 
+def test_per_subject_conditions_default_to_the_springs_and_take_all_five(monkeypatch):
+    """--per-subject solves 0.56, 0.98 and 1.4 unless told otherwise; named in full, all
+    five conditions are kept (they used to fall back to the three springs)."""
+    from toe_opt import model_study_cli
+    seen = []
+    monkeypatch.setattr(model_study_cli, 'per_subject',
+                        lambda args, *rest: seen.append(args.conditions) or 0)
+    base = ['--per-subject', '--study', STUDY, '--variants', 'speed-effort']
+    assert model_study_cli.main(base) == 0
+    assert model_study_cli.main(base + ['--conditions', 'inf,0,0.56,0.98,1.4']) == 0
+    assert model_study_cli.main(base + ['--conditions', '0.98']) == 0
+    assert seen == ['0.56,0.98,1.4', '0,0.56,0.98,1.4,inf', '0.98']
+
+
 def test_per_subject_spread_says_why_recommendations_agree():
     from toe_opt.tuning.subject_study import recommendation_spread
 

@@ -25,7 +25,7 @@ from .model.anthropometry import Anthropometry
 from .model.gait_domains import sequences_for
 from .solutions.solution_cache import write_json_atomic
 from .machine import cpu_name
-from .model_study_per_subject import per_subject
+from .model_study_per_subject import PER_SUBJECT_CONDITIONS, per_subject
 from .model_study_text import summary_lines
 from .tuning.model_study import CONDITIONS, run_variant
 from .tuning.study_cache import StudyCache, cache_dir as study_cache_dir
@@ -46,8 +46,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--speed', type=float, help='one walking speed [m/s] for every condition')
     ap.add_argument('--variants', default=','.join(v.name for v in VARIANTS),
                     help='comma-separated variant names (default: all)')
-    ap.add_argument('--conditions', default=','.join(CONDITIONS),
-                    help='comma-separated subset of 0,0.56,0.98,1.4,inf')
+    ap.add_argument('--conditions', default=None,
+                    help='comma-separated subset of 0,0.56,0.98,1.4,inf (default: all five; '
+                    'with --per-subject 0.56,0.98,1.4)')
     ap.add_argument('--nodes', type=int, default=11,
                     help="collocation points per domain of the paper's sequence (a sequence "
                     'with fewer domains gets as many points per step)')
@@ -125,9 +126,11 @@ def main(argv=None) -> int:
         variants = [variant_named(v.strip()) for v in args.variants.split(',') if v.strip()]
         if args.sequences:
             variants = _only_sequences(variants, args.sequences)
-        conds = tuple(c for c in CONDITIONS
-                      if c in {x.strip() for x in args.conditions.split(',')})
-        unknown = {x.strip() for x in args.conditions.split(',')} - set(CONDITIONS)
+        given = {x.strip() for x in (args.conditions or ','.join(
+            PER_SUBJECT_CONDITIONS if args.per_subject else CONDITIONS)).split(',')}
+        conds = tuple(c for c in CONDITIONS if c in given)
+        unknown = given - set(CONDITIONS)
+        args.conditions = ','.join(conds)
         if unknown or not conds:
             raise ValueError(f'--conditions: unknown {sorted(unknown)}; use {",".join(CONDITIONS)}')
         if not (1.2 <= args.height <= 2.2 and 30 <= args.mass <= 150):

@@ -7,14 +7,16 @@ import time
 from .solutions.solution_cache import write_json_atomic
 from .tuning.model_study import CONDITIONS
 
+# 0 and the locked toe verified for no body in the paper's sequence (README): not by default
+PER_SUBJECT_CONDITIONS = ('0.56', '0.98', '1.4')
+
 
 def per_subject(args, variants, study, options, machine: str) -> int:
     """``--per-subject``: run, print, write; 0 when it ran (``machine``: cores and CPU, for
     the file)."""
     from toe_study.model_comparison import preference_agreement
     from .tuning.subject_study import recommendation_spread, run_subjects, subjects_from_study
-    conds = [c for c in CONDITIONS if c in args.conditions.split(',')] \
-        if args.conditions != ','.join(CONDITIONS) else ['0.56', '0.98', '1.4']
+    conds = [c for c in CONDITIONS if c in args.conditions.split(',')]   # (main's choice)
     subjects = subjects_from_study(study, conds)
     if args.subjects:
         want = {int(x) for x in args.subjects.split(',') if x.strip()}
