@@ -333,6 +333,34 @@ def test_per_subject_conditions_default_to_the_springs_and_take_all_five(monkeyp
     assert seen == ['0.56,0.98,1.4', '0,0.56,0.98,1.4,inf', '0.98']
 
 
+@pytest.mark.parametrize('sequence', ['coincident', 'ho-after-lhs'])
+def test_per_subject_starts_from_the_sequences_own_reference(monkeypatch, sequence):
+    """The tallest subject's first condition starts from the sequence's shipped passive
+    reference where there is one (coincident), else the paper sequence's (resequenced);
+    the solver is stubbed: only the start is checked."""
+    from toe_opt.tuning import subject_study
+    from toe_opt.tuning.variants import variant_named
+
+    class Dummy:
+        def __init__(self, *a, **k):
+            self.spring = self.locked = self
+
+        def set_subject(self, params):
+            pass
+    seeds = []
+
+    def first(run, cond, speed, seed, log, same=False):
+        seeds.append(seed.sequence)
+        raise StopIteration
+    monkeypatch.setattr(subject_study, '_Sequence', Dummy)
+    monkeypatch.setattr(subject_study, '_first', first)
+    subj = subject_study.Subject(1, 1.80, 75.0, {'0.98': 1.1})
+    with pytest.raises(StopIteration):
+        subject_study.run_subjects([subj], variant_named('speed-effort'), SolveOptions(),
+                                   lambda s: None, ('0.98',), sequence=sequence)
+    assert seeds == [sequence if sequence == 'coincident' else 'paper']
+
+
 def test_per_subject_spread_says_why_recommendations_agree():
     from toe_opt.tuning.subject_study import recommendation_spread
 

@@ -4,7 +4,8 @@ For one variant and one contact sequence, every subject is solved at the tested 
 (the spring chain of :data:`model_study.ORDER`), then the free-k passive spring (k*). The
 subjects are solved tallest first (the shipped passive reference is a 1.83 m body), each from
 the one before it, the next shorter body: its solution of the same condition, scaled to the
-new body, then a speed ramp to the new speed. The recommendation is the tested condition
+new body, then a speed ramp to the new speed. The tallest starts from the sequence's own
+shipped passive reference where there is one. The recommendation is the tested condition
 with the lowest *converged and verified* cost. Units: m, kg, m/s; k* in N m/rad and Nm/deg.
 """
 from __future__ import annotations
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 from ..collocation.transcription import SolveOptions
 from ..model.anthropometry import Anthropometry
 from ..model.stiffness import DEG
-from ..solutions.reference import load_reference
+from ..solutions.reference import load_reference, sequence_reference
 from ..solutions.solution import StepSolution
 from .model_study import ORDER, Log, _first, _ok, _Sequence
 from .variants import Variant
@@ -50,7 +51,9 @@ def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOption
     first = order[0]
     p0 = Anthropometry.from_subject(first.height_m, first.mass_kg, '9link')
     run = _Sequence(p0, variant, sequence, options, log, mesh=mesh)
-    ref = load_reference('9link', 'passive') or load_reference('9link')
+    # the sequence's own shipped passive reference (as the model study starts a sequence),
+    # else the paper sequence's, resequenced
+    ref = sequence_reference('9link', 'passive', sequence) or load_reference('9link')
     previous: dict[str, StepSolution] = {}
     out = []
     for subj in order:
