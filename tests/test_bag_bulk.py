@@ -1,4 +1,4 @@
-"""Bulk bag reading (bulk_read + cdr_rows) against rosbags' per-message path."""
+"""Bulk bag reading (bulk_read, message_rows, cdr_rows + cdr_columns) against rosbags' per-message path."""
 import os
 import zlib
 
