@@ -361,6 +361,42 @@ def test_per_subject_starts_from_the_sequences_own_reference(monkeypatch, sequen
     assert seeds == [sequence if sequence == 'coincident' else 'paper']
 
 
+def test_per_subject_failed_first_start_is_solved_again_from_the_paper_optimum(monkeypatch):
+    """When the tallest subject's first condition does not converge from the coincident
+    reference, it is solved in the paper sequence at the same body and speed and the
+    coincident solve starts again from that optimum (the model study's borrowed start);
+    the solver is stubbed: only the order of starts is checked."""
+    from types import SimpleNamespace
+    from toe_opt.tuning import subject_study
+    from toe_opt.tuning.variants import variant_named
+
+    class Dummy:
+        def __init__(self, params, variant, sequence, *a, **k):
+            self.spring = self.locked = self
+            self.sequence, self.params = sequence, params
+
+        def set_subject(self, params):
+            pass
+    calls = []
+
+    def first(run, cond, speed, seed, log, same=False):
+        calls.append((run.sequence, seed.sequence))
+        ok = len(calls) > 1
+        return SimpleNamespace(sequence=run.sequence, stats={'success': ok, 'cost': 1.0},
+                               verified=ok)
+
+    def stop(*a):
+        raise StopIteration
+    monkeypatch.setattr(subject_study, '_Sequence', Dummy)
+    monkeypatch.setattr(subject_study, '_first', first)
+    monkeypatch.setattr(subject_study, '_k_star', stop)
+    subj = subject_study.Subject(1, 1.80, 75.0, {'0.98': 1.1})
+    with pytest.raises(StopIteration):
+        subject_study.run_subjects([subj], variant_named('speed-effort'), SolveOptions(),
+                                   lambda s: None, ('0.98',), sequence='coincident')
+    assert calls == [('coincident', 'coincident'), ('paper', 'paper'), ('coincident', 'paper')]
+
+
 def test_per_subject_spread_says_why_recommendations_agree():
     from toe_opt.tuning.subject_study import recommendation_spread
 

@@ -55,13 +55,15 @@ def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOption
     # else the paper sequence's, resequenced
     ref = sequence_reference('9link', 'passive', sequence) or load_reference('9link')
     previous: dict[str, StepSolution] = {}
+    paper: list[_Sequence] = []             # the paper sequence's NLPs, built when needed
     out = []
     for subj in order:
         t0 = time.perf_counter()
         params = Anthropometry.from_subject(subj.height_m, subj.mass_kg, '9link')
-        run.params = params                 # every NLP of the run takes it when next used
-        run.spring.set_subject(params)
-        run.locked.set_subject(params)
+        for r in [run] + paper:
+            r.params = params               # every NLP of the run takes it when next used
+            r.spring.set_subject(params)
+            r.locked.set_subject(params)
         log(f' subject {subj.subject}: {subj.height_m:.2f} m / {subj.mass_kg:.1f} kg')
         done: dict[str, StepSolution] = {}
         points = {}
@@ -74,6 +76,9 @@ def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOption
             else:                                        # another body, or the reference
                 seed = previous.get(cond) or next(iter(done.values()), None) or ref
                 sol = _first(run, cond, speed, seed, log)
+                if seed is ref and sequence != 'paper' and not _ok(sol):
+                    sol = _from_paper_optimum(run, paper, cond, speed, sol, variant,
+                                              options, log, mesh)
             points[cond] = {'cost': float(sol.stats['cost']),
                             'converged': bool(sol.stats['success']),
                             'verified': bool(sol.verified)}
@@ -97,6 +102,25 @@ def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOption
         if on_subject is not None:
             on_subject(sorted(out, key=lambda r: r['subject']))
     return sorted(out, key=lambda r: r['subject'])
+
+
+def _from_paper_optimum(run: _Sequence, paper: list, cond: str, speed, sol: StepSolution,
+                        variant: Variant, options: SolveOptions, log: Log,
+                        mesh: str) -> StepSolution:
+    """A start from the reference that failed in another sequence, again from the paper
+    sequence's optimum at the same condition, body and speed (the model study's borrowed
+    start: from a paper-formulation reference the speed-matched coincident solve crept for
+    1000 iterations per ramp step). ``sol`` stands when that does not converge and verify."""
+    if not paper:
+        paper.append(_Sequence(run.params, variant, 'paper', options, log, mesh=mesh))
+    pap = paper[0]
+    ref = load_reference('9link', 'passive') or load_reference('9link')
+    base = _first(pap, cond, speed, ref, log)
+    if not _ok(base):
+        return sol
+    log(f'  {variant.name} {run.sequence} {cond}: again, from the paper sequence\'s optimum')
+    again = _first(run, cond, speed, base, log)
+    return again if _ok(again) else sol
 
 
 def recommendation(points: dict) -> dict:
