@@ -397,6 +397,42 @@ def test_per_subject_failed_first_start_is_solved_again_from_the_paper_optimum(m
     assert calls == [('coincident', 'coincident'), ('paper', 'paper'), ('coincident', 'paper')]
 
 
+def test_per_subject_failed_condition_gets_a_start_from_its_solved_neighbour(monkeypatch):
+    """A condition that failed (0.98 from the reference here) is solved once more from the
+    same body's nearest solved condition, and counts when that converges and verifies; the
+    next body then starts each condition from this one's (solver stubbed)."""
+    from types import SimpleNamespace
+    from toe_opt.tuning import subject_study
+    from toe_opt.tuning.variants import variant_named
+
+    class Dummy:
+        def __init__(self, params, variant, sequence, *a, **k):
+            self.spring = self.locked = self
+            self.sequence, self.params = sequence, params
+
+        def set_subject(self, params):
+            pass
+    calls = []
+
+    def first(run, cond, speed, seed, log, same=False):
+        calls.append((cond, getattr(seed, 'tag', 'reference')))
+        ok = len(calls) > 1
+        return SimpleNamespace(tag=f'{cond} of {speed}', sequence='paper', options={},
+                               stats={'success': ok, 'cost': float(cond)}, verified=ok)
+    monkeypatch.setattr(subject_study, '_Sequence', Dummy)
+    monkeypatch.setattr(subject_study, '_first', first)
+    monkeypatch.setattr(subject_study, '_k_star',
+                        lambda *a: SimpleNamespace(stats={'success': False}, verified=False))
+    subjects = [subject_study.Subject(1, 1.80, 75.0, {'0.98': 1.1, '1.4': 1.2}),
+                subject_study.Subject(2, 1.70, 65.0, {'0.98': 1.3, '1.4': 1.4})]
+    rows = subject_study.run_subjects(subjects, variant_named('speed-effort'), SolveOptions(),
+                                      lambda s: None, ('0.98', '1.4'), sequence='paper')
+    assert calls == [('0.98', 'reference'), ('1.4', 'reference'), ('0.98', '1.4 of 1.2'),
+                     ('0.98', '0.98 of 1.1'), ('1.4', '0.98 of 1.3')]
+    assert rows[0]['points']['0.98'] == {'cost': 0.98, 'converged': True, 'verified': True}
+    assert rows[0]['recommended'] == '0.98' and rows[1]['recommended'] == '0.98'
+
+
 def test_per_subject_spread_says_why_recommendations_agree():
     from toe_opt.tuning.subject_study import recommendation_spread
 

@@ -18,7 +18,8 @@ from ..model.anthropometry import Anthropometry
 from ..model.stiffness import DEG
 from ..solutions.reference import load_reference, sequence_reference
 from ..solutions.solution import StepSolution
-from .model_study import ORDER, Log, _first, _ok, _Sequence
+from ..model.toe_models import toe_locked
+from .model_study import ORDER, Log, _first, _nearest, _ok, _Sequence
 from .variants import Variant
 
 
@@ -73,16 +74,26 @@ def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOption
             speed = subj.speeds_m_s.get(cond)
             if parent in done:                           # this subject's neighbour
                 sol = _first(run, cond, speed, done[parent], log, same=True)
-            else:                                        # another body, or the reference
-                seed = previous.get(cond) or next(iter(done.values()), None) or ref
+            else:           # another body (this condition, else any), else the reference
+                seed = (previous.get(cond) or next(iter(done.values()), None)
+                        or next(iter(previous.values()), None) or ref)
                 sol = _first(run, cond, speed, seed, log)
                 if seed is ref and sequence != 'paper' and not _ok(sol):
                     sol = _from_paper_optimum(run, paper, cond, speed, sol, variant,
                                               options, log, mesh)
-            points[cond] = {'cost': float(sol.stats['cost']),
-                            'converged': bool(sol.stats['success']),
-                            'verified': bool(sol.verified)}
+            points[cond] = _point(sol)
             if _ok(sol):
+                done[cond] = previous[cond] = sol
+        # a condition that failed: once more, from this body's nearest solved condition
+        for cond in [c for c, _ in ORDER if c in conditions and c not in done]:
+            near = _nearest(cond, done)
+            if near is None:
+                break
+            log(f'  {variant.name} {sequence} {cond}: again, from {near} Nm/deg')
+            sol = _first(run, cond, subj.speeds_m_s.get(cond), done[near], log,
+                         same=(cond == 'inf') == toe_locked(done[near].options))
+            if _ok(sol):
+                points[cond] = _point(sol)
                 done[cond] = previous[cond] = sol
         k_star = None
         if done:
@@ -102,6 +113,11 @@ def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOption
         if on_subject is not None:
             on_subject(sorted(out, key=lambda r: r['subject']))
     return sorted(out, key=lambda r: r['subject'])
+
+
+def _point(sol: StepSolution) -> dict:
+    return {'cost': float(sol.stats['cost']), 'converged': bool(sol.stats['success']),
+            'verified': bool(sol.verified)}
 
 
 def _from_paper_optimum(run: _Sequence, paper: list, cond: str, speed, sol: StepSolution,
