@@ -333,27 +333,40 @@ def test_per_subject_conditions_default_to_the_springs_and_take_all_five(monkeyp
     assert seen == ['0.56,0.98,1.4', '0,0.56,0.98,1.4,inf', '0.98']
 
 
+class _StubSequence:
+    """Stands in for the per-subject run's StudySequence: no NLP, only its name."""
+
+    def __init__(self, params, variant, sequence, *a, **k):
+        self.spring = self.locked = self
+        self.sequence, self.params = sequence, params
+
+    def set_subject(self, params):
+        pass
+
+
+def _stub_solves(monkeypatch, first, k_star=None):
+    """run_subjects with StudySequence, _first (``first``) and _k_star stubbed."""
+    from types import SimpleNamespace
+    from toe_opt.tuning import subject_study
+    monkeypatch.setattr(subject_study, '_Sequence', _StubSequence)
+    monkeypatch.setattr(subject_study, '_first', first)
+    monkeypatch.setattr(subject_study, '_k_star', k_star or (
+        lambda *a: SimpleNamespace(stats={'success': False}, verified=False)))
+    return subject_study
+
+
 @pytest.mark.parametrize('sequence', ['coincident', 'ho-after-lhs'])
 def test_per_subject_starts_from_the_sequences_own_reference(monkeypatch, sequence):
     """The tallest subject's first condition starts from the sequence's shipped passive
     reference where there is one (coincident), else the paper sequence's (resequenced);
     the solver is stubbed: only the start is checked."""
-    from toe_opt.tuning import subject_study
     from toe_opt.tuning.variants import variant_named
-
-    class Dummy:
-        def __init__(self, *a, **k):
-            self.spring = self.locked = self
-
-        def set_subject(self, params):
-            pass
     seeds = []
 
     def first(run, cond, speed, seed, log, same=False):
         seeds.append(seed.sequence)
         raise StopIteration
-    monkeypatch.setattr(subject_study, '_Sequence', Dummy)
-    monkeypatch.setattr(subject_study, '_first', first)
+    subject_study = _stub_solves(monkeypatch, first)
     subj = subject_study.Subject(1, 1.80, 75.0, {'0.98': 1.1})
     with pytest.raises(StopIteration):
         subject_study.run_subjects([subj], variant_named('speed-effort'), SolveOptions(),
@@ -367,16 +380,7 @@ def test_per_subject_failed_first_start_is_solved_again_from_the_paper_optimum(m
     coincident solve starts again from that optimum (the model study's borrowed start);
     the solver is stubbed: only the order of starts is checked."""
     from types import SimpleNamespace
-    from toe_opt.tuning import subject_study
     from toe_opt.tuning.variants import variant_named
-
-    class Dummy:
-        def __init__(self, params, variant, sequence, *a, **k):
-            self.spring = self.locked = self
-            self.sequence, self.params = sequence, params
-
-        def set_subject(self, params):
-            pass
     calls = []
 
     def first(run, cond, speed, seed, log, same=False):
@@ -387,9 +391,7 @@ def test_per_subject_failed_first_start_is_solved_again_from_the_paper_optimum(m
 
     def stop(*a):
         raise StopIteration
-    monkeypatch.setattr(subject_study, '_Sequence', Dummy)
-    monkeypatch.setattr(subject_study, '_first', first)
-    monkeypatch.setattr(subject_study, '_k_star', stop)
+    subject_study = _stub_solves(monkeypatch, first, stop)
     subj = subject_study.Subject(1, 1.80, 75.0, {'0.98': 1.1})
     with pytest.raises(StopIteration):
         subject_study.run_subjects([subj], variant_named('speed-effort'), SolveOptions(),
@@ -402,16 +404,7 @@ def test_per_subject_failed_condition_gets_a_start_from_its_solved_neighbour(mon
     same body's nearest solved condition, and counts when that converges and verifies; the
     next body then starts each condition from this one's (solver stubbed)."""
     from types import SimpleNamespace
-    from toe_opt.tuning import subject_study
     from toe_opt.tuning.variants import variant_named
-
-    class Dummy:
-        def __init__(self, params, variant, sequence, *a, **k):
-            self.spring = self.locked = self
-            self.sequence, self.params = sequence, params
-
-        def set_subject(self, params):
-            pass
     calls = []
 
     def first(run, cond, speed, seed, log, same=False):
@@ -419,10 +412,7 @@ def test_per_subject_failed_condition_gets_a_start_from_its_solved_neighbour(mon
         ok = len(calls) > 1
         return SimpleNamespace(tag=f'{cond} of {speed}', sequence='paper', options={},
                                stats={'success': ok, 'cost': float(cond)}, verified=ok)
-    monkeypatch.setattr(subject_study, '_Sequence', Dummy)
-    monkeypatch.setattr(subject_study, '_first', first)
-    monkeypatch.setattr(subject_study, '_k_star',
-                        lambda *a: SimpleNamespace(stats={'success': False}, verified=False))
+    subject_study = _stub_solves(monkeypatch, first)
     subjects = [subject_study.Subject(1, 1.80, 75.0, {'0.98': 1.1, '1.4': 1.2}),
                 subject_study.Subject(2, 1.70, 65.0, {'0.98': 1.3, '1.4': 1.4})]
     rows = subject_study.run_subjects(subjects, variant_named('speed-effort'), SolveOptions(),
