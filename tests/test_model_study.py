@@ -421,6 +421,20 @@ def test_per_subject_failed_condition_gets_a_start_from_its_solved_neighbour(mon
                      ('0.98', '0.98 of 1.1'), ('1.4', '0.98 of 1.3')]
     assert rows[0]['points']['0.98'] == {'cost': 0.98, 'converged': True, 'verified': True}
     assert rows[0]['recommended'] == '0.98' and rows[1]['recommended'] == '0.98'
+    # a condition that failed from its solved neighbour is not started from it again
+    calls.clear()
+
+    def second_fails(run, cond, speed, seed, log, same=False):
+        calls.append((cond, getattr(seed, 'tag', 'reference')))
+        ok = len(calls) != 2
+        return SimpleNamespace(tag=f'{cond} of {speed}', sequence='paper', options={},
+                               stats={'success': ok, 'cost': float(cond)}, verified=ok)
+    monkeypatch.setattr(subject_study, '_first', second_fails)
+    rows = subject_study.run_subjects(subjects[:1], variant_named('speed-effort'),
+                                      SolveOptions(), lambda s: None, ('0.98', '1.4'),
+                                      sequence='paper')
+    assert calls == [('0.98', 'reference'), ('1.4', '0.98 of 1.1')]
+    assert rows[0]['recommended'] is None and rows[0]['cheapest_verified'] == '0.98'
 
 
 def test_per_subject_spread_says_why_recommendations_agree():

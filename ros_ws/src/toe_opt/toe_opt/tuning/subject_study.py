@@ -68,11 +68,13 @@ def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOption
         log(f' subject {subj.subject}: {subj.height_m:.2f} m / {subj.mass_kg:.1f} kg')
         done: dict[str, StepSolution] = {}
         points = {}
+        seeded: dict[str, str] = {}         # condition -> this body's condition it started from
         for cond, parent in ORDER:
             if cond not in conditions:
                 continue
             speed = subj.speeds_m_s.get(cond)
             if parent in done:                           # this subject's neighbour
+                seeded[cond] = parent
                 sol = _first(run, cond, speed, done[parent], log, same=True)
             else:           # another body (this condition, else any), else the reference
                 seed = (previous.get(cond) or next(iter(done.values()), None)
@@ -89,6 +91,8 @@ def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOption
             near = _nearest(cond, done)
             if near is None:
                 break
+            if near == seeded.get(cond):
+                continue                    # the same start again would fail the same way
             log(f'  {variant.name} {sequence} {cond}: again, from {near} Nm/deg')
             sol = _first(run, cond, subj.speeds_m_s.get(cond), done[near], log,
                          same=(cond == 'inf') == toe_locked(done[near].options))
