@@ -241,18 +241,21 @@ def _set_chunk_crcs(path: str) -> list[int]:
         clen = int.from_bytes(data[s + 37:s + 41], 'little')
         nbytes = int.from_bytes(data[s + 41 + clen:s + 49 + clen], 'little')
         base = s + 49 + clen
-        data[s + 33:s + 37] = zlib.crc32(bytes(data[base:base + nbytes])).to_bytes(4, 'little')
+        unpack = mcap_rows._decompressor(ch['compression']) or bytes
+        records = unpack(bytes(data[base:base + nbytes]))
+        data[s + 33:s + 37] = zlib.crc32(records).to_bytes(4, 'little')
         bases.append(base)
     open(path, 'wb').write(data)
     return bases
 
 
-def test_mcap_chunk_checksums_are_checked(tmp_path):
+@pytest.mark.parametrize('compressed', [False, True])
+def test_mcap_chunk_checksums_are_checked(tmp_path, compressed):
     """A chunk with a CRC is read in bulk when it matches; one changed byte in its records
     is refused by the bulk reader and reported by the read, never decoded."""
     m, plates = _recording(120, 3)
     bag = str(tmp_path / 'crc')
-    bag_write.write_lab_bag(bag, m, plates, storage='mcap')
+    bag_write.write_lab_bag(bag, m, plates, storage='mcap', zstd_chunks=compressed)
     path = [os.path.join(bag, f) for f in os.listdir(bag) if f.endswith('.mcap')][0]
     bases = _set_chunk_crcs(path)
     assert len(read_fixed([path], 'mcap', ['/mocap/markers'])['/mocap/markers']) == 120

@@ -11,7 +11,7 @@
 Each topic comes back as :class:`.message_rows.Rows` (its serialized messages, in storage
 order) when all its messages have one length; ``None`` when they do not. (sqlite3 checks
 only that the concatenation divides into n equal rows: a caller must verify each row's
-layout, as :mod:`cdr_rows` does, to rule out lengths that differ but add up.) Files that
+layout, as :mod:`cdr_columns` does, to rule out lengths that differ but add up.) Files that
 cannot be read this way (no summary or message index, an unknown compression, a damaged
 file) raise :class:`BulkReadError`: the caller then reads message by message with rosbags.
 """
@@ -24,22 +24,21 @@ import numpy as np
 
 from .bulk_errors import BulkReadError
 from .mcap_rows import mcap_file
-from .message_rows import Rows
+from .message_rows import Rows, extend_or_none
 
 __all__ = ['BulkReadError', 'Rows', 'read_fixed']
 
 
 def read_fixed(paths: list[str], storage: str, topics: list[str]) -> dict[str, Rows | None]:
     """Messages of ``topics`` in the storage files of one bag (``storage``: 'sqlite3' or
-    'mcap'); topics absent from the files get an empty list."""
+    'mcap'); topics absent from the files get empty Rows."""
     read = {'sqlite3': _sqlite_file, 'mcap': mcap_file}.get(storage)
     if read is None:
         raise BulkReadError(f'no bulk reader for storage {storage!r}')
     out: dict[str, Rows | None] = {t: Rows(0) for t in topics}
     for path in paths:
         for topic, rows in read(str(path), topics).items():
-            if out[topic] is not None and (rows is None or not out[topic].extend(rows)):
-                out[topic] = None
+            extend_or_none(out, topic, rows)
     return out
 
 
@@ -91,7 +90,6 @@ def _sqlite_file(path: str, topics: list[str]) -> dict[str, Rows | None]:
             blob, n = row[2 * k:2 * k + 2]
             if out[topic] is None or not n:
                 continue
-            if len(blob) % n or not out[topic].extend(
-                    Rows.of_array(np.frombuffer(blob, np.uint8).reshape(n, len(blob) // n))):
-                out[topic] = None                     # certainly not one length
+            extend_or_none(out, topic, None if len(blob) % n else   # certainly not one length
+                           Rows.of_array(np.frombuffer(blob, np.uint8).reshape(n, len(blob) // n)))
     return out

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cdr_rows import MarkerLayout, PlateLayout, fields_view, marker_layout, plate_layout
+from .cdr_rows import (STAMP_FIELDS, MarkerLayout, PlateLayout, fields_view, marker_layout,
+                       plate_layout)
 from .message_rows import Rows, RowsDiffer, Span
 
 
@@ -39,9 +40,6 @@ class _SameBytes:
         diff = np.bitwise_and(w, self.mask)
         np.bitwise_xor(diff, self.ref, out=diff)
         return not bool(diff.any())
-
-
-_STAMP = {'sec': (4, '<i4'), 'nsec': (8, '<u4')}        # header.stamp
 
 
 def _stamps_into(f: np.ndarray, out: np.ndarray) -> None:
@@ -100,7 +98,7 @@ class _PlateColumns(Columns):
         self.t, self.v = np.empty(len(rows)), np.empty((len(rows), 10))
 
     def _fill(self, first, block):
-        f = fields_view(block, **_STAMP, v=(self.lay.values, ('<f8', 10)))
+        f = fields_view(block, **STAMP_FIELDS, v=(self.lay.values, ('<f8', 10)))
         _stamps_into(f, self.t[first:first + len(block)])
         self.v[first:first + len(block)] = f['v']
 
@@ -116,7 +114,7 @@ class _MarkerColumns(Columns):
         self.t, self.frame, self.pos = np.empty(n), np.empty(n, np.int64), np.empty((n, m, 3))
 
     def _fill(self, first, block):
-        f = fields_view(block, **_STAMP, frame=(self.lay.frame_number, '<u8'),
+        f = fields_view(block, **STAMP_FIELDS, frame=(self.lay.frame_number, '<u8'),
                     pos=(self.lay.positions, ('<f8', (len(self.lay.marker_names), 3))))
         e = first + len(block)
         _stamps_into(f, self.t[first:e])

@@ -1,4 +1,4 @@
-"""ForcePlate and MarkerFrame messages as rows of CDR bytes: their layouts, and encoding with numpy.
+"""ForcePlate and MarkerFrame messages as rows of CDR bytes: their layouts, and numpy encoding.
 
 A lab recording repeats one message layout: a plate's frame_id and name, a mocap system's
 marker names do not change, so every serialized message has the same length and its numbers
@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
 
 _HEADER = 4                                     # CDR encapsulation header
 _LE = (0, 1)                                    # CDR_LE representation identifier
@@ -96,9 +95,12 @@ def fields_view(rows: np.ndarray, **offsets) -> np.ndarray:
     return rows.view(dt).reshape(len(rows))
 
 
+STAMP_FIELDS = {'sec': (4, '<i4'), 'nsec': (8, '<u4')}   # header.stamp: offset, dtype
+
+
 def _put_stamps(rows: np.ndarray, t: np.ndarray) -> None:
     ns = np.round(np.asarray(t, float) * 1e9).astype(np.int64)
-    f = fields_view(rows, sec=(4, '<i4'), nsec=(8, '<u4'))
+    f = fields_view(rows, **STAMP_FIELDS)
     f['sec'], f['nsec'] = np.divmod(ns, 1_000_000_000)
 
 

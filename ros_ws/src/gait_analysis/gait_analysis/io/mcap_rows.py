@@ -13,7 +13,7 @@ import zlib
 import numpy as np
 
 from .bulk_errors import BulkReadError
-from .message_rows import Rows
+from .message_rows import Rows, extend_or_none
 
 _MAGIC = b'\x89MCAP0\r\n'
 _OP_FOOTER, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_MESSAGE_INDEX, _OP_CHUNK_INDEX = \
@@ -157,11 +157,11 @@ def _mcap_topics(mm, topics: list[str]) -> dict[str, Rows | None]:
         nbytes = cur.take('Q')
         base = cur.pos
         unpack = _decompressor(compression)
+        plain = None if unpack is None else unpack(bytes(mm[base:base + nbytes]))
         if crc:                      # damaged bytes must not be read as data (CRC of the
-            raw = memoryview(mm)[base:base + nbytes]     # uncompressed records)
-            plain = raw if unpack is None else unpack(raw)
-            ok = len(plain) == size and zlib.crc32(plain) == crc
-            del raw, plain                               # (the mapping closes without views)
+            raw = memoryview(mm)[base:base + nbytes] if plain is None else plain  # records)
+            ok = len(raw) == size and zlib.crc32(raw) == crc
+            del raw                                      # (the mapping closes without views)
             if not ok:
                 raise BulkReadError(f'MCAP chunk at byte {ch["start"]} fails its checksum')
         by_topic: dict[str, list[np.ndarray]] = {}
@@ -172,20 +172,15 @@ def _mcap_topics(mm, topics: list[str]) -> dict[str, Rows | None]:
                 direct[topic].append((offs[0] if len(offs) == 1 else np.concatenate(offs))
                                      + np.uint64(base))
             continue
-        buf = np.frombuffer(unpack(bytes(mm[base:base + nbytes])), np.uint8)
+        buf = np.frombuffer(plain, np.uint8)
         for topic, offs in by_topic.items():
-            _append(out, topic, _rows_at(buf, np.sort(np.concatenate(offs)).astype(np.int64)))
+            at = np.sort(np.concatenate(offs)).astype(np.int64)
+            extend_or_none(out, topic, _rows_at(buf, at))
     for topic, offs in direct.items():
         if offs:
             at = np.concatenate(offs).astype(np.int64)
             if len(at) > 1 and not (at[1:] > at[:-1]).all():
                 at.sort()         # file order (the chunks do not overlap; an index may list
-            _append(out, topic, _rows_at(whole, at))       # its channels' messages apart)
+            extend_or_none(out, topic, _rows_at(whole, at))   # its channels' apart)
     return out
 
-
-def _append(out: dict[str, Rows | None], topic: str, rows: Rows | None) -> None:
-    """Add ``rows`` to the topic's; the topic becomes None (not one length) when they or
-    their length do not fit."""
-    if out[topic] is not None and (rows is None or not out[topic].extend(rows)):
-        out[topic] = None

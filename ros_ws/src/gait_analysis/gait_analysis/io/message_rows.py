@@ -122,6 +122,13 @@ class Rows:
             yield span.first, self.block(span)
 
 
+def extend_or_none(out: dict, topic: str, rows: Rows | None) -> None:
+    """Add ``rows`` to ``out[topic]``; the topic becomes None (not one length) when
+    ``rows`` is None or of another length. A topic already None stays None."""
+    if out[topic] is not None and (rows is None or not out[topic].extend(rows)):
+        out[topic] = None
+
+
 class Span(NamedTuple):
     """A block of rows: the first row's index in all rows; its part and range in the part."""
     first: int

@@ -94,6 +94,12 @@ def _first(run: _Sequence, cond: str, target: float | None, seed: StepSolution,
     return sol
 
 
+def same_toe(cond: str, seed: StepSolution) -> bool:
+    """Whether ``seed`` holds its toe as condition ``cond`` does (locked at ``inf``, a spring
+    otherwise): the same NLP structure, so a dual warm start applies."""
+    return (cond == 'inf') == toe_locked(seed.options)
+
+
 def _cheapest_other(tried: dict[str, StepSolution], seq: str) -> StepSolution | None:
     """The cheapest converged, verified solution of another sequence at one condition."""
     ok = [x for s, x in tried.items() if s != seq and _ok(x)]
@@ -168,7 +174,7 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
             else:
                 seed = seed or next(iter(done.values()))
                 seeded[cond] = next((c for c, x in done.items() if x is seed), None)
-                same = (cond == 'inf') == toe_locked(seed.options)
+                same = same_toe(cond, seed)
                 sol = run.solve(cond, speeds.get(cond), seed, same)
             results[cond][seq] = sol
             if _ok(sol):
@@ -191,7 +197,7 @@ def run_variant(params: Anthropometry, variant: Variant, speeds: dict[str, float
             for label, seed in starts:
                 log(f'  {variant.name} {seq} {cond}: again, from {label}')
                 if seed.sequence == seq:
-                    same = (cond == 'inf') == toe_locked(seed.options)
+                    same = same_toe(cond, seed)
                     sol = run.solve(cond, speeds.get(cond), seed, same)
                 else:
                     sol = _first(run, cond, speeds.get(cond), seed, log)

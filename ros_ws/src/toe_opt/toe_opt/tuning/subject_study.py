@@ -18,8 +18,7 @@ from ..model.anthropometry import Anthropometry
 from ..model.stiffness import DEG
 from ..solutions.reference import load_reference, sequence_reference
 from ..solutions.solution import StepSolution
-from ..model.toe_models import toe_locked
-from .model_study import ORDER, Log, _first, _nearest, _ok, _Sequence
+from .model_study import ORDER, Log, _first, _nearest, _ok, _Sequence, same_toe
 from .variants import Variant
 
 
@@ -95,7 +94,7 @@ def run_subjects(subjects: list[Subject], variant: Variant, options: SolveOption
                 continue                    # the same start again would fail the same way
             log(f'  {variant.name} {sequence} {cond}: again, from {near} Nm/deg')
             sol = _first(run, cond, subj.speeds_m_s.get(cond), done[near], log,
-                         same=(cond == 'inf') == toe_locked(done[near].options))
+                         same=same_toe(cond, done[near]))
             if _ok(sol):
                 points[cond] = _point(sol)
                 done[cond] = previous[cond] = sol
