@@ -270,3 +270,11 @@ def test_mcap_chunk_checksums_are_checked(tmp_path, compressed):
         read_fixed([path], 'mcap', ['/mocap/markers'])
     lab = bag_read.read_lab_bag(bag)
     assert not lab.complete and any('checksum' in w for w in lab.warnings)
+    if compressed:                   # a damaged frame header: the codec's own error
+        with open(path, 'r+b') as f:
+            f.seek(bases[0] + 1)
+            f.write(b'\xff')
+        with pytest.raises(BulkReadError, match='cannot be decompressed'):
+            read_fixed([path], 'mcap', ['/mocap/markers'])
+        lab = bag_read.read_lab_bag(bag)
+        assert not lab.complete and lab.warnings

@@ -157,7 +157,11 @@ def _mcap_topics(mm, topics: list[str]) -> dict[str, Rows | None]:
         nbytes = cur.take('Q')
         base = cur.pos
         unpack = _decompressor(compression)
-        plain = None if unpack is None else unpack(bytes(mm[base:base + nbytes]))
+        try:
+            plain = None if unpack is None else unpack(bytes(mm[base:base + nbytes]))
+        except Exception as exc:       # noqa: BLE001 - each codec has its own error types
+            raise BulkReadError(f'MCAP chunk at byte {ch["start"]} cannot be decompressed '
+                                f'({exc})') from exc
         if crc:                      # damaged bytes must not be read as data (CRC of the
             raw = memoryview(mm)[base:base + nbytes] if plain is None else plain  # records)
             ok = len(raw) == size and zlib.crc32(raw) == crc
