@@ -10,6 +10,7 @@ import sys
 import time
 
 from toe_opt.collocation.options import SolveOptions
+from toe_opt.collocation.swing_clearance import RULES as CLEARANCE_RULES
 from toe_opt.machine import cpu_name
 from toe_opt.model.anthropometry import Anthropometry
 from toe_opt.solutions.solution_cache import write_json_atomic
@@ -28,6 +29,8 @@ def probe_parser(description: str) -> argparse.ArgumentParser:
     ap.add_argument('--variant', default='speed-effort')
     ap.add_argument('--seed', metavar='FILE', help='the optimum to start from (a solution file)')
     ap.add_argument('--max-iter', type=int, default=3000)
+    ap.add_argument('--clearance', choices=CLEARANCE_RULES, default='points',
+                    help="the swinging foot's clearance rule (SolveOptions.swing_clearance_rule)")
     return ap
 
 
@@ -35,7 +38,7 @@ def probe_start(args, log):
     """(body, solve options, study cache or None, the StudyOptimum to start from) of parsed
     probe arguments; ValueError / OSError / ToeOptError as study_optimum raises them."""
     params = Anthropometry.from_subject(args.height, args.mass, '9link')
-    options = SolveOptions(max_iter=args.max_iter)
+    options = SolveOptions(max_iter=args.max_iter, swing_clearance_rule=args.clearance)
     folder = cache_dir()
     cache = StudyCache(folder) if folder else None
     start = study_optimum(args.study, params, args.variant, args.sequence, args.condition,

@@ -19,6 +19,7 @@ import shlex
 import sys
 import time
 
+from .collocation.swing_clearance import RULES as CLEARANCE_RULES
 from .collocation.transcription import SolveOptions
 from .errors import ToeOptError
 from .model.anthropometry import Anthropometry
@@ -56,6 +57,10 @@ def _parser() -> argparse.ArgumentParser:
                     help="equal-step: the step's intervals shared by domain duration (one time "
                     'step); per-domain: the same points in every domain')
     ap.add_argument('--max-iter', type=int, default=500, help='IPOPT iterations per solve')
+    ap.add_argument('--clearance', choices=CLEARANCE_RULES, default='points',
+                    help="the swinging foot's 1 cm clearance: at the first domain's points from "
+                    "the third on (points: the mesh sets its times) or on a parabola over the "
+                    "swing's time (envelope)")
     ap.add_argument('--max-wall-time', type=float, default=0.0,
                     help='seconds per solve (default 0: none, so that --max-iter alone ends a '
                     "solve and a result does not depend on the machine's speed)")
@@ -158,11 +163,13 @@ def main(argv=None) -> int:
             raise ValueError(f'--sequence: unknown {args.sequence!r}; use '
                              f'{", ".join(sequences_for("9link"))}')
         options = SolveOptions(nodes_per_domain=args.nodes, max_iter=args.max_iter,
-                               max_wall_time_s=args.max_wall_time)
+                               max_wall_time_s=args.max_wall_time,
+                               swing_clearance_rule=args.clearance)
         if args.per_subject:
             return per_subject(args, variants, study, options, _cpu())
         cache = None if args.no_cache or not args.cache else StudyCache(args.cache)
         doc = {'height_m': args.height, 'mass_kg': args.mass, 'nodes_per_domain': args.nodes,
+               'swing_clearance_rule': args.clearance,
                'mesh': args.mesh, 'speeds_m_s': {c: speeds.get(c) for c in conds}, 'machine': _cpu(),
                'sequences': args.sequences or 'every variant\'s own', 'command': command,
                'solves_cache': None if cache is None else cache.directory,

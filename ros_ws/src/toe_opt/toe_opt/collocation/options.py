@@ -55,6 +55,9 @@ class SolveOptions:
     # the swinging foot clears the floor in the first domain (from its third point on):
     # without it the effort optimum drags the toe and glides the heel along z = 0 (a trip)
     swing_clearance_m: float = 0.01
+    # where (collocation.swing_clearance): 'points' (the first domain's points from the third
+    # on: the mesh sets the times) or 'envelope' (c 4 s (1 - s) over the swing's time fraction s)
+    swing_clearance_rule: str = 'points'
     # how the NLP's derivatives are made: 'blocks' (nlp_derivatives: each point and interval
     # Function differentiated once, a few seconds) or 'casadi' (CasADi differentiates the
     # whole SX-expanded NLP: the same numbers, about ten times the set-up)

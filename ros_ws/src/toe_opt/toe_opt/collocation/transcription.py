@@ -27,9 +27,10 @@ What holds where:
   above walking's, below the whip of a 0.2 kg swing toe the mesh cannot resolve), and the free
   contact points are kept above the ground, and the contact forces (quadratic between the points)
   inside the friction cone, at each interval's quarter points as well. The
-  swinging foot clears the floor by ``swing_clearance_m`` (1 cm) in the first domain from its
-  third point on; without that the optimum scuffed the toe back onto the floor after toe-off
-  and glided the heel along it before heel strike, which no foot can do without tripping.
+  swinging foot clears the floor by ``swing_clearance_m`` (1 cm; :mod:`.swing_clearance`:
+  at the first domain's points from its third on, or on a parabola over the swing's time);
+  without that the optimum scuffed the toe back onto the floor after toe-off and glided the
+  heel along it before heel strike, which no foot can do without tripping.
 - **Checked, not assumed**: :mod:`toe_opt.verification.verify` re-simulates every interval and checks
   momentum, energy and contacts between the points; a solution counts only if it passes.
 
@@ -50,7 +51,7 @@ import numpy as np
 from ..model.anthropometry import G, Anthropometry
 from ..model.gait_domains import Domain, domains_for
 from ..model.toe_models import ToeJoint, toe_locked
-from ..model.walker import CONTACT_POINTS, SIDES, Walker
+from ..model.walker import Walker
 from .guesses import GuessMixin
 from .effort import effort_integrand, work_integrand
 from .excitation import continuity_rows, rate_effort
@@ -58,6 +59,7 @@ from .hermite_simpson import quadratic, simpson_weights
 from .domain_events import link_domains
 from .mesh_functions import interval_function, point_function, weight
 from .nlp_derivatives import Block
+from .swing_clearance import check_rule, envelope_rows, points_heights
 from .nlp_parameters import ParameterMixin
 from .step_solve import SolveMixin
 from .options import SolveOptions, Trajectory, domain_point_counts
@@ -112,6 +114,7 @@ class StepProblem(GuessMixin, ParameterMixin, SolveMixin):
         self.toe = toe = ToeJoint(opt.toe, sw.coord_names, len(self.domains), ti, P[N_GAIT_PARAMS:], mg)
         charged = toe.charged(nu)
         cost, penalty, work = 0, 0, ca.MX(0)
+        check_rule(opt.swing_clearance_rule)
         if opt.objective not in OBJECTIVES:
             raise ValueError(f'objective {opt.objective!r}: one of {", ".join(OBJECTIVES)}')
         with_work = opt.objective == 'effort+work-per-distance'
@@ -158,15 +161,9 @@ class StepProblem(GuessMixin, ParameterMixin, SolveMixin):
                         for k in idx['x']:
                             ti.subject_to(ca.vec(opt.friction * fz - fq[k, :]) >= 0)
                             ti.subject_to(ca.vec(opt.friction * fz + fq[k, :]) >= 0)
-            if d == 0 and opt.swing_clearance_m > 0:
-                swing = [sd for sd in SIDES if all(c.side != sd for c in dom.contacts)]
-                # a domain that ends on the swing foot's strike: not at its last point
-                last = M - 1 if any(sd in swing for sd, _ in dom.new_contacts) else M
-                for sd in swing:
-                    for pt in CONTACT_POINTS:
-                        for j in range(2, last):
-                            z = sw.contact(sd, pt)(V['q'][:, j], V['dq'][:, j], S)[0][1]
-                            ti.subject_to(z >= opt.swing_clearance_m)
+            if d == 0 and opt.swing_clearance_m > 0 and opt.swing_clearance_rule == 'points':
+                for z in points_heights(sw, dom, V, S, M):
+                    ti.subject_to(z >= opt.swing_clearance_m)
             ti.subject_to(ti.bounded(-opt.torque_limit_nm, ca.vec(V['u']), opt.torque_limit_nm))
             for i, n in enumerate(names[2:], start=2):
                 key = n.split('_', 1)[-1]
@@ -205,6 +202,10 @@ class StepProblem(GuessMixin, ParameterMixin, SolveMixin):
             ti.subject_to(ca.vec(e) == 0)
             if clear.shape[0]:
                 ti.subject_to(ca.vec(clear) >= 0)
+        if opt.swing_clearance_m > 0 and opt.swing_clearance_rule == 'envelope':
+            for row in envelope_rows(sw, self.domains, self.vars, S, opt.swing_clearance_m,
+                                     self.points):
+                ti.subject_to(row >= 0)
         # events between domains: continuity, impact maps
         mtot = mg / G
         self.impulses = link_domains(ti, sw, self._subject, S, self.domains, self.vars, mtot)
