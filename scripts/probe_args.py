@@ -31,6 +31,8 @@ def probe_parser(description: str) -> argparse.ArgumentParser:
     ap.add_argument('--max-iter', type=int, default=3000)
     ap.add_argument('--clearance', choices=CLEARANCE_RULES, default='points',
                     help="the swinging foot's clearance rule (SolveOptions.swing_clearance_rule)")
+    ap.add_argument('--toe-damping', type=float, default=0.0, metavar='B',
+                    help='a damper beside the spring toe [N m s/rad]')
     return ap
 
 
@@ -38,7 +40,8 @@ def probe_start(args, log):
     """(body, solve options, study cache or None, the StudyOptimum to start from) of parsed
     probe arguments; ValueError / OSError / ToeOptError as study_optimum raises them."""
     params = Anthropometry.from_subject(args.height, args.mass, '9link')
-    options = SolveOptions(max_iter=args.max_iter, swing_clearance_rule=args.clearance)
+    options = SolveOptions(max_iter=args.max_iter, swing_clearance_rule=args.clearance,
+                           toe_damping_nm_s_per_rad=args.toe_damping)
     folder = cache_dir()
     cache = StudyCache(folder) if folder else None
     start = study_optimum(args.study, params, args.variant, args.sequence, args.condition,

@@ -61,6 +61,8 @@ def _parser() -> argparse.ArgumentParser:
                     help="the swinging foot's 1 cm clearance: at the first domain's points from "
                     "the third on (points: the mesh sets its times) or on a parabola over the "
                     "swing's time (envelope)")
+    ap.add_argument('--toe-damping', type=float, default=0.0, metavar='B',
+                    help='a damper beside the spring toe [N m s/rad] (default 0: none)')
     ap.add_argument('--max-wall-time', type=float, default=0.0,
                     help='seconds per solve (default 0: none, so that --max-iter alone ends a '
                     "solve and a result does not depend on the machine's speed)")
@@ -142,6 +144,8 @@ def main(argv=None) -> int:
             raise ValueError('--height 1.2..2.2 m and --mass 30..150 kg')
         if not (math.isfinite(args.max_wall_time) and args.max_wall_time >= 0):
             raise ValueError('--max-wall-time: seconds >= 0 (0: none)')
+        if not (math.isfinite(args.toe_damping) and 0 <= args.toe_damping <= 5):
+            raise ValueError('--toe-damping: 0 to 5 N m s/rad')
         if args.max_iter < 1:
             raise ValueError('--max-iter: at least 1')
         study = _study(args)
@@ -164,12 +168,13 @@ def main(argv=None) -> int:
                              f'{", ".join(sequences_for("9link"))}')
         options = SolveOptions(nodes_per_domain=args.nodes, max_iter=args.max_iter,
                                max_wall_time_s=args.max_wall_time,
-                               swing_clearance_rule=args.clearance)
+                               swing_clearance_rule=args.clearance,
+                               toe_damping_nm_s_per_rad=args.toe_damping)
         if args.per_subject:
             return per_subject(args, variants, study, options, _cpu())
         cache = None if args.no_cache or not args.cache else StudyCache(args.cache)
         doc = {'height_m': args.height, 'mass_kg': args.mass, 'nodes_per_domain': args.nodes,
-               'swing_clearance_rule': args.clearance,
+               'swing_clearance_rule': args.clearance, 'toe_damping_nm_s_per_rad': args.toe_damping,
                'mesh': args.mesh, 'speeds_m_s': {c: speeds.get(c) for c in conds}, 'machine': _cpu(),
                'sequences': args.sequences or 'every variant\'s own', 'command': command,
                'solves_cache': None if cache is None else cache.directory,

@@ -58,6 +58,8 @@ class SolveOptions:
     # where (collocation.swing_clearance): 'points' (the first domain's points from the third
     # on: the mesh sets the times) or 'envelope' (c 4 s (1 - s) over the swing's time fraction s)
     swing_clearance_rule: str = 'points'
+    # a damper beside the spring toe (model.toe_models): tau = -k theta - b theta' [N m s/rad]
+    toe_damping_nm_s_per_rad: float = 0.0
     # how the NLP's derivatives are made: 'blocks' (nlp_derivatives: each point and interval
     # Function differentiated once, a few seconds) or 'casadi' (CasADi differentiates the
     # whole SX-expanded NLP: the same numbers, about ten times the set-up)

@@ -177,7 +177,7 @@ class StepProblem(GuessMixin, ParameterMixin, SolveMixin):
                     ti.subject_to(V['q'][i, :].T == 0)
                     ti.subject_to(V['dq'][i, 0] == 0)
                     ti.subject_to(V['ddq'][i, 0] == 0)
-            toe.constrain(ti, d, V['u_s'], V['q'])
+            toe.constrain(ti, d, V['u_s'], V['q'], V['dq'], opt.toe_damping_nm_s_per_rad)
             u_charged = V['u'][charged, :]
             cost += dt * ca.sum2(effort_integrand(u_charged, opt.effort_norm) * weights) / mg
             if opt.torque_rate_time_s > 0:

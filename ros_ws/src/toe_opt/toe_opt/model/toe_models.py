@@ -6,7 +6,10 @@ Three models (``SolveOptions.toe``), 9-link walker only:
   other joint; a stiffness is identified afterwards as ``k = -tau / theta``.
 - ``passive``: a linear spring, ``tau = -k (theta - theta0)`` with ``theta0 = 0`` (the toe is
   straight when unloaded, as in the tested carbon-fibre springs), one ``k >= 0`` for both feet.
-  The spring torque is not charged in the cost (a spring needs no effort).
+  The spring torque is not charged in the cost (a spring needs no effort). With
+  ``SolveOptions.toe_damping_nm_s_per_rad`` b > 0 the joint is a spring and a damper in
+  parallel, ``tau = -k theta - b theta'`` (neither charged: what the damper takes out, the
+  charged joints must put in).
 - ``per-domain``: a variable-stiffness device, one ``k_n >= 0`` per gait domain acting on both
   toes while the walker is in domain n (by the leg-swap symmetry of the step, a device on one
   foot passes through every domain once as trailing and once as leading foot). The device
@@ -106,13 +109,18 @@ class ToeJoint:
         return [r for r in range(nu) if not (self.kind != 'actuated'
                                              and r in self.rows.values())]
 
-    def constrain(self, opti: ca.Opti, d: int, u_s, q) -> None:
-        """The spring law in domain ``d`` (u_s in units of 0.1 m g)."""
+    def constrain(self, opti: ca.Opti, d: int, u_s, q, dq=None, damping: float = 0.0) -> None:
+        """The spring law in domain ``d`` (u_s in units of 0.1 m g): ``tau = -k theta``, and
+        ``- b theta'`` with a ``damping`` b > 0 [N m s/rad] (needs ``dq``)."""
         if not self.spring:
             return
         k_s = self.k_s[0 if self.kind == 'passive' else d]
         for r in self.rows.values():
-            opti.subject_to(u_s[r, :] + k_s * q[r + 3, :] == 0)
+            if damping > 0:
+                opti.subject_to(u_s[r, :] + k_s * q[r + 3, :]
+                                + (damping / self.scale) * dq[r + 3, :] == 0)
+            else:
+                opti.subject_to(u_s[r, :] + k_s * q[r + 3, :] == 0)
 
     def no_energy_injection(self, opti: ca.Opti, q_ends, R) -> None:
         """Per-domain device: stiffness may only rise where the toe is straight.
