@@ -98,3 +98,31 @@ def test_spring_settings_and_models_are_checked():
         StepProblem(Anthropometry.from_subject(1.83, 80.0, '7link'), SolveOptions(toe='passive'))
     with pytest.raises(ValueError, match='toe model'):
         StepProblem(NOMINAL, SolveOptions(toe='springy'))
+
+
+def test_a_damped_spring_toe_adds_minus_b_times_its_rate():
+    """tau = -k theta - b theta' at every point (toe_damping_nm_s_per_rad): the rows vanish
+    at that torque and miss by b theta' at the undamped spring's."""
+    import casadi as ca
+    from toe_opt.model.toe_models import ToeJoint
+    names = ['x', 'z', 'pitch', 'r_hip', 'r_knee', 'r_ankle', 'r_mtp',
+             'l_hip', 'l_knee', 'l_ankle', 'l_mtp']
+    ti = ca.Opti()
+    toe = ToeJoint('passive', names, 1, ti, ti.parameter(2), 10.0)     # torque unit 1 N m
+    u_s, q, dq = ti.variable(8, 3), ti.variable(11, 3), ti.variable(11, 3)
+    n_before = ti.ng
+    toe.constrain(ti, 0, u_s, q, dq, damping=0.3)
+    rows = ca.Function('g', [ti.x], [ti.g[n_before:]])
+    k, theta, rate = 50.0, np.array([0.2, -0.1, 0.05]), np.array([1.0, 4.0, -2.0])
+
+    def at(u_toe):
+        ti.set_initial(toe.k_s, k)
+        ti.set_initial(u_s, 0)
+        for r in toe_rows(names).values():
+            ti.set_initial(q[r + 3, :], theta)
+            ti.set_initial(dq[r + 3, :], rate)
+            ti.set_initial(u_s[r, :], u_toe)
+        return np.asarray(rows(ti.debug.value(ti.x, ti.initial()))).ravel()
+
+    assert at(-k * theta - 0.3 * rate) == pytest.approx(0, abs=1e-12)
+    assert at(-k * theta) == pytest.approx(np.tile(0.3 * rate, 2), abs=1e-12)
