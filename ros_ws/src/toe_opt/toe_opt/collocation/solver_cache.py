@@ -31,7 +31,7 @@ _SOURCES = ('model/anthropometry', 'model/gait_domains', 'model/toe_models', 'mo
             'collocation/hermite_simpson', 'collocation/effort', 'collocation/excitation',
             'collocation/nlp_derivatives', 'collocation/mesh_functions',
             'collocation/nlp_parameters', 'collocation/options', 'collocation/transcription',
-            'collocation/domain_events',
+            'collocation/domain_events', 'collocation/swing_clearance',
             'collocation/solver_cache')
 
 
