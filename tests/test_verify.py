@@ -83,6 +83,25 @@ def test_forward_simulation_catches_a_torque_that_does_not_fit():
     assert not fw.passed and fw.where == f'{sol.domain_names[0]} interval 1'
 
 
+def test_each_coordinate_gap_shows_a_light_segment_error_the_com_does_not():
+    """0.2 N m more on the swinging toe at one midpoint: the toe joint's knot-to-knot gap grows
+    tenfold and more, the COM velocity gap barely moves."""
+    sol = load_reference('9link', 'passive')
+    i = sol.coord_names.index('l_mtp')
+    before = verify_solution(sol)
+    bad = copy.deepcopy(sol)
+    bad.traj.u[0][i - 3, 3] += 0.2                    # interval 1's midpoint, first domain
+    after = verify_solution(bad)
+    g0 = before.details['forward_simulation_coordinate_gaps']
+    g1 = after.details['forward_simulation_coordinate_gaps']
+    assert list(g0) == list(sol.coord_names)
+    assert all(np.isfinite(v['position']) and np.isfinite(v['velocity']) for v in g0.values())
+    assert g1['l_mtp']['velocity'] > 10 * g0['l_mtp']['velocity']
+    com0 = before.check('forward simulation: COM velocity').value
+    com1 = after.check('forward simulation: COM velocity').value
+    assert com1 < 2 * com0 + 1e-4
+
+
 def test_solution_file_describes_itself():
     sol = load_reference('9link')
     with open(os.path.join(ROOT, 'ros_ws', 'src', 'toe_opt', 'toe_opt', 'data', 'reference',

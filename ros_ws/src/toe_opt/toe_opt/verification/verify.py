@@ -23,7 +23,10 @@ walker's mass distribution, its equations of motion and the stored arrays):
     unstable mode: the walkers' linearised constrained dynamics have modes growing at 15-45 /s
     (a loaded foot balanced on a contact point, a loaded bent knee), so over a 0.3 s domain
     any local error, however small, grows 200-1e4 fold. Those domains get the growth rate and
-    their open-loop end error reported (``details.forward_simulation``), not judged.
+    their open-loop end error reported (``details.forward_simulation``), not judged. Each
+    coordinate's worst knot-to-knot gap is reported as well
+    (``details.forward_simulation_coordinate_gaps``), not judged: the COM cannot show a
+    light segment's error, e.g. a swinging toe's.
 (d) **Contacts between the points.** The state resampled with the Hermite-Simpson cubic
     (``samples_per_interval`` per interval): held points must not move, free points must not
     penetrate the ground (z >= 0), forces must stay in the friction cone with normal force >= 0.
@@ -94,6 +97,7 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
     fz_total, t_total = 0.0, 0.0
     energy_res, work_abs, work_net = {}, 0.0, 0.0
     sim_pos, sim_vel, sim_detail = {}, {}, []
+    joint_q, joint_dq = np.zeros(w.nq), np.zeros(w.nq)
     held, pen, cone = {}, {}, {}
     for d, dom in enumerate(doms):
         q, dq, ddq, u, f = (np.asarray(getattr(tr, k)[d], float)
@@ -134,6 +138,10 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
         for k, y in enumerate(ends):
             key = f'{dom.name} interval {k}'
             sim_pos[key], sim_vel[key] = com_gap(w, com, vcom, y, q, dq, 2 * k + 2)
+            if y is not None:       # every coordinate's gap too (reported, not judged)
+                n = w.nq
+                np.maximum(joint_q, np.abs(y[:n] - q[:, 2 * k + 2]), out=joint_q)
+                np.maximum(joint_dq, np.abs(y[n:] - dq[:, 2 * k + 2]), out=joint_dq)
         ep, ev = com_gap(w, com, vcom, open_end, q, dq, 2 * K)
         rate = unstable_rate(w, dyn[d], q[:, M // 2], dq[:, M // 2], u[:, M // 2])
         sim_detail.append({'domain': dom.name, 'open_loop_com_position_error_m': ep,
@@ -224,6 +232,11 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
     ]
     details = {
         'momentum': mom_detail, 'forward_simulation': sim_detail,
+        # the worst knot-to-knot gap of each coordinate [m or rad, m/s or rad/s]: the COM
+        # checks above cannot see a light segment's error (a swinging toe's)
+        'forward_simulation_coordinate_gaps': {
+            name: {'position': float(a), 'velocity': float(b)}
+            for name, a, b in zip(w.coord_names, joint_q, joint_dq)},
         'energy': {'actuator_work_abs_j': work_abs, 'actuator_work_net_j': work_net,
                    'impact_loss_j': impact_loss, 'cycle_energy_change_j': cycle,
                    'residual_j': energy_res},
