@@ -126,3 +126,5 @@ def test_a_damped_spring_toe_adds_minus_b_times_its_rate():
 
     assert at(-k * theta - 0.3 * rate) == pytest.approx(0, abs=1e-12)
     assert at(-k * theta) == pytest.approx(np.tile(0.3 * rate, 2), abs=1e-12)
+    with pytest.raises(ValueError, match='damping'):
+        toe.constrain(ti, 0, u_s, q, dq, damping=-0.1)

@@ -112,15 +112,16 @@ class ToeJoint:
     def constrain(self, opti: ca.Opti, d: int, u_s, q, dq=None, damping: float = 0.0) -> None:
         """The spring law in domain ``d`` (u_s in units of 0.1 m g): ``tau = -k theta``, and
         ``- b theta'`` with a ``damping`` b > 0 [N m s/rad] (needs ``dq``)."""
+        if not (math.isfinite(damping) and damping >= 0):
+            raise ValueError(f'toe damping must be finite and >= 0 N m s/rad, got {damping!r}')
         if not self.spring:
             return
         k_s = self.k_s[0 if self.kind == 'passive' else d]
         for r in self.rows.values():
-            if damping > 0:
-                opti.subject_to(u_s[r, :] + k_s * q[r + 3, :]
-                                + (damping / self.scale) * dq[r + 3, :] == 0)
-            else:
-                opti.subject_to(u_s[r, :] + k_s * q[r + 3, :] == 0)
+            law = u_s[r, :] + k_s * q[r + 3, :]
+            if damping > 0:             # no rate term at all without a damper
+                law = law + (damping / self.scale) * dq[r + 3, :]
+            opti.subject_to(law == 0)
 
     def no_energy_injection(self, opti: ca.Opti, q_ends, R) -> None:
         """Per-domain device: stiffness may only rise where the toe is straight.

@@ -139,9 +139,8 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
             key = f'{dom.name} interval {k}'
             sim_pos[key], sim_vel[key] = com_gap(w, com, vcom, y, q, dq, 2 * k + 2)
             if y is not None:       # every coordinate's gap too (reported, not judged)
-                n = w.nq
-                np.maximum(joint_q, np.abs(y[:n] - q[:, 2 * k + 2]), out=joint_q)
-                np.maximum(joint_dq, np.abs(y[n:] - dq[:, 2 * k + 2]), out=joint_dq)
+                np.maximum(joint_q, np.abs(y[:w.nq] - q[:, 2 * k + 2]), out=joint_q)
+                np.maximum(joint_dq, np.abs(y[w.nq:] - dq[:, 2 * k + 2]), out=joint_dq)
         ep, ev = com_gap(w, com, vcom, open_end, q, dq, 2 * K)
         rate = unstable_rate(w, dyn[d], q[:, M // 2], dq[:, M // 2], u[:, M // 2])
         sim_detail.append({'domain': dom.name, 'open_loop_com_position_error_m': ep,
