@@ -85,7 +85,7 @@ def test_forward_simulation_catches_a_torque_that_does_not_fit():
 
 def test_each_coordinate_gap_shows_a_light_segment_error_the_com_does_not():
     """0.2 N m more on the swinging toe at one midpoint: the toe joint's knot-to-knot gap grows
-    tenfold and more, the COM velocity gap barely moves."""
+    tenfold and more and fails the joint checks there, the COM velocity gap barely moves."""
     sol = load_reference('9link', 'passive')
     i = sol.coord_names.index('l_mtp')
     before = verify_solution(sol)
@@ -100,6 +100,11 @@ def test_each_coordinate_gap_shows_a_light_segment_error_the_com_does_not():
     com0 = before.check('forward simulation: COM velocity').value
     com1 = after.check('forward simulation: COM velocity').value
     assert com1 < 2 * com0 + 1e-4
+    assert before.verified and not after.verified
+    failed = [c.name for c in after.checks if not c.passed]
+    assert failed == ['forward simulation: joint angles', 'forward simulation: joint rates']
+    d0 = sol.domain_names[0]
+    assert all(after.check(n).where == f'l_mtp, {d0} interval 1' for n in failed)
 
 
 def test_solution_file_describes_itself():

@@ -14,6 +14,13 @@ class Limits:
     # forward simulation vs solution: knot to knot, every interval
     shot_position_m: float = 0.001
     shot_velocity_m_s: float = 0.01
+    # ... and every angular coordinate (the base pitch and each joint), which the COM cannot
+    # show for a light segment. A gross-error limit: the 11-point meshes do not resolve the
+    # swinging toe's release after toe-off (3-7.4 deg, <= 2.3 rad/s in every passive-toe
+    # solution measured; the 33-point study meshes <= 0.74 deg), while a free toe (k = 0)
+    # whips 84 deg / 44 rad/s away from its collocated path (scripts/coordinate_gap_survey.py)
+    shot_angle_rad: float = 0.3
+    shot_rate_rad_s: float = 10.0
     # ... and open-loop over whole domains whose fastest unstable mode grows at most
     # ``max_amplification``-fold over the domain (longer domains: reported, not judged)
     com_position_m: float = 0.01

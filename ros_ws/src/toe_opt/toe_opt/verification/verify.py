@@ -23,10 +23,11 @@ walker's mass distribution, its equations of motion and the stored arrays):
     unstable mode: the walkers' linearised constrained dynamics have modes growing at 15-45 /s
     (a loaded foot balanced on a contact point, a loaded bent knee), so over a 0.3 s domain
     any local error, however small, grows 200-1e4 fold. Those domains get the growth rate and
-    their open-loop end error reported (``details.forward_simulation``), not judged. Each
-    coordinate's worst knot-to-knot gap is reported as well
-    (``details.forward_simulation_coordinate_gaps``), not judged: the COM cannot show a
-    light segment's error, e.g. a swinging toe's.
+    their open-loop end error reported (``details.forward_simulation``), not judged. The COM
+    cannot show a light segment's error (a swinging toe's), so every angular coordinate's
+    knot-to-knot gap is judged too, against a loose limit that catches gross errors only
+    (``Limits.shot_angle_rad``, ``shot_rate_rad_s``); each coordinate's worst gap is in
+    ``details.forward_simulation_coordinate_gaps``.
 (d) **Contacts between the points.** The state resampled with the Hermite-Simpson cubic
     (``samples_per_interval`` per interval): held points must not move, free points must not
     penetrate the ground (z >= 0), forces must stay in the friction cone with normal force >= 0.
@@ -98,6 +99,8 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
     energy_res, work_abs, work_net = {}, 0.0, 0.0
     sim_pos, sim_vel, sim_detail = {}, {}, []
     joint_q, joint_dq = np.zeros(w.nq), np.zeros(w.nq)
+    angles = [i for i, n in enumerate(w.coord_names) if n not in ('x', 'z')]
+    sim_ang, sim_rate = {}, {}
     held, pen, cone = {}, {}, {}
     for d, dom in enumerate(doms):
         q, dq, ddq, u, f = (np.asarray(getattr(tr, k)[d], float)
@@ -138,9 +141,16 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
         for k, y in enumerate(ends):
             key = f'{dom.name} interval {k}'
             sim_pos[key], sim_vel[key] = com_gap(w, com, vcom, y, q, dq, 2 * k + 2)
-            if y is not None:       # every coordinate's gap too (reported, not judged)
-                np.maximum(joint_q, np.abs(y[:w.nq] - q[:, 2 * k + 2]), out=joint_q)
-                np.maximum(joint_dq, np.abs(y[w.nq:] - dq[:, 2 * k + 2]), out=joint_dq)
+            if y is None:           # the simulation failed: the COM gap is already inf
+                sim_ang[key] = sim_rate[key] = math.inf
+                continue
+            gq = np.abs(y[:w.nq] - q[:, 2 * k + 2])
+            gdq = np.abs(y[w.nq:] - dq[:, 2 * k + 2])
+            np.maximum(joint_q, gq, out=joint_q)
+            np.maximum(joint_dq, gdq, out=joint_dq)
+            iq, idq = max(angles, key=lambda i: gq[i]), max(angles, key=lambda i: gdq[i])
+            sim_ang[f'{w.coord_names[iq]}, {key}'] = float(gq[iq])
+            sim_rate[f'{w.coord_names[idq]}, {key}'] = float(gdq[idq])
         ep, ev = com_gap(w, com, vcom, open_end, q, dq, 2 * K)
         rate = unstable_rate(w, dyn[d], q[:, M // 2], dq[:, M // 2], u[:, M // 2])
         sim_detail.append({'domain': dom.name, 'open_loop_com_position_error_m': ep,
@@ -211,6 +221,8 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
     mv, mw = _worst(mom)
     pv, pw = _worst(sim_pos)
     vv, vw = _worst(sim_vel)
+    av, aw = _worst(sim_ang)
+    rv, rw = _worst(sim_rate)
     hv, hw = _worst(held)
     nv, nw = _worst(pen)
     cv, cw = _worst(cone)
@@ -223,6 +235,8 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
               lim.energy_fraction, '', ''),
         Check('forward simulation: COM position', pv, lim.shot_position_m, 'm', pw),
         Check('forward simulation: COM velocity', vv, lim.shot_velocity_m_s, 'm/s', vw),
+        Check('forward simulation: joint angles', av, lim.shot_angle_rad, 'rad', aw),
+        Check('forward simulation: joint rates', rv, lim.shot_rate_rad_s, 'rad/s', rw),
         Check('open-loop domain end: COM position', dpv, lim.com_position_m, 'm', dpw),
         Check('open-loop domain end: COM velocity', dvv, lim.com_velocity_m_s, 'm/s', dvw),
         Check('held contacts between points', hv, lim.held_drift_m, 'm', hw),
@@ -231,8 +245,7 @@ def verify_solution(sol, limits: Limits | None = None) -> Verification:
     ]
     details = {
         'momentum': mom_detail, 'forward_simulation': sim_detail,
-        # the worst knot-to-knot gap of each coordinate [m or rad, m/s or rad/s]: the COM
-        # checks above cannot see a light segment's error (a swinging toe's)
+        # the worst knot-to-knot gap of each coordinate [m or rad, m/s or rad/s]
         'forward_simulation_coordinate_gaps': {
             name: {'position': float(a), 'velocity': float(b)}
             for name, a, b in zip(w.coord_names, joint_q, joint_dq)},
