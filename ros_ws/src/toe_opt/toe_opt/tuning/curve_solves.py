@@ -105,7 +105,9 @@ class Runner:
 
 def solve_task(run: Runner, task: tuple, chain_seed) -> list:
     """One independent piece of the curve: ('chain', kind, ks) solves ks in order, each
-    warm from the last verified one; ('starts', kind, ks) solves each k from the reference
+    warm from the last converged one (a start need not be physical, only the result is
+    judged: a chain cut back to its first seed whenever a point fails the check would repeat
+    the reference start's solves); ('starts', kind, ks) solves each k from the reference
     (or cold); ('locked', kinds) the 7-link locked toe; ('free', kind, seed) k free from
     a grid point's solution (k None). Returns [(k, Start, StepSolution)]."""
     out = []
@@ -114,7 +116,7 @@ def solve_task(run: Runner, task: tuple, chain_seed) -> list:
         for k in task[2]:
             st, sol = run.solve(k, task[1], seed)
             out.append((k, st, sol))
-            if st.converged and st.verified:
+            if st.converged:
                 seed = sol
     elif task[0] == 'free':
         st, sol = run.solve(None, task[1], task[2])

@@ -16,7 +16,7 @@ class Limits:
     shot_velocity_m_s: float = 0.01
     # ... and every angular coordinate (the base pitch and each joint), which the COM cannot
     # show for a light segment. A gross-error limit: the 11-point meshes do not resolve the
-    # swinging toe's release after toe-off (3-7.4 deg, <= 2.3 rad/s in every passive-toe
+    # swinging toe's release after toe-off (1.4-8.4 deg, <= 2.3 rad/s in every passive-toe
     # solution measured; the 33-point study meshes <= 0.74 deg), while a free toe (k = 0)
     # whips 84 deg / 44 rad/s away from its collocated path (scripts/coordinate_gap_survey.py)
     shot_angle_rad: float = 0.3
