@@ -116,6 +116,27 @@ def test_a_chain_keeps_the_latest_verified_seed_and_spots_a_new_basin():
                                                                 True)))
 
 
+def test_a_continuation_chain_goes_on_from_a_converged_unverified_solve():
+    """solve_task's chain: each solve starts from the last *converged* one, verified or not
+    (the free hinge converges but fails the joint check; the chain must not fall back to its
+    first seed), and a solve that did not converge leaves the seed where it was."""
+    from types import SimpleNamespace as NS
+    from toe_opt.tuning.curve_result import Start
+    from toe_opt.tuning.curve_solves import solve_task
+    outcome = {0.0: (True, False), 1.0: (False, False), 2.0: (True, True), 3.0: (True, True)}
+    seeds_seen = []
+
+    class Stand:                                # a Runner's solve, without IPOPT
+        def solve(self, k, kind, seed):
+            seeds_seen.append(seed.tag)
+            conv, ver = outcome[k]
+            return Start(kind, 1.0, conv, ver, 5, 0.1), NS(tag=f'k{k:g}')
+    out = solve_task(Stand(), ('chain', 'continuation-up', [0.0, 1.0, 2.0, 3.0]),
+                     NS(tag='reference'))
+    assert seeds_seen == ['reference', 'k0', 'k0', 'k2']
+    assert [k for k, _, _ in out] == [0.0, 1.0, 2.0, 3.0]
+
+
 def test_a_neighbour_curve_starts_every_point_from_the_other_body(doc):
     """Each stiffness of a new body starts from the other body's solution at that stiffness
     (and continues along its own springs), and reaches the optimum a start from the shipped
