@@ -225,3 +225,29 @@ def test_buffered_dynamics_equal_the_casadi_call_in_every_thread():
                                                       for a in dd.rows(*s)]), states * 5))
     for g, ref in zip(got, want * 5):
         assert np.array_equal(g, ref)
+
+
+def test_the_gap_survey_finds_every_shipped_solution_well_inside_the_joint_limits(tmp_path):
+    """scripts/coordinate_gap_survey.py over the shipped references and fixtures: every
+    reference verified with its worst joint gap under a third of the limits (the README's
+    "gross-error limit"), and the leaky fixture failing the joint checks too."""
+    import importlib.util
+    import math
+    spec = importlib.util.spec_from_file_location(
+        'coordinate_gap_survey', os.path.join(ROOT, 'scripts', 'coordinate_gap_survey.py'))
+    survey = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(survey)
+    out = tmp_path / 'gaps.json'
+    assert survey.main(['--json', str(out)]) == 0
+    rows = {r['solution']: r for r in json.loads(out.read_text())['rows']}
+    refs = [r for name, r in rows.items() if '/data/reference/' in name]
+    assert len(refs) == 6
+    lim = Limits()
+    for r in refs:
+        assert r['verified'], r
+        assert r['angle_gap_rad'] < lim.shot_angle_rad / 3, r
+        assert r['rate_gap_rad_s'] < lim.shot_rate_rad_s / 3, r
+    leaky = rows[os.path.join('tests', 'fixtures', 'leaky_reference', '9link.json')]
+    assert {'forward simulation: joint angles', 'forward simulation: joint rates'} <= \
+        set(leaky['failed'])
+    assert math.degrees(leaky['angle_gap_rad']) > 45
