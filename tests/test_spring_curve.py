@@ -116,6 +116,54 @@ def test_a_chain_keeps_the_latest_verified_seed_and_spots_a_new_basin():
                                                                 True)))
 
 
+def test_a_chain_without_a_verified_solution_at_a_stiffness_starts_from_a_converged_one():
+    """Seeds.start: the chain's verified solution at k first; where it has none (the free
+    hinge since the joint checks), its lowest-cost converged one; where nothing converged,
+    None (the shipped reference then). A converged, unverified solve is never a result."""
+    from types import SimpleNamespace as NS
+    from toe_opt.tuning.curve_result import CurvePoint, SpringCurve, Start
+    from toe_opt.tuning.subject_chain import Seeds
+
+    def point(k, *starts):
+        p = CurvePoint(k)
+        for kind, cost, conv, ok in starts:
+            p.consider(Start(kind, cost, conv, ok, 10, 1.0), NS(stats={'cost': cost}, tag=kind))
+        return p
+    free = point(0.0, ('reference', 3.8, True, False), ('continuation-up', 3.1, True, False),
+                 ('continuation-down', 2.0, False, False))
+    assert free.best is None and math.isnan(free.cost)            # no result
+    assert free.best_converged.tag == 'continuation-up'           # 2.0 did not converge
+    spring = point(32.1, ('neighbour', 1.7, True, False), ('continuation-up', 1.9, True, True))
+    assert spring.best.tag == 'continuation-up'
+    lost = point(56.1, ('neighbour', 2.5, False, False))
+    seeds = Seeds()
+    seeds.update(SpringCurve(None, [free, spring, lost], None))
+    assert seeds.start(0.0).tag == 'continuation-up'
+    assert seeds.start(32.1).tag == 'continuation-up' and seeds.start(32.1).stats['cost'] == 1.9
+    assert seeds.start(56.1) is None and seeds.start(80.2) is None
+    # a later body's verified solution at k replaces the converged one
+    seeds.update(SpringCurve(None, [point(0.0, ('neighbour', 2.9, True, True))], None))
+    assert seeds.start(0.0).stats['cost'] == 2.9
+
+
+def test_seeded_solves_start_each_stiffness_from_its_own_seed():
+    """solve_task's ('seeded', kind, [(k, seed)]): the pivot's extra start at each stiffness
+    from the reference body's solution there (compute_curve's ``seeds``)."""
+    from types import SimpleNamespace as NS
+    from toe_opt.tuning.curve_result import Start
+    from toe_opt.tuning.curve_solves import solve_task
+    seen = []
+
+    class Stand:                                # a Runner's solve, without IPOPT
+        def solve(self, k, kind, seed):
+            seen.append((k, kind, seed.tag))
+            return Start(kind, 1.0, True, True, 5, 0.1), NS(tag=f'k{k:g}')
+    out = solve_task(Stand(), ('seeded', 'neighbour', [(32.1, NS(tag='a')),
+                                                      (56.1, NS(tag='b'))]), None)
+    assert seen == [(32.1, 'neighbour', 'a'), (56.1, 'neighbour', 'b')]
+    assert [k for k, _, _ in out] == [32.1, 56.1]
+
+
 def test_a_continuation_chain_goes_on_from_a_converged_unverified_solve():
     """solve_task's chain: each solve starts from the last *converged* one, verified or not
     (the free hinge converges but fails the joint check; the chain must not fall back to its
@@ -222,6 +270,10 @@ def test_subjects_end_to_end_on_three_bodies(tmp_path):
     assert doc['agreement']['lowest_effort']['n'] == recommended
     # the pivot (nearest 1.83 m / 80 kg) ran the full curve; the others were chained
     assert 'S8' in r.stdout and 'S12' in r.stdout and 'S18' in r.stdout
+    # the shipped reference's own body ran first (its verified points, none on this coarse
+    # mesh, would be the pivot's extra starts)
+    assert 'reference body (1.83 m / 80.0 kg): full 1-start curve' in r.stdout
+    assert r.stdout.index('reference body: done') < r.stdout.index('S8 (pivot')
     # a subject the survey does not have is one line, exit 2
     r = subprocess.run([RUN, 'toe_opt', 'spring_curve', '--subjects', pref, '--subject-ids',
                         '8,99'], capture_output=True, text=True, timeout=120)

@@ -33,11 +33,14 @@ class Start:
 
 @dataclass
 class CurvePoint:
-    """One stiffness of the curve: its starts and the best verified solution."""
+    """One stiffness of the curve: its starts and the best verified solution (``best``, the
+    result) and the best converged one, verified or not (``best_converged``: only ever a
+    start for another solve, never a result)."""
 
     k_nm_per_rad: float                      # inf: locked toe
     starts: list[Start] = field(default_factory=list)
     best: StepSolution | None = None
+    best_converged: StepSolution | None = None
 
     @property
     def k_nm_per_deg(self) -> float:
@@ -58,6 +61,9 @@ class CurvePoint:
         self.starts.append(start)
         if start.converged and start.verified and (self.best is None or start.cost < self.cost):
             self.best = sol
+        if start.converged and (self.best_converged is None
+                                or start.cost < self.best_converged.stats['cost']):
+            self.best_converged = sol
 
     def to_dict(self) -> dict:
         walker = Walker(self.best.params) if self.best is not None else None

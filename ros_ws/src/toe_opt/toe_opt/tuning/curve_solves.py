@@ -109,7 +109,8 @@ def solve_task(run: Runner, task: tuple, chain_seed) -> list:
     judged: a chain cut back to its first seed whenever a point fails the check would repeat
     the reference start's solves); ('starts', kind, ks) solves each k from the reference
     (or cold); ('locked', kinds) the 7-link locked toe; ('free', kind, seed) k free from
-    a grid point's solution (k None). Returns [(k, Start, StepSolution)]."""
+    a grid point's solution (k None); ('seeded', kind, [(k, seed)]) each k from its own
+    seed. Returns [(k, Start, StepSolution)]."""
     out = []
     if task[0] == 'chain':
         seed = chain_seed
@@ -121,6 +122,10 @@ def solve_task(run: Runner, task: tuple, chain_seed) -> list:
     elif task[0] == 'free':
         st, sol = run.solve(None, task[1], task[2])
         out.append((None, st, sol))
+    elif task[0] == 'seeded':
+        for k, seed in task[2]:
+            st, sol = run.solve(k, task[1], seed)
+            out.append((k, st, sol))
     elif task[0] == 'starts':
         for k in task[2]:
             st, sol = run.solve(k, task[1], run.ref if task[1] == 'reference' else None)

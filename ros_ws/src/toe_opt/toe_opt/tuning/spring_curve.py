@@ -5,7 +5,7 @@ For each finite stiffness k of a grid (N m/rad) the 9-link passive-toe NLP
 local optima:
 
 1. continuation upward in k from the softest spring (each k warm from the previous k's
-   verified solution; the first from the shipped passive-toe reference),
+   converged solution, verified or not; the first from the shipped passive-toe reference),
 2. continuation downward from the stiffest finite spring (started the same way),
 3. the shipped passive-toe reference at every k (made by ``scripts/make_reference.py --toe
    passive`` from the actuated reference, itself made from the generic guess),
@@ -14,7 +14,8 @@ local optima:
 Without a shipped passive reference, the free-k solve from the actuated reference replaces
 it (IPOPT needs a few hundred iterations: the actuated toe torques are not a spring's).
 
-``starts = n`` uses the first n. A point none of whose starts passes verification keeps
+``starts = n`` uses the first n. ``seeds`` (k -> a solution, e.g. another body's curve)
+adds a 'neighbour' start at each of its stiffnesses. A point none of whose starts passes verification keeps
 ``verified: false`` and no cost (its best unverified start is in ``start_costs``). The
 locked toe (``inf``) is the rigid foot: it is solved with
 the 7-link walker (same foot mass and length, see toe_models), from its shipped reference
@@ -60,13 +61,14 @@ def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG
                   starts: int = 3, options: SolveOptions | None = None,
                   log: Log = print, include_tested: bool = True,
                   workers: int = 1, runner: Runner | None = None,
-                  log_prefix: str = '') -> SpringCurve:
+                  log_prefix: str = '', seeds: dict | None = None) -> SpringCurve:
     """J(k) over the grid (with the five tested springs unless ``include_tested`` is False)
     and k*. ``workers`` > 1 runs the independent pieces (the two continuation chains, each
     spring's reference start, the locked toe, then the two free-k solves) in that many solver
     processes; every piece is the same sequence of solves as in one process, so the curve is
     the same. ``runner``: solve in this process with it (its subject set to ``params``)
-    instead of building one. ``log_prefix`` starts the pool processes' lines."""
+    instead of building one. ``log_prefix`` starts the pool processes' lines. ``seeds``:
+    k [N m/rad] -> StepSolution, one more start at each of those grid stiffnesses."""
     import time
     t0 = time.perf_counter()
     if not 1 <= starts <= len(START_KINDS):
@@ -96,6 +98,9 @@ def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG
         # short ones fill the end (longest piece first)
         tasks += [('starts', kind, part) for part in
                   ([[k] for k in ks_kind[::-1]] if workers > 1 else [ks_kind]) if part]
+    seeded = [(k, sol) for k, sol in (seeds or {}).items() if k in points and sol is not None]
+    tasks += [('seeded', 'neighbour', part) for part in
+              ([[item] for item in seeded] if workers > 1 else [seeded]) if part]
     if math.inf in points:
         tasks.append(('locked', ('reference', 'interpolation')[:1 if starts < 4 else 2]))
     pool = None

@@ -1,8 +1,10 @@
 """Spring curves of many bodies, each warm from a similar body's curve.
 
 A chain is a list of subjects solved one after another in one process, with one Runner
-(the solvers are built once; only the body changes). The first body of the whole run (the
-pivot) gets the full multi-start curve of :func:`.spring_curve.compute_curve`; every other
+(the solvers are built once; only the body changes). The run starts with the shipped
+reference's own body (1.83 m / 80 kg, not a subject): its full curve on the default grid.
+The first subject (the pivot) gets the full multi-start curve of
+:func:`.spring_curve.compute_curve` plus a start from each of those points; every other
 body starts each stiffness from the latest verified solution along its chain at that
 stiffness (the previous body's, or the one before it where that did not verify; scaled to
 the new body by ``warm_start``: lengths with height, time with sqrt(height)), then continues
@@ -27,13 +29,14 @@ from ..solutions.reference import load_reference
 from ..solutions.solution import StepSolution
 from .curve_result import AGREE_TOL, CurvePoint, SpringCurve, curve_json, nm_per_deg_label
 from .curve_solves import Log, Runner, process_runner
-from .spring_curve import _free_optimum, _grid_rad, compute_curve
+from .spring_curve import DEFAULT_GRID_NM_PER_DEG, _free_optimum, _grid_rad, compute_curve
 
 Subject = tuple          # (subject id, height m, mass kg)
 # chains per run, whatever the number of solver processes: the chains decide which optima
 # are found (one chain of the 19 bodies ended at other optima than two chains at 58 of the
 # 120 points, 54 of them higher), so a run's result must not depend on the machine's cores
 CHAINS = 2
+REFERENCE_BODY = (1.83, 80.0)   # height m, mass kg of the shipped references
 
 
 def chains(subjects: list[Subject], pivot: Subject, n: int) -> list[list[Subject]]:
@@ -55,22 +58,32 @@ def pivot_of(subjects: list[Subject], height_m: float = 1.83,
 @dataclass
 class Seeds:
     """The latest verified solution along a chain at each stiffness [N m/rad] (inf: the
-    locked toe), and of k*: a body whose point did not verify leaves the one before it."""
+    locked toe), and of k*: a body whose point did not verify leaves the one before it.
+    ``unverified``: at a stiffness where the chain has no verified solution (the free hinge
+    since the joint checks), its latest converged one: a start only, never a result (from
+    the shipped reference instead, the free hinge took 90-250 s per body)."""
     by_k: dict = field(default_factory=dict)
     optimum: StepSolution | None = None
+    unverified: dict = field(default_factory=dict)
 
     def update(self, curve: SpringCurve) -> None:
         self.by_k.update({p.k_nm_per_rad: p.best for p in curve.points if p.best is not None})
+        self.unverified.update({p.k_nm_per_rad: p.best_converged for p in curve.points
+                                if p.best is None and p.best_converged is not None})
         o = curve.optimum
         if o is not None and o.verified and o.solution is not None:
             self.optimum = o.solution
+
+    def start(self, k: float) -> StepSolution | None:
+        """The seed at stiffness ``k`` [N m/rad]: verified first, else converged, else None."""
+        return self.by_k.get(k, self.unverified.get(k))
 
 
 def neighbour_curve(run: Runner, params: Anthropometry, ks: list[float],
                     seeds: Seeds) -> SpringCurve:
     """The curve of ``params`` at the stiffnesses ``ks`` [N m/rad], from another body's
-    solutions. Starts per spring: the seed at that stiffness ('neighbour'; the shipped
-    reference where the chain has none), then this body's own continuation up and down the
+    solutions. Starts per spring: the seed at that stiffness ('neighbour': ``Seeds.start``;
+    the shipped reference where the chain has none), then this body's own continuation up and down the
     springs from those ('continuation-up', 'continuation-down', each warm from the adjacent
     spring's best verified solution so far; not down into k = 0); the lowest verified cost
     is kept. k* is solved from the seed's k*, and from this body's best spring where a
@@ -79,7 +92,7 @@ def neighbour_curve(run: Runner, params: Anthropometry, ks: list[float],
     run.set_subject(params)
     points = [CurvePoint(k) for k in ks]
     for p in points:
-        seed = seeds.by_k.get(p.k_nm_per_rad)
+        seed = seeds.start(p.k_nm_per_rad)
         if seed is not None:
             p.consider(*run.solve(p.k_nm_per_rad, 'neighbour', seed))
         else:
@@ -143,11 +156,25 @@ def subject_curves(subjects: list[Subject], grid_nm_per_deg, starts: int,
     _grid_rad(grid_nm_per_deg)                           # bad values fail before solving
     subj, height, mass = pivot = pivot_of(subjects)
     p0 = Anthropometry.from_subject(height, mass, '9link')
-    log(f'  S{subj} (pivot, {height:.2f} m / {mass:.1f} kg): full {starts}-start curve')
+    # the shipped reference's own body first: its full curve on the default grid (the finer
+    # steps of its up chain reach optima the five springs' chain does not), each of its
+    # points one more start for the pivot
+    rh, rm = REFERENCE_BODY
+    log(f'  reference body ({rh:.2f} m / {rm:.1f} kg): full {starts}-start curve')
+    rlog = (lambda s: log(f'  ref: {s.strip()}'))
+    pr = Anthropometry.from_subject(rh, rm, '9link')
+    run = process_runner(pr, options, rlog) if workers <= 1 else None
+    root = compute_curve(pr, DEFAULT_GRID_NM_PER_DEG, starts, options, workers=workers,
+                         log=rlog, runner=run, log_prefix='  ref: ')
+    log(f'  reference body: done in {root.wall_time_s:.0f} s')
+    log(f'  S{subj} (pivot, {height:.2f} m / {mass:.1f} kg): full {starts}-start curve and '
+        f"the reference body's points")
     plog = (lambda s: log(f'  S{subj}: {s.strip()}'))
-    run = process_runner(p0, options, plog) if workers <= 1 else None
+    if run is not None:
+        run.log = plog
     seed = compute_curve(p0, grid_nm_per_deg, starts, options, workers=workers, log=plog,
-                         runner=run, log_prefix=f'  S{subj}: ')
+                         runner=run, log_prefix=f'  S{subj}: ',
+                         seeds={p.k_nm_per_rad: p.best for p in root.points})
     docs = {subj: {**curve_json(seed), 'subject': subj}}
     log(f'  S{subj}: done in {seed.wall_time_s:.0f} s')
     tasks = [(c, options, seed) for c in chains(subjects, pivot, CHAINS)]
