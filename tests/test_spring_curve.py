@@ -146,6 +146,22 @@ def test_a_chain_without_a_verified_solution_at_a_stiffness_starts_from_a_conver
     assert seeds.start(0.0).stats['cost'] == 2.9
 
 
+def test_a_runner_last_used_for_another_body_solves_the_curves_own_body():
+    """compute_curve with a runner built for another body (the per-subject run's one process
+    goes from the reference body to the pivot) sets it to ``params`` first: the 1-process
+    run once solved the pivot as the 1.83 m body. Coarse mesh: plumbing only."""
+    from toe_opt.collocation.transcription import SolveOptions
+    from toe_opt.tuning.curve_solves import Runner
+    opts = SolveOptions(nodes_per_domain=5, toe='passive', max_iter=200)
+    run = Runner(Anthropometry.from_subject(1.83, 80.0, '9link'), opts, lambda s: None)
+    body = Anthropometry.from_subject(1.60, 55.0, '9link')
+    curve = compute_curve(body, [0.98], starts=1, options=opts, include_tested=False,
+                          runner=run, log=lambda s: None)
+    assert (run.params.height_m, run.params.mass_kg) == (1.60, 55.0)
+    sol = curve.points[0].best_converged
+    assert sol is not None and (sol.params.height_m, sol.params.mass_kg) == (1.60, 55.0)
+
+
 def test_seeded_solves_start_each_stiffness_from_its_own_seed():
     """solve_task's ('seeded', kind, [(k, seed)]): the pivot's extra start at each stiffness
     from the reference body's solution there (compute_curve's ``seeds``)."""
@@ -251,7 +267,8 @@ def test_subjects_end_to_end_on_three_bodies(tmp_path):
     out = tmp_path / 'subjects.json'
     r = subprocess.run([RUN, 'toe_opt', 'spring_curve', '--subjects', pref, '--subject-ids',
                         '12,8,18', '--nodes-per-domain', '5', '--starts', '1',
-                        '--workers', '2', '--json', str(out)], capture_output=True, text=True, timeout=900)
+                        '--workers', '2', '--json', str(out), '--plot', str(tmp_path)],
+                       capture_output=True, text=True, timeout=900)
     assert r.returncode in (0, 1), r.stderr[-2000:]
     doc = json.loads(out.read_text())
     assert doc['subject_starts'] == 'neighbour'
@@ -266,6 +283,7 @@ def test_subjects_end_to_end_on_three_bodies(tmp_path):
             label = 'inf' if best['k_nm_per_deg'] == 'inf' else f'{best["k_nm_per_deg"]:g}'
             assert row['recommended']['lowest_effort'] == label
         assert f'subject {row["subject"]}:' in r.stdout
+    assert (tmp_path / 'spring_curve_subjects.png').stat().st_size > 10_000
     recommended = sum(bool(row['recommended']['lowest_effort']) for row in doc['subjects'])
     assert doc['agreement']['lowest_effort']['n'] == recommended
     # the pivot (nearest 1.83 m / 80 kg) ran the full curve; the others were chained

@@ -30,7 +30,6 @@ from .model.anthropometry import Anthropometry
 from .errors import ToeOptError
 from .model.gait_domains import domains_for
 from .plots import plot_spring_curve
-from .solutions.solution_cache import write_json_atomic
 from .tuning.spring_curve import (DEFAULT_GRID_NM_PER_DEG, MAX_ITER, TESTED_NM_PER_DEG,
                                   compute_curve, curve_json, predictions)
 from .collocation.transcription import SolveOptions
@@ -144,7 +143,8 @@ def main(argv=None) -> int:
                     "from a similar body's solution at the same spring (fast); 'full' "
                     "solves every subject's own multi-start curve (about 5x slower)")
     ap.add_argument('--json', metavar='OUT', help='write the curve here')
-    ap.add_argument('--plot', metavar='DIR', help='write spring_curve.png here')
+    ap.add_argument('--plot', metavar='DIR', help='write spring_curve.png here (with --subjects: '
+                    'spring_curve_subjects.png)')
     args = ap.parse_args(argv)
     if args.subjects:
         from .spring_curve_subjects import subjects_main
@@ -176,14 +176,8 @@ def main(argv=None) -> int:
         return 2
     print_report(doc)
     print(f'wall time {doc["wall_time_s"]:.1f} s')
-    try:
-        if args.json:
-            write_json_atomic(args.json, doc)
-            print(f'wrote {args.json}')
-        if args.plot:
-            print(f'wrote {plot_spring_curve(doc, args.plot)}')
-    except OSError as exc:
-        print(f'spring_curve: error: {exc}', file=sys.stderr)
+    from .spring_curve_subjects import write_outputs
+    if not write_outputs(doc, args.json, args.plot, plot_spring_curve):
         return 2
     ok = all(q['verified'] for q in doc['points']) and doc['optimum']['verified'] \
         and doc['optimum']['agrees_with_curve']

@@ -171,7 +171,7 @@ def subject_curves(subjects: list[Subject], grid_nm_per_deg, starts: int,
         f"the reference body's points")
     plog = (lambda s: log(f'  S{subj}: {s.strip()}'))
     if run is not None:
-        run.log = plog
+        run = process_runner(p0, options, plog)        # the same solvers, set to the pivot
     seed = compute_curve(p0, grid_nm_per_deg, starts, options, workers=workers, log=plog,
                          runner=run, log_prefix=f'  S{subj}: ',
                          seeds={p.k_nm_per_rad: p.best for p in root.points})
