@@ -148,18 +148,29 @@ def test_a_chain_without_a_verified_solution_at_a_stiffness_starts_from_a_conver
 
 def test_a_runner_last_used_for_another_body_solves_the_curves_own_body():
     """compute_curve with a runner built for another body (the per-subject run's one process
-    goes from the reference body to the pivot) sets it to ``params`` first: the 1-process
-    run once solved the pivot as the 1.83 m body. Coarse mesh: plumbing only."""
-    from toe_opt.collocation.transcription import SolveOptions
-    from toe_opt.tuning.curve_solves import Runner
-    opts = SolveOptions(nodes_per_domain=5, toe='passive', max_iter=200)
-    run = Runner(Anthropometry.from_subject(1.83, 80.0, '9link'), opts, lambda s: None)
-    body = Anthropometry.from_subject(1.60, 55.0, '9link')
-    curve = compute_curve(body, [0.98], starts=1, options=opts, include_tested=False,
-                          runner=run, log=lambda s: None)
-    assert (run.params.height_m, run.params.mass_kg) == (1.60, 55.0)
-    sol = curve.points[0].best_converged
-    assert sol is not None and (sol.params.height_m, sol.params.mass_kg) == (1.60, 55.0)
+    goes from the reference body to the pivot) sets it to ``params`` before its first solve:
+    the 1-process run once solved the pivot as the 1.83 m body."""
+    from types import SimpleNamespace as NS
+
+    class Stop(Exception):
+        pass
+
+    class Stand:                                # a Runner, without IPOPT
+        params = Anthropometry.from_subject(1.83, 80.0, '9link')
+        ref, log = NS(toe_model='passive'), None
+        solved_as = []
+
+        def set_subject(self, params):
+            self.params = params
+
+        def solve(self, k, kind, seed):
+            self.solved_as.append((self.params.height_m, self.params.mass_kg))
+            raise Stop
+    run = Stand()
+    with pytest.raises(Stop):
+        compute_curve(Anthropometry.from_subject(1.60, 55.0, '9link'), [0.98], starts=1,
+                      include_tested=False, runner=run, log=lambda s: None)
+    assert run.solved_as == [(1.60, 55.0)]
 
 
 def test_seeded_solves_start_each_stiffness_from_its_own_seed():

@@ -15,7 +15,8 @@ Without a shipped passive reference, the free-k solve from the actuated referenc
 it (IPOPT needs a few hundred iterations: the actuated toe torques are not a spring's).
 
 ``starts = n`` uses the first n. ``seeds`` (k -> a solution, e.g. another body's curve)
-adds a 'neighbour' start at each of its stiffnesses. A point none of whose starts passes verification keeps
+adds a 'neighbour' start at each of its stiffnesses. A point none of whose starts passes
+verification keeps
 ``verified: false`` and no cost (its best unverified start is in ``start_costs``). The
 locked toe (``inf``) is the rigid foot: it is solved with
 the 7-link walker (same foot mass and length, see toe_models), from its shipped reference

@@ -83,8 +83,8 @@ def neighbour_curve(run: Runner, params: Anthropometry, ks: list[float],
                     seeds: Seeds) -> SpringCurve:
     """The curve of ``params`` at the stiffnesses ``ks`` [N m/rad], from another body's
     solutions. Starts per spring: the seed at that stiffness ('neighbour': ``Seeds.start``;
-    the shipped reference where the chain has none), then this body's own continuation up and down the
-    springs from those ('continuation-up', 'continuation-down', each warm from the adjacent
+    the shipped reference where the chain has none), then this body's own continuation up
+    and down the springs from those ('continuation-up', 'continuation-down', each warm from the adjacent
     spring's best verified solution so far; not down into k = 0); the lowest verified cost
     is kept. k* is solved from the seed's k*, and from this body's best spring where a
     continuation found a lower basin there than the neighbour start."""
