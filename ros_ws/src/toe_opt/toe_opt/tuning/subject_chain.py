@@ -61,7 +61,7 @@ class Seeds:
     locked toe), and of k*: a body whose point did not verify leaves the one before it.
     ``unverified``: at a stiffness where the chain has no verified solution (the free hinge
     since the joint checks), its latest converged one: a start only, never a result (from
-    the shipped reference instead, the free hinge took 90-250 s per body)."""
+    the shipped reference instead, the free hinge took 90-232 s at three bodies)."""
     by_k: dict = field(default_factory=dict)
     optimum: StepSolution | None = None
     unverified: dict = field(default_factory=dict)
