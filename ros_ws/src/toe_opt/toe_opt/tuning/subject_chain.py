@@ -6,11 +6,12 @@ reference's own body (1.83 m / 80 kg, not a subject): its full curve on the defa
 The first subject (the pivot) gets the full multi-start curve of
 :func:`.spring_curve.compute_curve` plus a start from each of those points; every other
 body starts each stiffness from the latest verified solution along its chain at that
-stiffness (the previous body's, or the one before it where that did not verify; scaled to
-the new body by ``warm_start``: lengths with height, time with sqrt(height)), then continues
-up and down its own springs from those, as the full curve's continuation chains do from the
-reference; the lowest verified cost is kept. The shipped reference is a start only where the
-chain has no verified solution at that stiffness yet: tried as a fallback on every
+stiffness (the previous body's, or the one before it where that did not verify, or the
+latest converged one where none verified; scaled to the new body by ``warm_start``: lengths
+with height, time with sqrt(height)), then continues up and down its own springs from those,
+as the full curve's continuation chains do from the reference; the lowest verified cost is
+kept. The shipped reference is a start only where the chain has no converged solution at
+that stiffness yet: tried as a fallback on every
 unverified point, it verified 1 of the 12 that finished, in 560 s of CPU (README). The locked toe
 starts from the chain's locked solution; k* from the chain's k*, and from this body's best
 spring where a continuation found a lower basin there.
@@ -84,10 +85,10 @@ def neighbour_curve(run: Runner, params: Anthropometry, ks: list[float],
     """The curve of ``params`` at the stiffnesses ``ks`` [N m/rad], from another body's
     solutions. Starts per spring: the seed at that stiffness ('neighbour': ``Seeds.start``;
     the shipped reference where the chain has none), then this body's own continuation up
-    and down the springs from those ('continuation-up', 'continuation-down', each warm from the adjacent
-    spring's best verified solution so far; not down into k = 0); the lowest verified cost
-    is kept. k* is solved from the seed's k*, and from this body's best spring where a
-    continuation found a lower basin there than the neighbour start."""
+    and down the springs from those ('continuation-up', 'continuation-down', each warm from
+    the adjacent spring's best verified solution so far; not down into k = 0); the lowest
+    verified cost is kept. k* is solved from the seed's k*, and from this body's best spring
+    where a continuation found a lower basin there than the neighbour start."""
     t0 = time.perf_counter()
     run.set_subject(params)
     points = [CurvePoint(k) for k in ks]
