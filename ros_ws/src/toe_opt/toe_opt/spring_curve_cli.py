@@ -30,6 +30,7 @@ from .model.anthropometry import Anthropometry
 from .errors import ToeOptError
 from .model.gait_domains import domains_for
 from .plots import plot_spring_curve
+from .solutions.solution_cache import write_json_atomic
 from .tuning.spring_curve import (DEFAULT_GRID_NM_PER_DEG, MAX_ITER, TESTED_NM_PER_DEG,
                                   compute_curve, curve_json, predictions)
 from .collocation.transcription import SolveOptions
@@ -176,7 +177,6 @@ def main(argv=None) -> int:
         return 2
     print_report(doc)
     print(f'wall time {doc["wall_time_s"]:.1f} s')
-    from .spring_curve_subjects import write_outputs
     if not write_outputs(doc, args.json, args.plot, plot_spring_curve):
         return 2
     ok = all(q['verified'] for q in doc['points']) and doc['optimum']['verified'] \
@@ -185,6 +185,21 @@ def main(argv=None) -> int:
         print('spring_curve: not every point converged and verified, or k* disagrees with '
               'the curve (see above)', file=sys.stderr)
     return 0 if ok else 1
+
+
+def write_outputs(doc: dict, json_path: str | None, plot_dir: str | None, plot) -> bool:
+    """Write ``doc`` to ``json_path`` (atomically) and ``plot(doc, plot_dir)``'s figure, each
+    when given, printing the paths; False after a one-line error when either fails."""
+    try:
+        if json_path:
+            write_json_atomic(json_path, doc)
+            print(f'wrote {json_path}')
+        if plot_dir:
+            print(f'wrote {plot(doc, plot_dir)}')
+    except OSError as exc:
+        print(f'spring_curve: error: {exc}', file=sys.stderr)
+        return False
+    return True
 
 
 if __name__ == '__main__':

@@ -8,7 +8,6 @@ import sys
 
 from .collocation.transcription import SolveOptions
 from .model.anthropometry import Anthropometry
-from .solutions.solution_cache import write_json_atomic
 from .tuning.spring_curve import (MAX_ITER, TESTED_NM_PER_DEG, compute_curve, curve_json,
                                   nearest_tested)
 
@@ -110,23 +109,8 @@ def subjects_main(args) -> int:
         print(f'{how}: hit rate {a["hits"]}/{a["n"]} = {a["hit_rate"]:.2f} '
               f'(chance {a["chance_hit_rate"]:.2f})')
     print(f'wall time {out["wall_time_s"]:.0f} s')
+    from .spring_curve_cli import write_outputs
     from .subject_plots import plot_subject_curves
     if not write_outputs(out, args.json, args.plot, plot_subject_curves):
         return 2
     return 0 if ok else 1
-
-
-def write_outputs(doc: dict, json_path: str | None, plot_dir: str | None, plot) -> bool:
-    """Write ``doc`` to ``json_path`` (atomically) and ``plot(doc, plot_dir)``'s figure, each
-    when given, printing the paths; False after a one-line error when either fails."""
-    try:
-        if json_path:
-            write_json_atomic(json_path, doc)
-            print(f'wrote {json_path}')
-        if plot_dir:
-            print(f'wrote {plot(doc, plot_dir)}')
-    except OSError as exc:
-        print(f'spring_curve: error: {exc}', file=sys.stderr)
-        return False
-    return True
-

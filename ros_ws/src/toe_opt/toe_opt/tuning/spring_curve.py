@@ -68,7 +68,7 @@ def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG
     spring's reference start, the locked toe, then the two free-k solves) in that many solver
     processes; every piece is the same sequence of solves as in one process, so the curve is
     the same. ``runner``: solve in this process with it instead of building one (set to
-    ``params`` here when it was last used for another body). ``log_prefix`` starts the pool
+    ``params`` here: it may last have solved another body). ``log_prefix`` starts the pool
     processes' lines. ``seeds``: k [N m/rad] -> StepSolution, one more start at each of
     those grid stiffnesses."""
     import time
@@ -78,8 +78,8 @@ def compute_curve(params: Anthropometry, grid_nm_per_deg=DEFAULT_GRID_NM_PER_DEG
     opt = options or SolveOptions(max_iter=MAX_ITER)
     opt.toe = 'passive'
     run = runner or Runner(params, opt, log)
-    if (run.params.height_m, run.params.mass_kg) != (params.height_m, params.mass_kg):
-        run.set_subject(params)          # a runner last used for another body
+    if runner is not None:
+        run.set_subject(params)          # cheap; it may last have solved another body
     ks = _grid_rad(grid_nm_per_deg, include_tested)
     finite = [k for k in ks if math.isfinite(k)]
     points = {k: CurvePoint(k) for k in ks}
